@@ -1,0 +1,173 @@
+//! What each subcommand does.
+
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use cellmarch_field::{ActiveCells, ActiveSearch, Spline, io};
+use serde::Serialize;
+
+use crate::cli::{Cli, Command, SearchKind};
+use crate::input;
+use crate::progress::TerminalProgress;
+
+/// Runs one command line.
+pub fn run(cli: Cli) -> Result<()> {
+    let progress = TerminalProgress::new();
+    match cli.command {
+        Command::Fit { input, output } => {
+            let spline = timed("fit", || input::load(&input, &progress))?;
+            io::save_cmf(&spline, &output)?;
+            println!(
+                "wrote {} ({} coefficient bricks, {} bytes of coefficients)",
+                output.display(),
+                spline.coefficients().brick_count(),
+                spline.coefficients().bytes()
+            );
+            Ok(())
+        }
+        Command::Info { input, samples, json } => {
+            let started = Instant::now();
+            let spline = input::load(&input, &progress)?;
+            let fit_ms = started.elapsed().as_secs_f64() * 1e3;
+            let report = Info::measure(&spline, samples, fit_ms, &progress);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                report.print();
+            }
+            Ok(())
+        }
+        Command::Export {
+            input,
+            coefficients,
+            active_cells,
+            active,
+            samples,
+        } => {
+            if coefficients.is_none() && active_cells.is_none() {
+                bail!("export needs --coefficients C.npy, --active-cells A.npy, or both");
+            }
+            let spline = input::load(&input, &progress)?;
+            if let Some(path) = coefficients {
+                io::write_coefficients_npy(&spline, &path)?;
+                println!("wrote {}", path.display());
+            }
+            if let Some(path) = active_cells {
+                let cells = spline.active_cells(search(active, samples), &progress);
+                io::write_active_cells_npy(&cells, &path)?;
+                println!("wrote {} ({} active cells)", path.display(), cells.len());
+            }
+            Ok(())
+        }
+    }
+}
+
+fn search(kind: SearchKind, samples: u32) -> ActiveSearch {
+    match kind {
+        SearchKind::Exact => ActiveSearch::Exact,
+        SearchKind::Sampled => ActiveSearch::Sampled { samples },
+    }
+}
+
+fn timed<T>(what: &str, f: impl FnOnce() -> T) -> T {
+    let started = Instant::now();
+    let out = f();
+    log::info!("{what}: {:.1} ms", started.elapsed().as_secs_f64() * 1e3);
+    out
+}
+
+/// What `cellmarch info` reports.
+#[derive(Debug, Serialize)]
+struct Info {
+    dims: [u32; 3],
+    bounds_min: [f64; 3],
+    bounds_max: [f64; 3],
+    h: [f64; 3],
+    cells: u64,
+    stored_coefficients: u64,
+    coefficient_bytes: u64,
+    fit_ms: f64,
+    exact: SearchReport,
+    sampled: SearchReport,
+}
+
+/// One active-cell search's figures.
+#[derive(Debug, Serialize)]
+struct SearchReport {
+    samples: Option<u32>,
+    active_cells: usize,
+    ratio: f64,
+    ms: f64,
+    key_bytes: u64,
+    coefficient_bytes: u64,
+    total_bytes: u64,
+}
+
+impl SearchReport {
+    fn of(cells: &ActiveCells, samples: Option<u32>, ms: f64) -> Self {
+        let m = cells.memory();
+        Self {
+            samples,
+            active_cells: cells.len(),
+            ratio: cells.len() as f64 / cells.grid().cell_count() as f64,
+            ms,
+            key_bytes: m.keys,
+            coefficient_bytes: m.coefficients,
+            total_bytes: m.total(),
+        }
+    }
+}
+
+impl Info {
+    fn measure(spline: &Spline, samples: u32, fit_ms: f64, progress: &TerminalProgress) -> Self {
+        let g = spline.grid();
+        let run = |s: ActiveSearch, n: Option<u32>| {
+            let started = Instant::now();
+            let cells = spline.active_cells(s, progress);
+            SearchReport::of(&cells, n, started.elapsed().as_secs_f64() * 1e3)
+        };
+        let exact = run(ActiveSearch::Exact, None);
+        let sampled = run(ActiveSearch::Sampled { samples }, Some(samples));
+        Self {
+            dims: g.dims,
+            bounds_min: g.min.to_array(),
+            bounds_max: g.max().to_array(),
+            h: g.h.to_array(),
+            cells: g.cell_count(),
+            stored_coefficients: spline.coefficients().stored_coefficients(),
+            coefficient_bytes: spline.coefficients().bytes(),
+            fit_ms,
+            exact,
+            sampled,
+        }
+    }
+
+    fn print(&self) {
+        let v = |a: [f64; 3]| format!("{}, {}, {}", a[0], a[1], a[2]);
+        println!(
+            "dims          {} x {} x {} ({} cells)",
+            self.dims[0], self.dims[1], self.dims[2], self.cells
+        );
+        println!("bounds        ({}) .. ({})", v(self.bounds_min), v(self.bounds_max));
+        println!("cell edges    {}", v(self.h));
+        println!(
+            "coefficients  {} stored, {} bytes (fitted or loaded in {:.0} ms)",
+            self.stored_coefficients, self.coefficient_bytes, self.fit_ms
+        );
+        for (name, r) in [("exact", &self.exact), ("sampled", &self.sampled)] {
+            let label = match r.samples {
+                Some(s) => format!("{name} (s={s})"),
+                None => name.to_string(),
+            };
+            println!(
+                "{label:13} {} active cells ({:.3}% of all), {} bytes (keys {}, coefficients {}), {:.0} ms",
+                r.active_cells,
+                r.ratio * 100.0,
+                r.total_bytes,
+                r.key_bytes,
+                r.coefficient_bytes,
+                r.ms
+            );
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! The `cellmarch` binary as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn cellmarch(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cellmarch"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = cellmarch(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = cellmarch(args);
+    assert!(!out.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    err
+}
+
+fn shared() -> Option<PathBuf> {
+    let dir = std::env::var_os("CELLMARCH_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
+    if dir.join("contract/ellipsoid.npy").is_file() {
+        return Some(dir);
+    }
+    assert!(
+        std::env::var_os("CELLMARCH_REQUIRE_SHARED").is_none(),
+        "{} is missing",
+        dir.display()
+    );
+    eprintln!(
+        "note: {} not found; set CELLMARCH_SHARED to run this test",
+        dir.display()
+    );
+    None
+}
+
+fn read_npy(path: &Path) -> (Vec<u64>, Vec<f64>) {
+    let bytes = std::fs::read(path).unwrap();
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    let shape = npy.shape().to_vec();
+    let data = if npy.dtype().descr().contains("i4") {
+        npy.into_vec::<i32>().unwrap().into_iter().map(f64::from).collect()
+    } else {
+        npy.into_vec::<f32>().unwrap().into_iter().map(f64::from).collect()
+    };
+    (shape, data)
+}
+
+/// The quadratic basis, written again from the formula, independently of the library.
+fn b(t: f64) -> f64 {
+    match t {
+        t if (-1.0..0.0).contains(&t) => (t + 1.0).powi(2) / 2.0,
+        t if (0.0..1.0).contains(&t) => -t * t + t + 0.5,
+        t if (1.0..2.0).contains(&t) => (t - 2.0).powi(2) / 2.0,
+        _ => 0.0,
+    }
+}
+
+#[test]
+fn exported_coefficients_reproduce_the_volume_at_every_cell_centre() {
+    let Some(shared) = shared() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let volume = shared.join("contract/ellipsoid.npy");
+    let c_path = dir.path().join("C.npy");
+    let a_path = dir.path().join("A.npy");
+    ok(&[
+        "export",
+        volume.to_str().unwrap(),
+        "--bounds",
+        "-1,-0.8,-0.6,1,0.8,0.6",
+        "--coefficients",
+        c_path.to_str().unwrap(),
+        "--active-cells",
+        a_path.to_str().unwrap(),
+    ]);
+    let (vshape, v) = read_npy(&volume);
+    let (cshape, c) = read_npy(&c_path);
+    assert_eq!(cshape, vshape.iter().map(|n| n + 2).collect::<Vec<_>>());
+    let [nx, ny, nz] = [vshape[0] as i64, vshape[1] as i64, vshape[2] as i64];
+    let [_, ey, ez] = [cshape[0] as i64, cshape[1] as i64, cshape[2] as i64];
+    let mut worst: f64 = 0.0;
+    for i in 0..nx {
+        for j in 0..ny {
+            for k in 0..nz {
+                // t = index + 1/2 at the cell centre; C[a,b,c] = c_{a-1,b-1,c-1}.
+                let (tx, ty, tz) = (i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5);
+                let mut f = 0.0;
+                for a in i..i + 3 {
+                    for bb in j..j + 3 {
+                        for cc in k..k + 3 {
+                            let w = b(tx - (a - 1) as f64) * b(ty - (bb - 1) as f64) * b(tz - (cc - 1) as f64);
+                            f += w * c[((a * ey + bb) * ez + cc) as usize];
+                        }
+                    }
+                }
+                worst = worst.max((f - v[((i * ny + j) * nz + k) as usize]).abs());
+            }
+        }
+    }
+    assert!(worst < 2e-6, "largest difference {worst}");
+    let (ashape, _) = read_npy(&a_path);
+    assert_eq!(ashape[1], 3);
+    assert!(
+        ashape[0] >= 1244,
+        "fewer active cells than the contract's must-be-active list"
+    );
+}
+
+#[test]
+fn fit_then_info_on_the_saved_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let field = dir.path().join("torus.cmf");
+    ok(&["fit", "--scene", "torus", "--res", "24", "-o", field.to_str().unwrap()]);
+    let from_file: serde_json::Value = serde_json::from_str(&ok(&["info", field.to_str().unwrap(), "--json"])).unwrap();
+    let direct: serde_json::Value =
+        serde_json::from_str(&ok(&["info", "--scene", "torus", "--res", "24", "--json"])).unwrap();
+    assert_eq!(from_file["dims"], serde_json::json!([24, 24, 24]));
+    for search in ["exact", "sampled"] {
+        assert_eq!(from_file[search]["active_cells"], direct[search]["active_cells"]);
+        assert!(from_file[search]["active_cells"].as_u64().unwrap() > 0);
+    }
+    let e = from_file["exact"]["active_cells"].as_u64().unwrap();
+    let s = from_file["sampled"]["active_cells"].as_u64().unwrap();
+    assert!(s <= e);
+    assert_eq!(from_file["exact"]["total_bytes"].as_u64().unwrap(), e * (8 + 108));
+}
+
+#[test]
+fn bad_input_gives_one_clear_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.npy");
+    std::fs::write(&junk, b"definitely not numpy").unwrap();
+    let junk = junk.to_str().unwrap();
+    assert!(fails(&["info", junk]).contains("junk.npy: not a .npy file"));
+    assert!(fails(&["info", "/no/such/file.cmf"]).contains("/no/such/file.cmf"));
+    assert!(
+        fails(&["info", "--scene", "holey-spere"]).contains("holey-sphere"),
+        "suggests the closest name"
+    );
+    assert!(fails(&["info", "--scene", "sphere", "--res", "0"]).contains("--res"));
+    assert!(fails(&["info", junk, "--bounds", "1,2,3"]).contains("six"));
+    assert!(fails(&["info", "thing.stl"]).contains("expected a .npy volume or a .cmf field"));
+    assert!(fails(&["export", "--scene", "sphere", "--res", "8"]).contains("--coefficients"));
+    let out = dir.path().join("missing-dir/C.npy");
+    let err = fails(&[
+        "export",
+        "--scene",
+        "sphere",
+        "--res",
+        "8",
+        "--coefficients",
+        out.to_str().unwrap(),
+    ]);
+    assert!(err.contains("missing-dir/C.npy"), "{err}");
+}
+
+#[test]
+fn failed_export_leaves_the_old_file_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("A.npy");
+    std::fs::write(&target, b"previous").unwrap();
+    let junk = dir.path().join("bad.cmf");
+    std::fs::write(&junk, b"CMFIELD\0garbage").unwrap();
+    let err = fails(&[
+        "export",
+        junk.to_str().unwrap(),
+        "--active-cells",
+        target.to_str().unwrap(),
+    ]);
+    assert!(err.contains("bad.cmf"), "{err}");
+    assert_eq!(std::fs::read(&target).unwrap(), b"previous");
+}

@@ -1,0 +1,342 @@
+//! The search for active cells and the sparse store of their polynomials.
+
+use rayon::prelude::*;
+
+use crate::bricks::BRICK;
+use crate::{BernsteinCell, Grid, Progress, Spline, morton_decode, morton_encode};
+
+/// How active cells are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActiveSearch {
+    /// Beyond the paper: a cell is dropped only when all 27 Bernstein control
+    /// values have the same strict sign, which proves that f has no zero there.
+    Exact,
+    /// The paper's Sect. 3.1: `samples`^3 samples per cell at u = m / (samples - 1)
+    /// (corners and faces included); active where both signs or a zero occur.
+    /// Only cells the exact test keeps are sampled: the others cannot show a sign
+    /// change, so the result is the same as sampling every cell.
+    Sampled {
+        /// Samples along each axis of a cell, at least 2.
+        samples: u32,
+    },
+}
+
+impl ActiveSearch {
+    /// The name used on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ActiveSearch::Exact => "exact",
+            ActiveSearch::Sampled { .. } => "sampled",
+        }
+    }
+}
+
+/// Bytes used by each part of an [`ActiveCells`] store.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MemoryReport {
+    /// The sorted Morton keys (the map from cell index to array index).
+    pub keys: u64,
+    /// The 27 f32 Bernstein values per active cell.
+    pub coefficients: u64,
+}
+
+impl MemoryReport {
+    /// All parts together.
+    pub fn total(&self) -> u64 {
+        self.keys + self.coefficients
+    }
+}
+
+/// The active cells of a spline: one contiguous array of 27 coefficients per
+/// cell, and the sorted Morton keys of the cells, so that cell index -> array
+/// index is a binary search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActiveCells {
+    grid: Grid,
+    keys: Vec<u64>,
+    cells: Vec<BernsteinCell>,
+}
+
+impl ActiveCells {
+    /// The grid the cells belong to.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The number of active cells.
+    pub fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// Whether no cell is active.
+    pub fn is_empty(&self) -> bool {
+        self.keys.is_empty()
+    }
+
+    /// The Morton keys, ascending.
+    pub fn keys(&self) -> &[u64] {
+        &self.keys
+    }
+
+    /// The cells' Bernstein forms, in key order.
+    pub fn cells(&self) -> &[BernsteinCell] {
+        &self.cells
+    }
+
+    /// Cell indices (i, j, k) of active cell number `n`.
+    pub fn cell_index(&self, n: usize) -> [u32; 3] {
+        morton_decode(self.keys[n])
+    }
+
+    /// The array index of cell `cell`, if active.
+    pub fn find(&self, cell: [u32; 3]) -> Option<usize> {
+        self.keys.binary_search(&morton_encode(cell)).ok()
+    }
+
+    /// Bytes per part.
+    pub fn memory(&self) -> MemoryReport {
+        MemoryReport {
+            keys: (self.keys.len() * size_of::<u64>()) as u64,
+            coefficients: (self.cells.len() * size_of::<BernsteinCell>()) as u64,
+        }
+    }
+}
+
+impl Spline {
+    /// The active cells by `search`, over every cell whose 27 coefficients are stored.
+    pub fn active_cells(&self, search: ActiveSearch, progress: &dyn Progress) -> ActiveCells {
+        let mut bricks = self.coefficients().brick_coords().to_vec();
+        bricks.sort_unstable_by_key(|&c| morton_encode(c));
+        progress.start(&format!("{} active-cell search", search.name()), bricks.len() as u64);
+        let sampler = match search {
+            ActiveSearch::Exact => None,
+            ActiveSearch::Sampled { samples } => Some(Sampler::new(samples)),
+        };
+        let chunks: Vec<Vec<(u64, BernsteinCell)>> = bricks
+            .par_iter()
+            .map(|&b| {
+                let found = self.active_in_block(b, sampler.as_ref());
+                progress.advance(1);
+                found
+            })
+            .collect();
+        progress.finish();
+        let total = chunks.iter().map(Vec::len).sum();
+        let mut keys = Vec::with_capacity(total);
+        let mut cells = Vec::with_capacity(total);
+        for chunk in chunks {
+            for (k, c) in chunk {
+                keys.push(k);
+                cells.push(c);
+            }
+        }
+        ActiveCells {
+            grid: *self.grid(),
+            keys,
+            cells,
+        }
+    }
+
+    /// Active cells of the 8^3 block of cells whose first coefficients sit in brick `b`.
+    fn active_in_block(&self, b: [u32; 3], sampler: Option<&Sampler>) -> Vec<(u64, BernsteinCell)> {
+        const S: usize = BRICK + 2;
+        let origin = b.map(|c| i64::from(c) * BRICK as i64);
+        let mut block = vec![0.0f32; S * S * S];
+        self.coefficients().gather(origin, S, &mut block);
+        let dims = self.grid().dims;
+        let mut found = Vec::new();
+        for local in 0..(BRICK * BRICK * BRICK) as u64 {
+            let [x, y, z] = morton_decode(local).map(|v| v as usize);
+            let cell = [b[0] * 8 + x as u32, b[1] * 8 + y as u32, b[2] * 8 + z as u32];
+            if (0..3).any(|d| cell[d] >= dims[d]) {
+                continue;
+            }
+            let Some(c) = gather_cell(&block, [x, y, z]) else {
+                continue;
+            };
+            // The Bernstein values are averages of the B-spline coefficients: when those
+            // share one strict sign, so do the Bernstein values, and the cell is inactive.
+            let (lo, hi) = c
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            if lo > 0.0 || hi < 0.0 {
+                continue;
+            }
+            let bern = BernsteinCell::from_bspline(&c);
+            let active = bern.may_contain_zero() && sampler.is_none_or(|s| s.sign_change(&bern));
+            if active {
+                found.push((morton_encode(cell), bern));
+            }
+        }
+        found
+    }
+}
+
+/// The 27 coefficients of the cell at block-local position `p`, unless one is missing.
+fn gather_cell(block: &[f32], p: [usize; 3]) -> Option<[f64; 27]> {
+    const S: usize = BRICK + 2;
+    let mut c = [0.0f64; 27];
+    for (n, v) in c.iter_mut().enumerate() {
+        let value = block[((p[0] + n / 9) * S + p[1] + n / 3 % 3) * S + p[2] + n % 3];
+        if value.is_nan() {
+            return None;
+        }
+        *v = f64::from(value);
+    }
+    Some(c)
+}
+
+/// Evaluates a Bernstein cell on a uniform s^3 lattice, one axis at a time.
+struct Sampler {
+    basis: Vec<[f32; 3]>,
+}
+
+impl Sampler {
+    fn new(samples: u32) -> Self {
+        let s = samples.max(2) as usize;
+        let basis = (0..s)
+            .map(|m| {
+                let u = m as f32 / (s - 1) as f32;
+                let v = 1.0 - u;
+                [v * v, 2.0 * u * v, u * u]
+            })
+            .collect();
+        Self { basis }
+    }
+
+    /// Whether the samples show both signs or a zero.
+    fn sign_change(&self, cell: &BernsteinCell) -> bool {
+        let s = self.basis.len();
+        let c = &cell.0;
+        let (mut pos, mut neg) = (false, false);
+        let mut yz = [0.0f32; 9];
+        for bx in &self.basis {
+            for (n, v) in yz.iter_mut().enumerate() {
+                *v = bx[0] * c[n] + bx[1] * c[9 + n] + bx[2] * c[18 + n];
+            }
+            for by in &self.basis {
+                let z: [f32; 3] = std::array::from_fn(|r| by[0] * yz[r] + by[1] * yz[3 + r] + by[2] * yz[6 + r]);
+                for bz in &self.basis[..s] {
+                    let v = bz[0] * z[0] + bz[1] * z[1] + bz[2] * z[2];
+                    if v == 0.0 {
+                        return true;
+                    }
+                    pos |= v > 0.0;
+                    neg |= v < 0.0;
+                }
+                if pos && neg {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{CoefficientBricks, NoProgress, Scene, fit_scene};
+    use glam::DVec3;
+    use proptest::prelude::*;
+
+    fn dense_sign_change(cell: &BernsteinCell, s: usize) -> bool {
+        let (mut pos, mut neg) = (false, false);
+        for a in 0..s {
+            for b in 0..s {
+                for c in 0..s {
+                    let u = DVec3::new(a as f64, b as f64, c as f64) / (s - 1) as f64;
+                    let v = cell.eval(u);
+                    pos |= v >= 0.0;
+                    neg |= v <= 0.0;
+                }
+            }
+        }
+        pos && neg
+    }
+
+    fn random_spline(dims: [u32; 3], offset: f32, seed: u64) -> Spline {
+        let grid = crate::Grid::new(dims, DVec3::ZERO, DVec3::ONE).unwrap();
+        let extent = dims.map(|n| n + 2);
+        let n = extent.iter().map(|&e| e as usize).product::<usize>();
+        let mut s = seed;
+        let dense: Vec<f32> = (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0 + offset
+            })
+            .collect();
+        Spline::new(grid, CoefficientBricks::from_dense(extent, &dense)).unwrap()
+    }
+
+    fn check_properties(spline: &Spline, max_ratio: Option<f64>) {
+        let exact = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        let sampled = spline.active_cells(ActiveSearch::Sampled { samples: 4 }, &NoProgress);
+        // sampled is a subset of exact.
+        for n in 0..sampled.len() {
+            assert!(exact.find(sampled.cell_index(n)).is_some());
+        }
+        // Every cell where dense sampling sees a sign change is in exact.
+        let dims = spline.grid().dims;
+        let mut dense_count = 0usize;
+        for i in 0..dims[0] {
+            for j in 0..dims[1] {
+                for k in 0..dims[2] {
+                    let Some(cell) = spline.cell_bernstein([i, j, k]) else {
+                        continue;
+                    };
+                    if dense_sign_change(&cell, 16) {
+                        dense_count += 1;
+                        assert!(exact.find([i, j, k]).is_some(), "cell {i},{j},{k} missing");
+                    }
+                }
+            }
+        }
+        if let Some(ratio) = max_ratio {
+            assert!(
+                exact.len() as f64 <= ratio * dense_count as f64,
+                "exact {} vs dense {dense_count}",
+                exact.len()
+            );
+        }
+        assert!(exact.keys().windows(2).all(|w| w[0] < w[1]), "keys sorted and unique");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+        #[test]
+        fn properties_hold_on_random_fields(seed in 0u64..1000, offset in -1.0f32..1.0) {
+            check_properties(&random_spline([9, 10, 11], offset, seed), None);
+        }
+    }
+
+    #[test]
+    fn properties_hold_on_the_built_in_scenes() {
+        for scene in Scene::ALL {
+            let s = fit_scene(scene, 40, &NoProgress).unwrap();
+            check_properties(&s, Some(2.0));
+        }
+    }
+
+    #[test]
+    fn stored_cells_match_their_spline_and_memory_is_counted() {
+        let s = fit_scene(Scene::Torus, 24, &NoProgress).unwrap();
+        let a = s.active_cells(ActiveSearch::Exact, &NoProgress);
+        assert!(!a.is_empty());
+        for n in (0..a.len()).step_by(7) {
+            assert_eq!(Some(a.cells()[n]), s.cell_bernstein(a.cell_index(n)));
+            assert_eq!(a.find(a.cell_index(n)), Some(n));
+        }
+        let m = a.memory();
+        assert_eq!(m.keys, 8 * a.len() as u64);
+        assert_eq!(m.coefficients, 108 * a.len() as u64);
+    }
+
+    #[test]
+    fn constant_fields_have_no_active_cells() {
+        for offset in [-5.0, 5.0] {
+            let s = random_spline([4, 4, 4], offset, 1);
+            assert!(s.active_cells(ActiveSearch::Exact, &NoProgress).is_empty());
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! Sparse storage of spline coefficients in bricks of 8^3.
+
+use std::collections::HashMap;
+
+/// Coefficients along one axis of a brick.
+pub const BRICK: usize = 8;
+const BRICK_LEN: usize = BRICK * BRICK * BRICK;
+
+/// The coefficients c_{i,j,k} of a spline, i = -1..nx (stored at a = i + 1),
+/// kept in bricks of 8^3 so that a band-limited field stores only the bricks
+/// near its surface. A coefficient that is not stored reads as NaN.
+///
+/// Inside a brick, coefficient (a, b, c) sits at `((a % 8) * 8 + b % 8) * 8 + c % 8`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoefficientBricks {
+    extent: [u32; 3],
+    slots: HashMap<[u32; 3], u32>,
+    coords: Vec<[u32; 3]>,
+    values: Vec<f32>,
+}
+
+impl CoefficientBricks {
+    /// An empty store for `extent` = (nx + 2, ny + 2, nz + 2) coefficients.
+    pub fn new(extent: [u32; 3]) -> Self {
+        Self {
+            extent,
+            slots: HashMap::new(),
+            coords: Vec::new(),
+            values: Vec::new(),
+        }
+    }
+
+    /// The number of coefficients along each axis.
+    pub fn extent(&self) -> [u32; 3] {
+        self.extent
+    }
+
+    /// Bricks along each axis.
+    pub fn brick_extent(&self) -> [u32; 3] {
+        self.extent.map(|n| n.div_ceil(BRICK as u32))
+    }
+
+    /// The number of stored bricks.
+    pub fn brick_count(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Bytes used by the stored values and the brick map.
+    pub fn bytes(&self) -> u64 {
+        let values = self.values.len() * 4;
+        let map = self.coords.len() * (12 + 16 + 12);
+        (values + map) as u64
+    }
+
+    /// The brick coordinates, in the order the bricks were inserted.
+    pub fn brick_coords(&self) -> &[[u32; 3]] {
+        &self.coords
+    }
+
+    /// The 512 values of brick `coord`, if stored.
+    pub fn brick(&self, coord: [u32; 3]) -> Option<&[f32]> {
+        let slot = *self.slots.get(&coord)? as usize;
+        Some(&self.values[slot * BRICK_LEN..(slot + 1) * BRICK_LEN])
+    }
+
+    /// Stores (or replaces) brick `coord`. Values beyond the extent are ignored on reads.
+    pub fn insert_brick(&mut self, coord: [u32; 3], values: &[f32]) {
+        assert_eq!(values.len(), BRICK_LEN, "a brick holds 8^3 values");
+        if let Some(&slot) = self.slots.get(&coord) {
+            let s = slot as usize;
+            self.values[s * BRICK_LEN..(s + 1) * BRICK_LEN].copy_from_slice(values);
+            return;
+        }
+        self.slots.insert(coord, self.coords.len() as u32);
+        self.coords.push(coord);
+        self.values.extend_from_slice(values);
+    }
+
+    /// The coefficient at storage index `a` (a = i + 1), or NaN where none is stored.
+    pub fn get(&self, a: [i64; 3]) -> f32 {
+        if (0..3).any(|d| a[d] < 0 || a[d] >= i64::from(self.extent[d])) {
+            return f32::NAN;
+        }
+        let b = BRICK as i64;
+        let coord = [(a[0] / b) as u32, (a[1] / b) as u32, (a[2] / b) as u32];
+        match self.brick(coord) {
+            Some(v) => v[(((a[0] % b) * b + a[1] % b) * b + a[2] % b) as usize],
+            None => f32::NAN,
+        }
+    }
+
+    /// Copies the `size`^3 coefficients starting at storage index `origin` into
+    /// `out` (index `(x * size + y) * size + z`), NaN where none is stored.
+    pub fn gather(&self, origin: [i64; 3], size: usize, out: &mut [f32]) {
+        out.fill(f32::NAN);
+        let b = BRICK as i64;
+        let lo = origin.map(|o| o.max(0).div_euclid(b));
+        let hi = [0, 1, 2].map(|d| (origin[d] + size as i64 - 1).min(i64::from(self.extent[d]) - 1));
+        if (0..3).any(|d| hi[d] < origin[d].max(0)) {
+            return;
+        }
+        for bx in lo[0]..=hi[0] / b {
+            for by in lo[1]..=hi[1] / b {
+                for bz in lo[2]..=hi[2] / b {
+                    let Some(values) = self.brick([bx as u32, by as u32, bz as u32]) else {
+                        continue;
+                    };
+                    self.copy_overlap(values, [bx, by, bz], origin, size, hi, out);
+                }
+            }
+        }
+    }
+
+    fn copy_overlap(
+        &self,
+        values: &[f32],
+        brick: [i64; 3],
+        origin: [i64; 3],
+        size: usize,
+        hi: [i64; 3],
+        out: &mut [f32],
+    ) {
+        let b = BRICK as i64;
+        let from = [0, 1, 2].map(|d| (brick[d] * b).max(origin[d]));
+        let to = [0, 1, 2].map(|d| (brick[d] * b + b - 1).min(hi[d]));
+        for x in from[0]..=to[0] {
+            for y in from[1]..=to[1] {
+                let src = ((x - brick[0] * b) * b + (y - brick[1] * b)) * b - brick[2] * b;
+                let dst = ((x - origin[0]) * size as i64 + (y - origin[1])) * size as i64 - origin[2];
+                for z in from[2]..=to[2] {
+                    out[(dst + z) as usize] = values[(src + z) as usize];
+                }
+            }
+        }
+    }
+
+    /// Builds bricks from a dense array of shape `extent` in C order.
+    pub fn from_dense(extent: [u32; 3], dense: &[f32]) -> Self {
+        let mut store = Self::new(extent);
+        let [ex, ey, ez] = extent.map(|n| n as usize);
+        assert_eq!(dense.len(), ex * ey * ez, "dense array does not match the extent");
+        let be = store.brick_extent();
+        let mut brick = vec![f32::NAN; BRICK_LEN];
+        for bx in 0..be[0] {
+            for by in 0..be[1] {
+                for bz in 0..be[2] {
+                    brick.fill(f32::NAN);
+                    for x in 0..BRICK {
+                        for y in 0..BRICK {
+                            for z in 0..BRICK {
+                                let (a, b, c) = (
+                                    bx as usize * BRICK + x,
+                                    by as usize * BRICK + y,
+                                    bz as usize * BRICK + z,
+                                );
+                                if a < ex && b < ey && c < ez {
+                                    brick[(x * BRICK + y) * BRICK + z] = dense[(a * ey + b) * ez + c];
+                                }
+                            }
+                        }
+                    }
+                    store.insert_brick([bx, by, bz], &brick);
+                }
+            }
+        }
+        store
+    }
+
+    /// The number of coefficients inside the extent that are stored.
+    pub fn stored_coefficients(&self) -> u64 {
+        let mut n = 0u64;
+        for &c in &self.coords {
+            let along = [0, 1, 2].map(|d| {
+                let start = c[d] as usize * BRICK;
+                (self.extent[d] as usize).saturating_sub(start).min(BRICK) as u64
+            });
+            n += along[0] * along[1] * along[2];
+        }
+        n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_dense(extent: [u32; 3]) -> Vec<f32> {
+        let n = extent.iter().map(|&e| e as usize).product::<usize>();
+        (0..n).map(|i| i as f32 * 0.5 - 7.0).collect()
+    }
+
+    #[test]
+    fn dense_round_trip_through_get_and_gather() {
+        let extent = [11, 9, 18];
+        let dense = sample_dense(extent);
+        let store = CoefficientBricks::from_dense(extent, &dense);
+        assert_eq!(store.stored_coefficients(), dense.len() as u64);
+        for a in 0..11i64 {
+            for b in 0..9i64 {
+                for c in 0..18i64 {
+                    let want = dense[((a * 9 + b) * 18 + c) as usize];
+                    assert_eq!(store.get([a, b, c]), want);
+                }
+            }
+        }
+        let mut block = vec![0.0; 10 * 10 * 10];
+        store.gather([-1, 3, 7], 10, &mut block);
+        for x in 0..10i64 {
+            for y in 0..10i64 {
+                for z in 0..10i64 {
+                    let got = block[((x * 10 + y) * 10 + z) as usize];
+                    let want = store.get([x - 1, y + 3, z + 7]);
+                    assert!(got == want || (got.is_nan() && want.is_nan()), "{x} {y} {z}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn missing_bricks_read_as_nan() {
+        let mut store = CoefficientBricks::new([20, 20, 20]);
+        store.insert_brick([1, 0, 2], &[3.0; BRICK_LEN]);
+        assert_eq!(store.get([8, 0, 16]), 3.0);
+        assert!(store.get([0, 0, 0]).is_nan());
+        assert!(store.get([8, 0, 24]).is_nan(), "beyond the extent");
+        assert_eq!(store.stored_coefficients(), 8 * 8 * 4);
+    }
+}

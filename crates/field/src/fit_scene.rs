@@ -1,0 +1,224 @@
+//! Narrow-band fitting of closures with the local quasi-interpolant.
+//!
+//! Per axis c_i = (-f_{i-1} + 10 f_i - f_{i+1}) / 8 with f_i = f at the centre of
+//! cell i; this is exact on quadratics. Coefficients are computed only in bricks
+//! near the surface, found by descending an octree of 8^3-cell blocks and
+//! discarding every block that the closure's Lipschitz bound L proves far from
+//! the surface.
+//!
+//! The proof: with w = (-1, 10, -1) / 8 per axis, |c_j - f(x_j)| <= L h_max
+//! sum |w_a w_b w_c| |(a, b, c)| < 1.6 L h_max, and the 27 coefficients acting
+//! on a cell sit at most |h| from its centre. So when |f(centre)| exceeds
+//! L (|h| + 1.6 h_max) all 27 have the sign of f(centre): the spline has no zero
+//! in that cell, and the exact active-cell search would drop it anyway.
+
+use rayon::prelude::*;
+
+use crate::bricks::BRICK;
+use crate::{Closure, CoefficientBricks, FieldError, Grid, Progress, Scene, Spline};
+
+/// The band's half-width in cell units for cubic cells: sqrt(3) + 1.6.
+pub const LIPSCHITZ_BAND_CELLS: f64 = 1.732_050_807_568_877_2 + 1.6;
+
+/// Fits built-in `scene` on a grid of `res` cells along its longest side.
+pub fn fit_scene(scene: Scene, res: u32, progress: &dyn Progress) -> Result<Spline, FieldError> {
+    let (min, max) = scene.domain();
+    let grid = Grid::cubic(res, min, max)?;
+    fit_closure(&scene, grid, progress)
+}
+
+/// Fits `f` on `grid`, storing coefficients only in the band around f = 0.
+pub fn fit_closure(f: &dyn Closure, grid: Grid, progress: &dyn Progress) -> Result<Spline, FieldError> {
+    let lipschitz = f.lipschitz();
+    if !(lipschitz.is_finite() && lipschitz > 0.0) {
+        return Err(FieldError::bad_parameter(
+            "lipschitz",
+            format!("{lipschitz}; expected a positive bound"),
+        ));
+    }
+    let band_blocks = find_band_blocks(f, &grid, lipschitz);
+    let mut store = CoefficientBricks::new(grid.dims.map(|n| n + 2));
+    let bricks = bricks_of_blocks(&band_blocks, store.brick_extent());
+    progress.start("fitting coefficient bricks", bricks.len() as u64);
+    let values: Vec<Vec<f32>> = bricks
+        .par_iter()
+        .map(|&b| {
+            let v = quasi_interpolate_brick(f, &grid, b);
+            progress.advance(1);
+            v
+        })
+        .collect();
+    progress.finish();
+    for (coord, v) in bricks.into_iter().zip(values) {
+        store.insert_brick(coord, &v);
+    }
+    Spline::new(grid, store)
+}
+
+/// Blocks of 8^3 cells (in block coordinates) that may hold a zero of the spline.
+fn find_band_blocks(f: &dyn Closure, grid: &Grid, lipschitz: f64) -> Vec<[u32; 3]> {
+    let blocks = grid.dims.map(|n| n.div_ceil(BRICK as u32));
+    let top = blocks.iter().copied().max().unwrap_or(1).next_power_of_two();
+    let tau = lipschitz * (grid.h.length() + 1.6 * grid.h.max_element());
+    let mut level = vec![([0u32; 3], top)];
+    let mut band = Vec::new();
+    while !level.is_empty() {
+        let next: Vec<([u32; 3], u32)> = level
+            .par_iter()
+            .flat_map_iter(|&(lo, size)| {
+                let keep = node_may_hold_zero(f, grid, lo, size, lipschitz, tau);
+                children(lo, size, blocks, keep)
+            })
+            .collect();
+        let (leaves, inner): (Vec<_>, Vec<_>) = next.into_iter().partition(|&(_, s)| s == 0);
+        band.extend(leaves.into_iter().map(|(lo, _)| lo));
+        level = inner;
+    }
+    band.sort_unstable();
+    band
+}
+
+/// The children of a kept node; a kept single block comes back with size 0 (a leaf).
+fn children(lo: [u32; 3], size: u32, blocks: [u32; 3], keep: bool) -> Vec<([u32; 3], u32)> {
+    if !keep {
+        return Vec::new();
+    }
+    if size == 1 {
+        return vec![(lo, 0)];
+    }
+    let half = size / 2;
+    let mut out = Vec::with_capacity(8);
+    for n in 0..8u32 {
+        let c = [
+            lo[0] + (n & 1) * half,
+            lo[1] + (n >> 1 & 1) * half,
+            lo[2] + (n >> 2 & 1) * half,
+        ];
+        if (0..3).all(|d| c[d] < blocks[d]) {
+            out.push((c, half));
+        }
+    }
+    out
+}
+
+/// Whether some cell centre in the node of `size` blocks at block `lo` can have |f| <= tau.
+fn node_may_hold_zero(f: &dyn Closure, grid: &Grid, lo: [u32; 3], size: u32, lipschitz: f64, tau: f64) -> bool {
+    let b = BRICK as i64;
+    let first = lo.map(|l| i64::from(l) * b);
+    let last = [0, 1, 2].map(|d| ((i64::from(lo[d]) + i64::from(size)) * b).min(i64::from(grid.dims[d])) - 1);
+    let (p0, p1) = (grid.cell_centre(first), grid.cell_centre(last));
+    let centre = (p0 + p1) * 0.5;
+    let radius = (p1 - p0).length() * 0.5;
+    let value = f.eval(centre);
+    // A NaN from the closure keeps the node: never drop what cannot be proved empty.
+    let excess = value.abs() - lipschitz * radius;
+    excess.is_nan() || excess <= tau * (1.0 + 1e-9) + 1e-300
+}
+
+/// The coefficient bricks that the cells of the band blocks read: block b reads
+/// storage indices 8b .. 8b + 9, that is bricks b and b + 1 along each axis.
+fn bricks_of_blocks(blocks: &[[u32; 3]], brick_extent: [u32; 3]) -> Vec<[u32; 3]> {
+    let mut bricks: Vec<[u32; 3]> = blocks
+        .iter()
+        .flat_map(|&b| {
+            (0..8u32).filter_map(move |n| {
+                let c = [b[0] + (n & 1), b[1] + (n >> 1 & 1), b[2] + (n >> 2 & 1)];
+                (0..3).all(|d| c[d] < brick_extent[d]).then_some(c)
+            })
+        })
+        .collect();
+    bricks.sort_unstable_by_key(|&c| crate::morton_encode(c));
+    bricks.dedup();
+    bricks
+}
+
+/// The 8^3 coefficients of brick `coord` by the quasi-interpolant.
+fn quasi_interpolate_brick(f: &dyn Closure, grid: &Grid, coord: [u32; 3]) -> Vec<f32> {
+    const S: usize = BRICK + 2;
+    let b = BRICK as i64;
+    // Storage index a = 8 B + m holds c_{a-1}; it needs samples at cells a-2, a-1, a.
+    let first = coord.map(|c| i64::from(c) * b - 2);
+    let mut samples = vec![0.0f64; S * S * S];
+    for x in 0..S {
+        for y in 0..S {
+            for z in 0..S {
+                let cell = [first[0] + x as i64, first[1] + y as i64, first[2] + z as i64];
+                samples[(x * S + y) * S + z] = f.eval(grid.cell_centre(cell));
+            }
+        }
+    }
+    let q = |a: f64, c: f64, d: f64| (-a + 10.0 * c - d) * 0.125;
+    // Filter along z, then y, then x.
+    let mut tz = vec![0.0; S * S * BRICK];
+    for xy in 0..S * S {
+        for z in 0..BRICK {
+            let s = &samples[xy * S + z..xy * S + z + 3];
+            tz[xy * BRICK + z] = q(s[0], s[1], s[2]);
+        }
+    }
+    let mut ty = vec![0.0; S * BRICK * BRICK];
+    for x in 0..S {
+        for y in 0..BRICK {
+            for z in 0..BRICK {
+                let at = |yy: usize| tz[(x * S + yy) * BRICK + z];
+                ty[(x * BRICK + y) * BRICK + z] = q(at(y), at(y + 1), at(y + 2));
+            }
+        }
+    }
+    let mut out = vec![0.0f32; BRICK * BRICK * BRICK];
+    for x in 0..BRICK {
+        for yz in 0..BRICK * BRICK {
+            let at = |xx: usize| ty[xx * BRICK * BRICK + yz];
+            out[x * BRICK * BRICK + yz] = q(at(x), at(x + 1), at(x + 2)) as f32;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::NoProgress;
+    use glam::DVec3;
+
+    struct Quadratic;
+    impl Closure for Quadratic {
+        fn eval(&self, x: DVec3) -> f64 {
+            0.36 - x.length_squared() + 0.1 * x.x * x.y - 0.05 * x.z
+        }
+        fn lipschitz(&self) -> f64 {
+            3.0
+        }
+    }
+
+    #[test]
+    fn quasi_interpolant_is_exact_on_quadratics() {
+        let grid = Grid::cubic(20, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap();
+        let s = fit_closure(&Quadratic, grid, &NoProgress).unwrap();
+        let mut checked = 0;
+        for i in 0..200 {
+            let t = i as f64 / 200.0;
+            let p = DVec3::new((t * 17.0).sin(), (t * 23.0).cos(), (t * 5.0).sin()) * 0.7;
+            if let Some(v) = s.eval(p) {
+                assert!((v - Quadratic.eval(p)).abs() < 1e-6, "{p}: {v}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 50, "only {checked} points had coefficients");
+    }
+
+    #[test]
+    fn band_is_thin_and_covers_the_surface() {
+        let s = fit_scene(Scene::Sphere, 256, &NoProgress).unwrap();
+        let stored = s.coefficients().stored_coefficients();
+        let dense = 258u64 * 258 * 258;
+        assert!(stored < dense / 4, "stored {stored} of {dense}");
+        // Every point on the sphere has coefficients and a small value.
+        for i in 0..500 {
+            let t = i as f64 * 0.37;
+            let dir = DVec3::new(t.sin() * (t * 0.3).cos(), t.cos() * (t * 0.3).cos(), (t * 0.3).sin()).normalize();
+            let v = s.eval(dir * 0.8).expect("a surface point lies in the band");
+            assert!(v.abs() < 1e-3, "{v}");
+        }
+    }
+}
