@@ -236,7 +236,7 @@ impl Sampler {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{CoefficientBricks, NoProgress, Scene, fit_scene};
+    use crate::{NoProgress, Scene, fit_scene};
     use glam::DVec3;
     use proptest::prelude::*;
 
@@ -256,17 +256,7 @@ mod tests {
     }
 
     fn random_spline(dims: [u32; 3], offset: f32, seed: u64) -> Spline {
-        let grid = crate::Grid::new(dims, DVec3::ZERO, DVec3::ONE).unwrap();
-        let extent = dims.map(|n| n + 2);
-        let n = extent.iter().map(|&e| e as usize).product::<usize>();
-        let mut s = seed;
-        let dense: Vec<f32> = (0..n)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0 + offset
-            })
-            .collect();
-        Spline::new(grid, CoefficientBricks::from_dense(extent, &dense)).unwrap()
+        crate::test_util::random_spline(dims, DVec3::ZERO, DVec3::ONE, offset, seed)
     }
 
     fn check_properties(spline: &Spline, max_ratio: Option<f64>) {

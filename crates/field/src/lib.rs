@@ -35,6 +35,8 @@ mod morton;
 mod progress;
 mod scene;
 mod spline;
+#[cfg(test)]
+mod test_util;
 
 pub use active::{ActiveCells, ActiveSearch, MemoryReport};
 pub use basis::{bspline_basis, bspline_basis_derivative};

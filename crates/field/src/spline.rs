@@ -106,17 +106,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn random_spline(dims: [u32; 3], seed: u64) -> Spline {
-        let grid = Grid::new(dims, DVec3::new(-1.0, 0.5, 2.0), DVec3::new(1.0, 2.0, 3.5)).unwrap();
-        let extent = dims.map(|n| n + 2);
-        let n = extent.iter().map(|&e| e as usize).product::<usize>();
-        let mut s = seed;
-        let dense: Vec<f32> = (0..n)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f32 / (1u64 << 31) as f32) * 2.0 - 1.0
-            })
-            .collect();
-        Spline::new(grid, CoefficientBricks::from_dense(extent, &dense)).unwrap()
+        crate::test_util::random_spline(dims, DVec3::new(-1.0, 0.5, 2.0), DVec3::new(1.0, 2.0, 3.5), 0.0, seed)
     }
 
     /// The formula of the issue, summed over every coefficient.
