@@ -38,6 +38,8 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Render an image (and depth, normals, statistics) of an input.
+    Render(Box<RenderArgs>),
     /// Export the coefficients and the active cells as `.npy` arrays.
     Export {
         /// The input.
@@ -56,6 +58,98 @@ pub enum Command {
         #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64))]
         samples: u32,
     },
+}
+
+/// What `cellmarch render` takes.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The input.
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// The rendering method.
+    #[arg(long, value_enum, default_value_t = MethodArg::Proposed)]
+    pub method: MethodArg,
+    /// The device layout of `proposed`.
+    #[arg(long, value_enum, default_value_t = LayoutArg::Compact)]
+    pub layout: LayoutArg,
+    /// M: marching steps over the domain's diagonal (the step is diagonal / M).
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u32).range(1..=i64::from(cellmarch_render::MAX_STEPS)))]
+    pub steps: u32,
+    /// Bisection iterations after a sign change.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=i64::from(cellmarch_render::MAX_BISECTION)))]
+    pub bisection: u32,
+    /// Draw order of the active cells.
+    #[arg(long, value_enum, default_value_t = OrderArg::FrontToBack)]
+    pub order: OrderArg,
+    /// Which search selects the active cells.
+    #[arg(long, value_enum, default_value_t = SearchKind::Exact)]
+    pub active: SearchKind,
+    /// Samples per cell axis for `--active sampled`.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64))]
+    pub samples: u32,
+    /// Camera position (default: the documented framing of the domain).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<[f64; 3]>,
+    /// The point looked at (default: the domain's centre).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub target: Option<[f64; 3]>,
+    /// Up direction.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
+    pub up: [f64; 3],
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = 35.0)]
+    pub fov: f64,
+    /// Image size, WxH.
+    #[arg(long, value_parser = parse_size, default_value = "512x512")]
+    pub size: (u32, u32),
+    /// Direction towards the light, world space (default: over the camera's right shoulder).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub light: Option<[f64; 3]>,
+    /// The shaded image (8-bit sRGB PNG).
+    #[arg(short = 'o', long = "output", value_name = "IMAGE.png")]
+    pub output: Option<PathBuf>,
+    /// View-axis depth (EXR, channel Z, +inf where nothing is hit).
+    #[arg(long, value_name = "DEPTH.exr")]
+    pub depth: Option<PathBuf>,
+    /// World-space unit outward normals (EXR, channels N.X, N.Y, N.Z).
+    #[arg(long, value_name = "NORMALS.exr")]
+    pub normals: Option<PathBuf>,
+    /// Statistics (JSON): settings, active cells, device bytes, frame time.
+    #[arg(long, value_name = "STATS.json")]
+    pub stats: Option<PathBuf>,
+    /// Frames to render; the frame time is their median.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub frames: u32,
+    /// Render on the CPU instead of the GPU.
+    #[arg(long)]
+    pub cpu: bool,
+}
+
+/// The rendering methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Ren & Nakata 2024: march inside the active cells only.
+    Proposed,
+    /// March every ray through the whole domain.
+    Conventional,
+}
+
+/// The layouts of `proposed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LayoutArg {
+    /// The paper's SSBO + VBO (1116 bytes per active cell).
+    Paper,
+    /// Cubes from the vertex shader (112 bytes per active cell).
+    Compact,
+}
+
+/// Draw orders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OrderArg {
+    /// Nearest cells first.
+    FrontToBack,
+    /// As the search found them (Morton order).
+    Index,
 }
 
 /// The active-cell searches.
@@ -101,6 +195,31 @@ fn parse_bounds(s: &str) -> Result<[f64; 6], String> {
     Ok(b)
 }
 
+fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    let v: [f64; 3] = v
+        .try_into()
+        .map_err(|v: Vec<f64>| format!("{} numbers; expected three: x,y,z", v.len()))?;
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err("expected finite numbers".into());
+    }
+    Ok(v)
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}'; expected WxH, e.g. 512x512"))?;
+    let parse = |t: &str| t.trim().parse::<u32>().ok().filter(|&n| n > 0);
+    match (parse(w), parse(h)) {
+        (Some(w), Some(h)) => Ok((w, h)),
+        _ => Err(format!("'{s}'; expected two positive whole numbers, WxH")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,6 +233,15 @@ mod tests {
         assert!(parse_bounds("0,0,0,1,1").unwrap_err().contains("six"));
         assert!(parse_bounds("0,0,0,1,x,1").unwrap_err().contains("'x'"));
         assert!(parse_bounds("0,0,0,0,1,1").unwrap_err().contains("min below"));
+    }
+
+    #[test]
+    fn vectors_and_sizes_parse_and_refuse_bad_forms() {
+        assert_eq!(parse_vec3("1,-2,3.5").unwrap(), [1.0, -2.0, 3.5]);
+        assert!(parse_vec3("1,2").unwrap_err().contains("three"));
+        assert_eq!(parse_size("640x480").unwrap(), (640, 480));
+        assert!(parse_size("0x480").is_err());
+        assert!(parse_size("640").unwrap_err().contains("WxH"));
     }
 
     #[test]

@@ -37,6 +37,7 @@ pub fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Render(args) => crate::render::run(&args, &progress),
         Command::Export {
             input,
             coefficients,
@@ -62,7 +63,8 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn search(kind: SearchKind, samples: u32) -> ActiveSearch {
+/// The library's search for the command line's choice.
+pub fn search(kind: SearchKind, samples: u32) -> ActiveSearch {
     match kind {
         SearchKind::Exact => ActiveSearch::Exact,
         SearchKind::Sampled => ActiveSearch::Sampled { samples },

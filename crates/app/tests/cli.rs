@@ -183,3 +183,132 @@ fn failed_export_leaves_the_old_file_untouched() {
     assert!(err.contains("bad.cmf"), "{err}");
     assert_eq!(std::fs::read(&target).unwrap(), b"previous");
 }
+
+fn cellmarch_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_cellmarch"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("the binary runs")
+}
+
+#[test]
+fn render_writes_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let (png, depth, normals, stats) = (p("a.png"), p("d.exr"), p("n.exr"), p("s.json"));
+    let args = [
+        "render",
+        "--scene",
+        "sphere",
+        "--res",
+        "16",
+        "--size",
+        "40x30",
+        "--steps",
+        "200",
+        "-o",
+        &png,
+        "--depth",
+        &depth,
+        "--normals",
+        &normals,
+        "--stats",
+        &stats,
+        "--frames",
+        "2",
+    ];
+    let out = cellmarch_env(&args, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in [&png, &depth, &normals] {
+        assert!(std::fs::metadata(f).unwrap().len() > 0, "{f} written");
+    }
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["method"], "proposed");
+    assert_eq!(s["layout"], "compact");
+    assert_eq!(s["steps"], 200);
+    assert_eq!(s["dims"], serde_json::json!([16, 16, 16]));
+    assert_eq!(s["frames"], 2);
+    assert!(s["hit_pixels"].as_u64().unwrap() > 60);
+    assert!(s["frame_ms_median"].as_f64().unwrap() > 0.0);
+    assert!(s["adapter"].as_str().unwrap().len() > 3);
+    assert!(["gpu-timestamps", "wall-clock"].contains(&s["timing"].as_str().unwrap()));
+    let active = s["active_cells"].as_u64().unwrap();
+    if s["renderer"] == "gpu" {
+        assert_eq!(s["device_bytes"].as_u64().unwrap(), 176 + 112 * active);
+    }
+}
+
+#[test]
+fn a_missing_adapter_falls_back_to_the_cpu_with_one_note() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("a.png");
+    let gpu_png = dir.path().join("b.png");
+    let args = [
+        "render",
+        "--scene",
+        "torus",
+        "--res",
+        "12",
+        "--size",
+        "24x24",
+        "-o",
+        png.to_str().unwrap(),
+    ];
+    let out = cellmarch_env(&args, &[("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(err.matches("rendering on the CPU").count(), 1, "{err}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("CPU"));
+    let cpu = cellmarch_env(
+        &[
+            "render",
+            "--scene",
+            "torus",
+            "--res",
+            "12",
+            "--size",
+            "24x24",
+            "--cpu",
+            "-o",
+            gpu_png.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(cpu.status.success());
+    assert_eq!(
+        std::fs::read(&png).unwrap(),
+        std::fs::read(&gpu_png).unwrap(),
+        "the fallback is the CPU renderer"
+    );
+}
+
+#[test]
+fn bad_render_flags_give_one_clear_message() {
+    let base = [
+        "render",
+        "--scene",
+        "sphere",
+        "--res",
+        "8",
+        "--size",
+        "8x8",
+        "--stats",
+        "/tmp/cellmarch-never.json",
+    ];
+    let with = |extra: &[&str]| {
+        let mut v: Vec<&str> = base.to_vec();
+        v.extend_from_slice(extra);
+        fails(&v)
+    };
+    assert!(with(&["--eye", "1,1,1", "--target", "1,1,1"]).contains("--target"));
+    assert!(with(&["--eye", "0,3,0", "--target", "0,0,0"]).contains("--up"));
+    assert!(with(&["--fov", "0"]).contains("--fov"));
+    assert!(with(&["--steps", "0"]).contains("--steps"));
+    assert!(with(&["--size", "0x8"]).contains("--size"));
+    assert!(with(&["--method", "magic"]).contains("conventional"));
+    assert!(with(&["--eye", "1,2"]).contains("three"));
+    assert!(!std::path::Path::new("/tmp/cellmarch-never.json").exists());
+    assert!(fails(&["render", "--scene", "sphere"]).contains("-o IMAGE.png"));
+}

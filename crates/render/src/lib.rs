@@ -1,5 +1,25 @@
-//! The renderers of cellmarch: the paper's active-cell marcher and the
-//! conventional marcher on wgpu, with a CPU reference. Filled by the render issue;
-//! for now it only names the field crate it builds on.
+//! The renderers of cellmarch.
+//!
+//! Two methods, as the paper compares them: `proposed` (Ren & Nakata 2024)
+//! rasterizes the active cells' cubes and marches each fragment inside its one
+//! cell; `conventional` marches every ray through the whole domain. Both run on
+//! wgpu ([`GpuRenderer`]) and on the CPU ([`render_cpu`]), from the same
+//! description, so that each checks the other.
 
+mod camera;
+mod cpu;
+mod dense;
+mod error;
+mod gpu;
+mod march;
+mod output;
+mod settings;
+
+pub use camera::{Camera, Frame};
 pub use cellmarch_field as field;
+pub use cpu::{CpuScene, PixelHit, render_cpu, trace_active, trace_dense, visit_cells};
+pub use dense::{dense_cells, linear_index};
+pub use error::RenderError;
+pub use gpu::{BufferBytes, FrameTiming, GpuContext, GpuRenderer, TimingSource};
+pub use output::RenderOutput;
+pub use settings::{DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};

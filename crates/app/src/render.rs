@@ -1,0 +1,270 @@
+//! `cellmarch render`: one input, one camera, images and statistics out.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use cellmarch_field::{ActiveCells, Spline};
+use cellmarch_render::{
+    BufferBytes, Camera, CpuScene, DrawOrder, FrameTiming, GpuContext, GpuRenderer, Layout, Method, RenderOutput,
+    RenderSettings, Shading, TimingSource, dense_cells, render_cpu,
+};
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::cli::{LayoutArg, MethodArg, OrderArg, RenderArgs};
+use crate::commands::search;
+use crate::input;
+use crate::progress::TerminalProgress;
+
+/// Runs `cellmarch render`.
+pub fn run(args: &RenderArgs, progress: &TerminalProgress) -> Result<()> {
+    if args.output.is_none() && args.depth.is_none() && args.normals.is_none() && args.stats.is_none() {
+        bail!(
+            "render needs at least one of -o IMAGE.png, --depth DEPTH.exr, --normals NORMALS.exr, --stats STATS.json"
+        );
+    }
+    let settings = settings(args);
+    settings.validate()?;
+    let spline = input::load(&args.input, progress)?;
+    let camera = camera(args, &spline);
+    camera.validate()?;
+    let active = spline.active_cells(search(args.active, args.samples), progress);
+    let frame = if args.cpu {
+        render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
+    } else {
+        match GpuContext::from_env() {
+            Ok(ctx) => render_on_gpu(&ctx, &spline, &active, &camera, &settings, args.frames)?,
+            Err(e) => {
+                eprintln!("note: {e}; rendering on the CPU");
+                render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
+            }
+        }
+    };
+    write_outputs(args, &frame.output)?;
+    if let Some(path) = &args.stats {
+        let stats = Stats::new(args, &spline, &active, &camera, &frame);
+        write_json(path, &stats)?;
+    }
+    println!(
+        "{} {} on {}: {} of {} pixels hit, {:.2} ms per frame (median of {}, {})",
+        method_name(settings.method),
+        layout_name(&settings),
+        frame.adapter,
+        frame.output.hit_count(),
+        frame.output.depth.len(),
+        frame.timing.median_ms,
+        frame.timing.frames_ms.len(),
+        timing_name(frame.timing.source),
+    );
+    Ok(())
+}
+
+/// One rendered frame and where it was made.
+pub struct Rendered {
+    output: RenderOutput,
+    timing: FrameTiming,
+    adapter: String,
+    renderer: &'static str,
+    buffers: Vec<BufferBytes>,
+}
+
+/// The settings of the command line, as the library takes them.
+pub fn settings(args: &RenderArgs) -> RenderSettings {
+    RenderSettings {
+        method: match args.method {
+            MethodArg::Proposed => Method::Proposed,
+            MethodArg::Conventional => Method::Conventional,
+        },
+        layout: match args.layout {
+            LayoutArg::Paper => Layout::Paper,
+            LayoutArg::Compact => Layout::Compact,
+        },
+        steps: args.steps,
+        bisection: args.bisection,
+        order: match args.order {
+            OrderArg::FrontToBack => DrawOrder::FrontToBack,
+            OrderArg::Index => DrawOrder::Index,
+        },
+        shading: Shading {
+            light: args.light.map(DVec3::from_array),
+            ..Shading::default()
+        },
+    }
+}
+
+fn camera(args: &RenderArgs, spline: &Spline) -> Camera {
+    let g = spline.grid();
+    let mut c = Camera::framing(g.min, g.max(), args.size.0, args.size.1);
+    if let Some(eye) = args.eye {
+        c.eye = DVec3::from_array(eye);
+    }
+    if let Some(target) = args.target {
+        c.target = DVec3::from_array(target);
+    }
+    c.up = DVec3::from_array(args.up);
+    c.fov_degrees = args.fov;
+    c
+}
+
+fn render_on_gpu(
+    ctx: &GpuContext,
+    spline: &Spline,
+    active: &ActiveCells,
+    camera: &Camera,
+    settings: &RenderSettings,
+    frames: u32,
+) -> Result<Rendered> {
+    let mut renderer = GpuRenderer::new(ctx, spline, active, *settings, camera)?;
+    let (output, timing) = renderer.render(camera, frames)?;
+    Ok(Rendered {
+        output,
+        timing,
+        adapter: format!("{} ({:?})", ctx.adapter.name, ctx.adapter.backend),
+        renderer: "gpu",
+        buffers: renderer.buffer_bytes(),
+    })
+}
+
+fn render_on_cpu(
+    spline: &Spline,
+    active: &ActiveCells,
+    camera: &Camera,
+    settings: &RenderSettings,
+    frames: u32,
+) -> Result<Rendered> {
+    let dense = match settings.method {
+        Method::Conventional => dense_cells(spline),
+        Method::Proposed => Vec::new(),
+    };
+    let scene = match settings.method {
+        Method::Proposed => CpuScene::Active(active),
+        Method::Conventional => CpuScene::Dense {
+            grid: *spline.grid(),
+            cells: &dense,
+        },
+    };
+    let mut times = Vec::new();
+    let mut output = None;
+    for _ in 0..frames {
+        let started = Instant::now();
+        output = Some(render_cpu(&scene, camera, settings));
+        times.push(started.elapsed().as_secs_f64() * 1e3);
+    }
+    let buffers = match settings.method {
+        Method::Proposed => {
+            let m = active.memory();
+            vec![
+                BufferBytes {
+                    name: "keys",
+                    bytes: m.keys,
+                },
+                BufferBytes {
+                    name: "cells",
+                    bytes: m.coefficients,
+                },
+            ]
+        }
+        Method::Conventional => vec![BufferBytes {
+            name: "dense cells",
+            bytes: dense.len() as u64 * 108,
+        }],
+    };
+    Ok(Rendered {
+        output: output.context("at least one frame")?,
+        timing: FrameTiming::of(times, TimingSource::WallClock),
+        adapter: format!("CPU ({} threads)", rayon::current_num_threads()),
+        renderer: "cpu",
+        buffers,
+    })
+}
+
+fn write_outputs(args: &RenderArgs, out: &RenderOutput) -> Result<()> {
+    if let Some(p) = &args.output {
+        out.write_png(p)?;
+    }
+    if let Some(p) = &args.depth {
+        out.write_depth_exr(p)?;
+    }
+    if let Some(p) = &args.normals {
+        out.write_normals_exr(p)?;
+    }
+    Ok(())
+}
+
+fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    cellmarch_field::io::write_atomically(path, |w| w.write_all(text.as_bytes()))?;
+    Ok(())
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Proposed => "proposed",
+        Method::Conventional => "conventional",
+    }
+}
+
+fn layout_name(s: &RenderSettings) -> &'static str {
+    match (s.method, s.layout) {
+        (Method::Conventional, _) => "(dense)",
+        (_, Layout::Paper) => "(paper layout)",
+        (_, Layout::Compact) => "(compact layout)",
+    }
+}
+
+fn timing_name(t: TimingSource) -> &'static str {
+    match t {
+        TimingSource::GpuTimestamps => "GPU timestamps",
+        TimingSource::WallClock => "wall clock",
+    }
+}
+
+/// What `--stats` writes.
+#[derive(Serialize)]
+struct Stats<'a> {
+    method: Method,
+    layout: Option<Layout>,
+    steps: u32,
+    bisection: u32,
+    order: DrawOrder,
+    active_search: &'static str,
+    dims: [u32; 3],
+    active_cells: usize,
+    size: [u32; 2],
+    hit_pixels: usize,
+    renderer: &'static str,
+    adapter: &'a str,
+    buffers: &'a [BufferBytes],
+    device_bytes: u64,
+    frames: usize,
+    frame_ms_median: f64,
+    frames_ms: &'a [f64],
+    timing: TimingSource,
+}
+
+impl<'a> Stats<'a> {
+    fn new(args: &RenderArgs, spline: &Spline, active: &ActiveCells, camera: &Camera, f: &'a Rendered) -> Self {
+        let s = settings(args);
+        Self {
+            method: s.method,
+            layout: (s.method == Method::Proposed).then_some(s.layout),
+            steps: s.steps,
+            bisection: s.bisection,
+            order: s.order,
+            active_search: search(args.active, args.samples).name(),
+            dims: spline.grid().dims,
+            active_cells: active.len(),
+            size: [camera.width, camera.height],
+            hit_pixels: f.output.hit_count(),
+            renderer: f.renderer,
+            adapter: &f.adapter,
+            buffers: &f.buffers,
+            device_bytes: f.buffers.iter().map(|b| b.bytes).sum(),
+            frames: f.timing.frames_ms.len(),
+            frame_ms_median: f.timing.median_ms,
+            frames_ms: &f.timing.frames_ms,
+            timing: f.timing.source,
+        }
+    }
+}

@@ -1,0 +1,220 @@
+//! The CPU renderer: the same two methods as the GPU, per pixel with rayon. It
+//! is the oracle of the GPU tests and the fallback where no adapter exists.
+
+use cellmarch_field::{ActiveCells, BernsteinCell, Grid};
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::camera::Camera;
+use crate::dense::linear_index;
+use crate::march::{march_segment, ray_box, shade, to_srgb8};
+use crate::output::RenderOutput;
+use crate::settings::{Method, RenderSettings};
+
+/// A surface point seen by one pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelHit {
+    /// Ray parameter (distance from the eye).
+    pub t: f64,
+    /// World-space unit outward normal.
+    pub normal: DVec3,
+}
+
+/// What the CPU renderer marches through.
+pub enum CpuScene<'a> {
+    /// Only the active cells (`proposed`).
+    Active(&'a ActiveCells),
+    /// Every cell, densely at [`linear_index`] (`conventional`).
+    Dense {
+        /// The grid.
+        grid: Grid,
+        /// Every cell's Bernstein form.
+        cells: &'a [BernsteinCell],
+    },
+}
+
+impl CpuScene<'_> {
+    fn grid(&self) -> &Grid {
+        match self {
+            CpuScene::Active(a) => a.grid(),
+            CpuScene::Dense { grid, .. } => grid,
+        }
+    }
+}
+
+/// Renders `scene` with `settings` (its method must match the scene's kind).
+pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettings) -> RenderOutput {
+    let grid = *scene.grid();
+    let frame = camera.frame();
+    let light = settings.light_direction(&frame);
+    let sh = settings.shading;
+    let background = [sh.background[0], sh.background[1], sh.background[2]].map(to_srgb8);
+    let mut out = RenderOutput::empty(
+        camera.width,
+        camera.height,
+        [background[0], background[1], background[2], 255],
+    );
+    let dd = grid.diagonal() / f64::from(settings.steps);
+    let w = camera.width as usize;
+    let hits: Vec<Option<PixelHit>> = (0..out.depth.len())
+        .into_par_iter()
+        .map(|n| {
+            let d = camera.ray((n % w) as u32, (n / w) as u32);
+            let o = camera.eye - grid.min;
+            match scene {
+                CpuScene::Active(active) => trace_active(active, o, d, dd, settings.bisection),
+                CpuScene::Dense { cells, .. } => trace_dense(&grid, cells, o, d, dd, settings.bisection),
+            }
+        })
+        .collect();
+    debug_assert!(matches!(
+        (settings.method, scene),
+        (Method::Proposed, CpuScene::Active(_)) | (Method::Conventional, CpuScene::Dense { .. })
+    ));
+    for (n, hit) in hits.into_iter().enumerate() {
+        let Some(hit) = hit else { continue };
+        let d = camera.ray((n % w) as u32, (n / w) as u32);
+        out.depth[n] = (hit.t * d.dot(frame.forward)) as f32;
+        out.normals[n] = hit.normal.as_vec3().to_array();
+        let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
+        out.color[n] = [c[0], c[1], c[2], 255];
+    }
+    out
+}
+
+/// The first hit of the ray o + t d (o relative to the grid's min corner)
+/// among the active cells, visiting cells front to back.
+pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, dd: f64, bisection: u32) -> Option<PixelHit> {
+    let grid = active.grid();
+    let mut found = None;
+    visit_cells(grid, o, d, |cell, t0, t1| {
+        let Some(n) = active.find(cell) else { return false };
+        let poly = &active.cells()[n];
+        let lo = DVec3::new(f64::from(cell[0]), f64::from(cell[1]), f64::from(cell[2])) * grid.h;
+        let local = |t: f64| (o + d * t - lo) / grid.h;
+        if let Some(t) = march_segment(|t| poly.eval(local(t)), t0, t1, dd, bisection) {
+            let g = poly.gradient_local(local(t)) / grid.h;
+            found = Some(PixelHit {
+                t,
+                normal: outward(g, d),
+            });
+            return true;
+        }
+        false
+    });
+    found
+}
+
+/// The first hit of the ray through the whole domain, marching every cell.
+pub fn trace_dense(
+    grid: &Grid,
+    cells: &[BernsteinCell],
+    o: DVec3,
+    d: DVec3,
+    dd: f64,
+    bisection: u32,
+) -> Option<PixelHit> {
+    let (t0, t1) = ray_box(o, d, DVec3::ZERO, grid.h * grid.dims_f64());
+    let t0 = t0.max(0.0);
+    let at = |t: f64| {
+        let p = (o + d * t) / grid.h;
+        let cell = [0, 1, 2].map(|a| p[a].floor().clamp(0.0, f64::from(grid.dims[a] - 1)) as u32);
+        let u = p - DVec3::new(f64::from(cell[0]), f64::from(cell[1]), f64::from(cell[2]));
+        (&cells[linear_index(grid.dims, cell) as usize], u)
+    };
+    let t = march_segment(
+        |t| {
+            let (c, u) = at(t);
+            c.eval(u)
+        },
+        t0,
+        t1,
+        dd,
+        bisection,
+    )?;
+    let (c, u) = at(t);
+    Some(PixelHit {
+        t,
+        normal: outward(c.gradient_local(u) / grid.h, d),
+    })
+}
+
+/// -grad f / |grad f|; a vanishing gradient gives the normal facing the ray.
+fn outward(grad: DVec3, d: DVec3) -> DVec3 {
+    let n = -grad;
+    if n.length() > 0.0 && n.is_finite() {
+        n.normalize()
+    } else {
+        -d
+    }
+}
+
+/// Calls `visit(cell, t_in, t_out)` for the cells along the ray inside the
+/// domain, front to back, until it returns true (3D DDA, Amanatides & Woo).
+pub fn visit_cells(grid: &Grid, o: DVec3, d: DVec3, mut visit: impl FnMut([u32; 3], f64, f64) -> bool) {
+    let size = grid.h * grid.dims_f64();
+    let (t0, t1) = ray_box(o, d, DVec3::ZERO, size);
+    let t0 = t0.max(0.0);
+    if t0.is_nan() || t1.is_nan() || t0 >= t1 {
+        return;
+    }
+    let start = (o + d * t0) / grid.h;
+    let mut cell = [0, 1, 2].map(|a| start[a].floor().clamp(0.0, f64::from(grid.dims[a] - 1)) as i64);
+    let step = [0, 1, 2].map(|a| if d[a] > 0.0 { 1i64 } else { -1 });
+    let mut t_next = [0.0f64; 3];
+    let mut t_delta = [f64::INFINITY; 3];
+    for a in 0..3 {
+        if d[a] != 0.0 {
+            let boundary = (cell[a] + i64::from(step[a] > 0)) as f64 * grid.h[a];
+            t_next[a] = (boundary - o[a]) / d[a];
+            t_delta[a] = grid.h[a] / d[a].abs();
+        } else {
+            t_next[a] = f64::INFINITY;
+        }
+    }
+    let mut t = t0;
+    let limit = grid.dims.iter().map(|&n| u64::from(n)).sum::<u64>() + 3;
+    for _ in 0..limit {
+        let a = if t_next[0] <= t_next[1] && t_next[0] <= t_next[2] {
+            0
+        } else if t_next[1] <= t_next[2] {
+            1
+        } else {
+            2
+        };
+        let exit = t_next[a].min(t1);
+        let c = cell.map(|v| v as u32);
+        if visit(c, t, exit) || t_next[a] >= t1 {
+            return;
+        }
+        t = exit;
+        cell[a] += step[a];
+        t_next[a] += t_delta[a];
+        if cell[a] < 0 || cell[a] >= i64::from(grid.dims[a]) {
+            return;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dda_visits_the_cells_the_ray_crosses_in_order() {
+        let grid = Grid::new([4, 4, 4], DVec3::ZERO, DVec3::splat(4.0)).unwrap();
+        let mut seen = Vec::new();
+        let o = DVec3::new(-1.0, 0.5, 0.5);
+        let d = DVec3::new(1.0, 0.4, 0.0).normalize();
+        visit_cells(&grid, o, d, |c, t0, t1| {
+            assert!(t1 >= t0);
+            let mid = (o + d * (0.5 * (t0 + t1))) / grid.h;
+            assert_eq!(mid.floor().as_uvec3().to_array(), c, "the segment lies in the cell");
+            seen.push(c);
+            false
+        });
+        assert_eq!(seen.first(), Some(&[0, 0, 0]));
+        assert_eq!(seen.last().map(|c| c[0]), Some(3));
+        assert!(seen.windows(2).all(|w| w[0] != w[1]));
+    }
+}

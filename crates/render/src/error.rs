@@ -1,0 +1,52 @@
+//! The one error type of the render crate.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while rendering or writing outputs.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    /// No wgpu adapter matched (the caller may render on the CPU instead).
+    #[error("no GPU adapter found ({0})")]
+    NoAdapter(String),
+    /// The adapter refused a device.
+    #[error("the adapter refused a device: {0}")]
+    RequestDevice(#[from] wgpu::RequestDeviceError),
+    /// The data does not fit the device.
+    #[error("{what} needs {needed} bytes, but the device allows {available} bytes")]
+    TooLarge {
+        /// What was to be uploaded.
+        what: String,
+        /// Bytes needed.
+        needed: u64,
+        /// Bytes the device offers.
+        available: u64,
+    },
+    /// A camera parameter is wrong.
+    #[error("{what}: {message}")]
+    BadCamera {
+        /// The flag or field.
+        what: &'static str,
+        /// What was wrong and what was expected.
+        message: String,
+    },
+    /// A setting is out of its range.
+    #[error("{what}: {message}")]
+    BadSetting {
+        /// The flag or field.
+        what: &'static str,
+        /// What was wrong and what was expected.
+        message: String,
+    },
+    /// The GPU failed while rendering (a validation error, out of memory, a lost device).
+    #[error("the GPU failed: {0}")]
+    Gpu(String),
+    /// An output file could not be written.
+    #[error("{path}: {message}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}

@@ -1,0 +1,111 @@
+//! The wgpu adapter and device, chosen as wgpu's examples choose them.
+
+use crate::RenderError;
+
+/// A device and queue, and what the renderer needs to know of the adapter.
+#[derive(Debug, Clone)]
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter's name, driver and backend.
+    pub adapter: wgpu::AdapterInfo,
+    /// Whether render passes can write timestamps.
+    pub timestamps: bool,
+}
+
+impl GpuContext {
+    /// An adapter from `WGPU_BACKEND` (backends) and `WGPU_ADAPTER_NAME` (a
+    /// substring of the name, case-insensitive), else the default adapter, with
+    /// Vulkan preferred where no backend is named; then a device with only the
+    /// features used and the storage limits raised to what the adapter offers.
+    pub fn from_env() -> Result<Self, RenderError> {
+        pollster::block_on(Self::from_env_async())
+    }
+
+    async fn from_env_async() -> Result<Self, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pick_adapter(&instance).await?;
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let offered = adapter.limits();
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: offered.max_storage_buffer_binding_size,
+            max_buffer_size: offered.max_buffer_size,
+            max_storage_buffers_per_shader_stage: offered.max_storage_buffers_per_shader_stage.min(8),
+            ..wgpu::Limits::downlevel_defaults().using_resolution(offered.clone())
+        };
+        let features = if timestamps {
+            wgpu::Features::TIMESTAMP_QUERY
+        } else {
+            wgpu::Features::empty()
+        };
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("cellmarch"),
+                required_features: features,
+                required_limits: limits,
+                ..Default::default()
+            })
+            .await?;
+        Ok(Self {
+            device,
+            queue,
+            adapter: adapter.get_info(),
+            timestamps,
+        })
+    }
+
+    /// The largest storage binding, in bytes.
+    pub fn max_binding(&self) -> u64 {
+        self.device.limits().max_storage_buffer_binding_size
+    }
+
+    /// The largest buffer, in bytes.
+    pub fn max_buffer(&self) -> u64 {
+        self.device.limits().max_buffer_size
+    }
+}
+
+async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter, RenderError> {
+    let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+    let listed = || {
+        let names: Vec<String> = adapters
+            .iter()
+            .map(|a| format!("{} ({:?})", a.get_info().name, a.get_info().backend))
+            .collect();
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
+    };
+    if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
+        let wanted = wanted.to_lowercase();
+        return adapters
+            .iter()
+            .find(|a| a.get_info().name.to_lowercase().contains(&wanted))
+            .cloned()
+            .ok_or_else(|| {
+                RenderError::NoAdapter(format!(
+                    "WGPU_ADAPTER_NAME={wanted} matches none of the adapters: {}",
+                    listed()
+                ))
+            });
+    }
+    let rank = |a: &wgpu::Adapter| {
+        let info = a.get_info();
+        let kind = match info.device_type {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Cpu => 3,
+            wgpu::DeviceType::Other => 4,
+        };
+        (kind, u8::from(info.backend != wgpu::Backend::Vulkan))
+    };
+    adapters.iter().min_by_key(|a| rank(a)).cloned().ok_or_else(|| {
+        let backends = std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "all".into());
+        RenderError::NoAdapter(format!("no adapter for WGPU_BACKEND={backends}"))
+    })
+}

@@ -1,0 +1,344 @@
+//! The renderers on wgpu: one pass per method and layout.
+
+mod context;
+mod conventional;
+mod pipeline;
+mod proposed_compact;
+mod proposed_paper;
+mod shaders;
+mod targets;
+mod timing;
+mod uniforms;
+
+use std::time::Instant;
+
+use cellmarch_field::{ActiveCells, Grid, Spline};
+use wgpu::util::DeviceExt;
+
+pub use context::GpuContext;
+use conventional::Conventional;
+use proposed_compact::ProposedCompact;
+use proposed_paper::ProposedPaper;
+use targets::Targets;
+use timing::Timestamps;
+use uniforms::FrameUniforms;
+
+use crate::{Camera, DrawOrder, Layout, Method, RenderError, RenderOutput, RenderSettings};
+
+/// The unit cube's 36 corner indices, as `CUBE` in `shaders/common.wgsl`.
+pub const CUBE: [u32; 36] = [
+    0, 6, 2, 0, 4, 6, 1, 3, 7, 1, 7, 5, 0, 5, 4, 0, 1, 5, 2, 6, 7, 2, 7, 3, 0, 3, 1, 0, 2, 3, 4, 5, 7, 4, 7, 6,
+];
+
+/// One buffer on the device and its size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct BufferBytes {
+    /// What it holds.
+    pub name: &'static str,
+    /// Its size in bytes.
+    pub bytes: u64,
+}
+
+/// Where a frame time comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TimingSource {
+    /// GPU timestamp queries around the render pass.
+    GpuTimestamps,
+    /// Wall clock around submission and completion.
+    WallClock,
+}
+
+/// Frame times over several frames.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FrameTiming {
+    /// Every frame's time, milliseconds.
+    pub frames_ms: Vec<f64>,
+    /// The median.
+    pub median_ms: f64,
+    /// Where the times come from.
+    pub source: TimingSource,
+}
+
+impl FrameTiming {
+    /// The statistics of `frames_ms`.
+    pub fn of(mut frames_ms: Vec<f64>, source: TimingSource) -> Self {
+        let mut sorted = frames_ms.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median_ms = match sorted.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => sorted[n / 2],
+            n => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
+        };
+        frames_ms.shrink_to_fit();
+        Self {
+            frames_ms,
+            median_ms,
+            source,
+        }
+    }
+}
+
+enum Pass {
+    Compact(ProposedCompact),
+    Paper(ProposedPaper),
+    Conventional(Conventional),
+}
+
+/// A field uploaded once for one method, ready to render frames.
+pub struct GpuRenderer {
+    ctx: GpuContext,
+    grid: Grid,
+    settings: RenderSettings,
+    uniforms: wgpu::Buffer,
+    pass: Pass,
+    targets: Option<Targets>,
+    timestamps: Option<Timestamps>,
+}
+
+/// Fails when `bytes` exceed one storage binding of the device.
+pub(crate) fn check_binding(ctx: &GpuContext, what: &str, bytes: u64) -> Result<(), RenderError> {
+    let available = ctx.max_binding().min(ctx.max_buffer());
+    if bytes > available {
+        return Err(RenderError::TooLarge {
+            what: what.to_string(),
+            needed: bytes,
+            available,
+        });
+    }
+    Ok(())
+}
+
+/// The active cells' indices in draw order: nearest cell centre first, or index order.
+pub fn draw_order(active: &ActiveCells, camera: &Camera, order: DrawOrder) -> Vec<u32> {
+    let mut indices: Vec<u32> = (0..active.len() as u32).collect();
+    if order == DrawOrder::FrontToBack {
+        let g = active.grid();
+        let distance = |n: &u32| {
+            let c = glam::UVec3::from_array(active.cell_index(*n as usize)).as_dvec3() + 0.5;
+            (g.min + c * g.h - camera.eye).length_squared()
+        };
+        let keys: Vec<f64> = indices.iter().map(distance).collect();
+        indices.sort_by(|a, b| keys[*a as usize].total_cmp(&keys[*b as usize]));
+    }
+    indices
+}
+
+impl GpuRenderer {
+    /// Uploads what `settings.method` needs: the active cells for `proposed`
+    /// (drawn in the order `settings.order` gives for `camera`), every cell of
+    /// `spline` for `conventional`.
+    pub fn new(
+        ctx: &GpuContext,
+        spline: &Spline,
+        active: &ActiveCells,
+        settings: RenderSettings,
+        camera: &Camera,
+    ) -> Result<Self, RenderError> {
+        settings.validate()?;
+        let uniforms = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("frame uniforms"),
+            contents: bytemuck::bytes_of(&FrameUniforms::new(spline.grid(), camera, &settings, 1)),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let scope = ErrorScope::push(&ctx.device);
+        let pass = match settings.method {
+            Method::Conventional => Pass::Conventional(Conventional::new(ctx, &uniforms, spline)?),
+            Method::Proposed => {
+                let order = draw_order(active, camera, settings.order);
+                match settings.layout {
+                    Layout::Compact => Pass::Compact(ProposedCompact::new(ctx, &uniforms, active, &order)?),
+                    Layout::Paper => Pass::Paper(ProposedPaper::new(ctx, &uniforms, active, &order)?),
+                }
+            }
+        };
+        scope.pop()?;
+        Ok(Self {
+            ctx: ctx.clone(),
+            grid: *spline.grid(),
+            settings,
+            uniforms,
+            pass,
+            targets: None,
+            timestamps: Timestamps::new(&ctx.device, &ctx.queue, ctx.timestamps),
+        })
+    }
+
+    /// Bytes on the device, per buffer (frame targets not counted).
+    pub fn buffer_bytes(&self) -> Vec<BufferBytes> {
+        let mut out = vec![BufferBytes {
+            name: "uniforms",
+            bytes: size_of::<FrameUniforms>() as u64,
+        }];
+        out.extend_from_slice(match &self.pass {
+            Pass::Compact(p) => p.bytes(),
+            Pass::Paper(p) => p.bytes(),
+            Pass::Conventional(p) => p.bytes(),
+        });
+        out
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+
+    /// The adapter.
+    pub fn adapter(&self) -> &wgpu::AdapterInfo {
+        &self.ctx.adapter
+    }
+
+    /// Renders `frames` frames (at least one) of `camera` and reads the last back.
+    pub fn render(&mut self, camera: &Camera, frames: u32) -> Result<(RenderOutput, FrameTiming), RenderError> {
+        camera.validate()?;
+        let chunk = match &self.pass {
+            Pass::Conventional(p) => p.chunk_cells(),
+            _ => 1,
+        };
+        let u = FrameUniforms::new(&self.grid, camera, &self.settings, chunk);
+        self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        if self.targets.as_ref().map(Targets::size) != Some((camera.width, camera.height)) {
+            self.targets = Some(Targets::new(&self.ctx.device, camera.width, camera.height)?);
+        }
+        let mut times = Vec::new();
+        for _ in 0..frames.max(1) {
+            times.push(self.frame()?);
+        }
+        let source = if self.timestamps.is_some() {
+            TimingSource::GpuTimestamps
+        } else {
+            TimingSource::WallClock
+        };
+        let targets = self.targets.as_ref().expect("made above");
+        let out = targets.read(&self.ctx.device, &self.ctx.queue)?;
+        Ok((out, FrameTiming::of(times, source)))
+    }
+
+    /// One frame, waited for; its time in milliseconds.
+    fn frame(&self) -> Result<f64, RenderError> {
+        let device = &self.ctx.device;
+        let scope = ErrorScope::push(device);
+        let started = Instant::now();
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let targets = self.targets.as_ref().expect("made before a frame");
+            let writes = self.timestamps.as_ref().map(Timestamps::writes);
+            let mut pass = targets.begin(&mut encoder, self.settings.shading.background, writes);
+            match &self.pass {
+                Pass::Compact(p) => p.draw(&mut pass),
+                Pass::Paper(p) => p.draw(&mut pass),
+                Pass::Conventional(p) => p.draw(&mut pass),
+            }
+        }
+        if let Some(t) = &self.timestamps {
+            t.resolve(&mut encoder);
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        let wall = started.elapsed().as_secs_f64() * 1e3;
+        scope.pop()?;
+        match &self.timestamps {
+            Some(t) => t.read_ms(device, &self.ctx.queue),
+            None => Ok(wall),
+        }
+    }
+}
+
+/// Validation and out-of-memory errors of a stretch of work, as a typed error
+/// instead of wgpu's default panic.
+struct ErrorScope {
+    memory: wgpu::ErrorScopeGuard,
+    validation: wgpu::ErrorScopeGuard,
+}
+
+impl ErrorScope {
+    fn push(device: &wgpu::Device) -> Self {
+        let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        Self { memory, validation }
+    }
+
+    fn pop(self) -> Result<(), RenderError> {
+        let validation = pollster::block_on(self.validation.pop());
+        let memory = pollster::block_on(self.memory.pop());
+        match validation.or(memory) {
+            Some(e) => Err(RenderError::Gpu(e.to_string())),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proposed_compact::CompactCell;
+
+    /// The byte offsets of `name`'s members as naga lays the WGSL struct out.
+    fn wgsl_layout(source: &str, name: &str) -> (Vec<u32>, u32) {
+        let module = shaders::tests::validated(name, source);
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .expect("struct exists");
+        match &ty.inner {
+            naga::TypeInner::Struct { members, span } => {
+                assert_eq!(*span, layouter[handle].size);
+                (members.iter().map(|m| m.offset).collect(), *span)
+            }
+            _ => panic!("{name} is not a struct"),
+        }
+    }
+
+    #[test]
+    fn frame_uniforms_match_the_wgsl_struct() {
+        let (offsets, size) = wgsl_layout(shaders::PROPOSED_COMPACT, "Frame");
+        use std::mem::offset_of;
+        let rust = [
+            offset_of!(FrameUniforms, view_proj),
+            offset_of!(FrameUniforms, eye),
+            offset_of!(FrameUniforms, forward),
+            offset_of!(FrameUniforms, light),
+            offset_of!(FrameUniforms, color),
+            offset_of!(FrameUniforms, h),
+            offset_of!(FrameUniforms, dims),
+            offset_of!(FrameUniforms, limits),
+        ]
+        .map(|o| o as u32);
+        assert_eq!(offsets, rust);
+        assert_eq!(size as usize, size_of::<FrameUniforms>());
+    }
+
+    #[test]
+    fn compact_cell_matches_the_wgsl_struct() {
+        let (offsets, size) = wgsl_layout(shaders::PROPOSED_COMPACT, "CompactCell");
+        assert_eq!(offsets, vec![0, std::mem::offset_of!(CompactCell, index) as u32]);
+        assert_eq!(size as usize, size_of::<CompactCell>());
+        assert_eq!(size_of::<CompactCell>(), 112, "the compact layout's bytes per cell");
+    }
+
+    #[test]
+    fn cube_table_matches_the_wgsl_constant() {
+        let source = include_str!("../../../../shaders/common.wgsl");
+        let start = source.find("array<u32, 36>(").expect("CUBE in common.wgsl") + "array<u32, 36>(".len();
+        let end = start + source[start..].find(')').expect("closing parenthesis");
+        let wgsl: Vec<u32> = source[start..end]
+            .split(',')
+            .filter_map(|s| s.trim().trim_end_matches('u').parse().ok())
+            .collect();
+        assert_eq!(wgsl, CUBE.to_vec());
+        // Counter-clockwise seen from outside: each triangle's normal points out of its face.
+        for (t, tri) in CUBE.chunks(3).enumerate() {
+            let c = |i: u32| glam::Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32);
+            let n = (c(tri[1]) - c(tri[0])).cross(c(tri[2]) - c(tri[0]));
+            let face = t / 2;
+            let mut out = glam::Vec3::ZERO;
+            out[face / 2] = if face % 2 == 0 { -1.0 } else { 1.0 };
+            assert!(n.dot(out) > 0.0, "triangle {t}");
+        }
+    }
+}

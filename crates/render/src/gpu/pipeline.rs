@@ -1,0 +1,116 @@
+//! What every pass's pipeline has in common.
+
+use super::shaders;
+use super::targets::{DEPTH_FORMAT, color_targets};
+
+/// A bind group layout: the frame uniforms at binding 0, then `storage`
+/// read-only storage buffers at bindings 1, 2, ...
+pub fn bind_group_layout(device: &wgpu::Device, name: &str, storage: u32) -> wgpu::BindGroupLayout {
+    let visibility = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+    let mut entries = vec![wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }];
+    entries.extend((1..=storage).map(|binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }));
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(name),
+        entries: &entries,
+    })
+}
+
+/// A bind group of the uniforms and `storage` buffers, in binding order.
+pub fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    uniforms: &wgpu::Buffer,
+    storage: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let mut entries = vec![wgpu::BindGroupEntry {
+        binding: 0,
+        resource: uniforms.as_entire_binding(),
+    }];
+    entries.extend(storage.iter().enumerate().map(|(n, b)| wgpu::BindGroupEntry {
+        binding: n as u32 + 1,
+        resource: b.as_entire_binding(),
+    }));
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout,
+        entries: &entries,
+    })
+}
+
+/// How a pass rasterizes.
+pub struct Raster<'a> {
+    /// Which faces to drop.
+    pub cull: wgpu::Face,
+    /// The depth test.
+    pub depth_compare: wgpu::CompareFunction,
+    /// Whether fragments write the depth buffer.
+    pub depth_write: bool,
+    /// Vertex buffers, if any.
+    pub vertex_buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+}
+
+/// The render pipeline of a pass whose WGSL is `source`.
+pub fn render_pipeline(
+    device: &wgpu::Device,
+    name: &str,
+    source: &str,
+    layout: &wgpu::BindGroupLayout,
+    raster: Raster<'_>,
+) -> wgpu::RenderPipeline {
+    let module = shaders::module(device, name, source);
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(name),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(name),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: raster.vertex_buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: Some(raster.cull),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(raster.depth_write),
+            depth_compare: Some(raster.depth_compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &color_targets(),
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}

@@ -1,0 +1,52 @@
+//! The per-frame uniforms shared by every pass.
+
+use glam::DVec3;
+
+use crate::settings::MAX_STEPS;
+use crate::{Camera, RenderSettings};
+use cellmarch_field::Grid;
+
+/// Must be kept in sync with `Frame` in `shaders/common.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniforms {
+    /// View-projection of points relative to the grid's min corner.
+    pub view_proj: [[f32; 4]; 4],
+    /// xyz: the eye relative to the grid's min corner.
+    pub eye: [f32; 4],
+    /// xyz: unit view direction; w: the step dd.
+    pub forward: [f32; 4],
+    /// xyz: unit direction towards the light; w: ambient share.
+    pub light: [f32; 4],
+    /// rgb: surface colour, linear.
+    pub color: [f32; 4],
+    /// xyz: cell edges.
+    pub h: [f32; 4],
+    /// xyz: cells per axis; w: bisection iterations.
+    pub dims: [u32; 4],
+    /// x: cells per storage chunk (conventional); y: most steps of one ray.
+    pub limits: [u32; 4],
+}
+
+impl FrameUniforms {
+    /// The uniforms of one frame.
+    pub fn new(grid: &Grid, camera: &Camera, settings: &RenderSettings, cells_per_chunk: u32) -> Self {
+        let frame = camera.frame();
+        let (near, far) = camera.depth_range(grid.min, grid.max());
+        let vp = camera.view_projection(grid.min, near, far).as_mat4().to_cols_array_2d();
+        let light = settings.light_direction(&frame);
+        let dd = grid.diagonal() / f64::from(settings.steps);
+        let v4 = |v: DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
+        let c = settings.shading.color;
+        Self {
+            view_proj: vp,
+            eye: v4(camera.eye - grid.min, 1.0),
+            forward: v4(frame.forward, dd),
+            light: v4(light, settings.shading.ambient),
+            color: [c[0] as f32, c[1] as f32, c[2] as f32, 1.0],
+            h: v4(grid.h, 0.0),
+            dims: [grid.dims[0], grid.dims[1], grid.dims[2], settings.bisection],
+            limits: [cells_per_chunk.max(1), MAX_STEPS, 0, 0],
+        }
+    }
+}

@@ -1,0 +1,133 @@
+//! The settings of a render: one plain struct shared by every front end.
+
+use glam::DVec3;
+
+use crate::RenderError;
+
+/// Which rendering method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Ren & Nakata 2024: rasterize the active cells, march inside one cell.
+    Proposed,
+    /// Nakata et al. 2012: march every ray through the whole domain.
+    Conventional,
+}
+
+/// How `proposed` lays out its data on the device.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Layout {
+    /// The paper's Sect. 3.2: 27 f32 monomial coefficients per cell in a storage
+    /// buffer, and 36 vertices of 7 f32 (position, normal, index) per cell: 1116 bytes.
+    Paper,
+    /// The cube made in the vertex shader from the vertex and instance index;
+    /// per cell 27 f32 Bernstein values and one u32 cell index: 112 bytes.
+    Compact,
+}
+
+/// In which order the active cells are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DrawOrder {
+    /// Nearest cell first (by distance of the cell centre from the eye, sorted
+    /// once at upload), so that early depth testing rejects hidden cells.
+    FrontToBack,
+    /// Morton order of the cell index, as the search produced them.
+    Index,
+}
+
+/// Lambert plus ambient shading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shading {
+    /// Direction towards the light, world space; `None`: from over the camera's
+    /// right shoulder, normalize(0.3 right + 0.6 up - forward).
+    pub light: Option<DVec3>,
+    /// The ambient share, 0..1.
+    pub ambient: f64,
+    /// Linear RGB of the surface.
+    pub color: [f64; 3],
+    /// Linear RGB where no surface is hit (alpha 1).
+    pub background: [f64; 3],
+}
+
+impl Default for Shading {
+    fn default() -> Self {
+        Self {
+            light: None,
+            ambient: 0.15,
+            color: [0.8, 0.55, 0.3],
+            background: [0.02, 0.02, 0.03],
+        }
+    }
+}
+
+/// Everything that decides a picture besides the field and the camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderSettings {
+    /// The method.
+    pub method: Method,
+    /// The layout of `proposed`.
+    pub layout: Layout,
+    /// M: the step is dd = (domain diagonal) / M.
+    pub steps: u32,
+    /// Bisection iterations after a sign change.
+    pub bisection: u32,
+    /// Draw order of the active cells.
+    pub order: DrawOrder,
+    /// Shading.
+    pub shading: Shading,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            method: Method::Proposed,
+            layout: Layout::Compact,
+            steps: 500,
+            bisection: 10,
+            order: DrawOrder::FrontToBack,
+            shading: Shading::default(),
+        }
+    }
+}
+
+/// Most marching steps of one ray, whatever M is: keeps every loop bounded.
+pub const MAX_STEPS: u32 = 1 << 22;
+/// Most bisection iterations.
+pub const MAX_BISECTION: u32 = 64;
+
+impl RenderSettings {
+    /// Checks the ranges, naming the flag that is wrong.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        if self.steps == 0 || self.steps > MAX_STEPS {
+            return Err(RenderError::BadSetting {
+                what: "--steps",
+                message: format!("{}; expected 1 to {MAX_STEPS}", self.steps),
+            });
+        }
+        if self.bisection > MAX_BISECTION {
+            return Err(RenderError::BadSetting {
+                what: "--bisection",
+                message: format!("{}; expected 0 to {MAX_BISECTION}", self.bisection),
+            });
+        }
+        if let Some(l) = self.shading.light
+            && !(l.is_finite() && l.length() > 0.0)
+        {
+            return Err(RenderError::BadSetting {
+                what: "--light",
+                message: format!("{l} is not a direction"),
+            });
+        }
+        Ok(())
+    }
+
+    /// The unit direction towards the light for a camera frame.
+    pub fn light_direction(&self, frame: &crate::camera::Frame) -> DVec3 {
+        match self.shading.light {
+            Some(l) => l.normalize(),
+            None => (frame.right * 0.3 + frame.up * 0.6 - frame.forward).normalize(),
+        }
+    }
+}

@@ -1,0 +1,116 @@
+//! Helpers of the render tests: the device, scenes, and image comparison.
+
+#![allow(dead_code, reason = "each test file uses a different part")]
+
+use std::path::PathBuf;
+
+use cellmarch_field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_scene};
+use cellmarch_render::{Camera, GpuContext, RenderOutput};
+
+/// The GPU (lavapipe in CI). Without one the test fails when
+/// `CELLMARCH_REQUIRE_GPU` is set (as `.ci/run` does), and is otherwise
+/// reported and skipped.
+pub fn gpu() -> Option<GpuContext> {
+    match GpuContext::from_env() {
+        Ok(ctx) => Some(ctx),
+        Err(e) => {
+            assert!(
+                std::env::var_os("CELLMARCH_REQUIRE_GPU").is_none(),
+                "CELLMARCH_REQUIRE_GPU is set: {e}"
+            );
+            eprintln!("note: no GPU adapter ({e}); install mesa-vulkan-drivers to run this test");
+            None
+        }
+    }
+}
+
+/// A built-in scene fitted at `res`, and its exact active cells.
+pub fn scene(scene: Scene, res: u32) -> (Spline, ActiveCells) {
+    let spline = fit_scene(scene, res, &NoProgress).unwrap();
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    (spline, active)
+}
+
+/// The default framing of the scene's domain at `w` x `h`.
+pub fn camera(spline: &Spline, w: u32, h: u32) -> Camera {
+    Camera::framing(spline.grid().min, spline.grid().max(), w, h)
+}
+
+/// How two renders differ.
+#[derive(Debug)]
+pub struct Difference {
+    /// Pixels hit in one image only, each next to a pixel whose hit status differs (silhouette).
+    pub silhouette: usize,
+    /// Pixels hit in one image only, away from any silhouette.
+    pub interior: usize,
+    /// The largest |Z_a - Z_b| over pixels hit in both.
+    pub max_depth: f64,
+    /// The 99th percentile of |Z_a - Z_b|.
+    pub p99_depth: f64,
+    /// Pixels hit in both.
+    pub both: usize,
+}
+
+/// Compares hit masks (allowing a one-pixel silhouette band) and depths.
+pub fn compare(a: &RenderOutput, b: &RenderOutput) -> Difference {
+    let (w, h) = (a.width as usize, a.height as usize);
+    let mut diff = Difference {
+        silhouette: 0,
+        interior: 0,
+        max_depth: 0.0,
+        p99_depth: 0.0,
+        both: 0,
+    };
+    let mut depths = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let n = y * w + x;
+            match (a.is_hit(n), b.is_hit(n)) {
+                (true, true) => {
+                    let d = f64::from((a.depth[n] - b.depth[n]).abs());
+                    depths.push(d);
+                    diff.max_depth = diff.max_depth.max(d);
+                    diff.both += 1;
+                }
+                (false, false) => {}
+                _ => {
+                    let edge = neighbours(x, y, w, h).any(|m| a.is_hit(m) != a.is_hit(n) || b.is_hit(m) != b.is_hit(n));
+                    if edge { diff.silhouette += 1 } else { diff.interior += 1 }
+                }
+            }
+        }
+    }
+    depths.sort_by(f64::total_cmp);
+    if !depths.is_empty() {
+        diff.p99_depth = depths[(depths.len() - 1) * 99 / 100];
+    }
+    diff
+}
+
+fn neighbours(x: usize, y: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = (x as i64, y as i64);
+    (-1..=1i64)
+        .flat_map(move |dy| (-1..=1i64).map(move |dx| (x + dx, y + dy)))
+        .filter(move |&(px, py)| px >= 0 && py >= 0 && px < w as i64 && py < h as i64)
+        .map(move |(px, py)| py as usize * w + px as usize)
+}
+
+/// The shared folder, as the top-level tests find it.
+pub fn shared_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os("CELLMARCH_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
+    if dir.join("contract/contract.json").is_file() {
+        return Some(dir);
+    }
+    assert!(
+        std::env::var_os("CELLMARCH_REQUIRE_SHARED").is_none(),
+        "{} is missing",
+        dir.display()
+    );
+    eprintln!(
+        "note: {} not found; set CELLMARCH_SHARED to run this test",
+        dir.display()
+    );
+    None
+}

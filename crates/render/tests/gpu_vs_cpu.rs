@@ -1,0 +1,119 @@
+//! The GPU methods against the CPU reference and against each other (lavapipe in CI).
+
+mod common;
+
+use cellmarch_field::Scene;
+use cellmarch_render::{CpuScene, DrawOrder, GpuRenderer, Layout, Method, RenderSettings, dense_cells, render_cpu};
+use common::{camera, compare, gpu, scene};
+
+fn settings(method: Method, layout: Layout, steps: u32) -> RenderSettings {
+    RenderSettings {
+        method,
+        layout,
+        steps,
+        bisection: 12,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn gpu_proposed_matches_the_cpu_reference() {
+    let Some(ctx) = gpu() else { return };
+    let (spline, active) = scene(Scene::HoleySphere, 32);
+    let cam = camera(&spline, 96, 72);
+    let cell = spline.grid().h.x;
+    for layout in [Layout::Compact, Layout::Paper] {
+        let s = settings(Method::Proposed, layout, 2000);
+        let mut gpu = GpuRenderer::new(&ctx, &spline, &active, s, &cam).unwrap();
+        let (g, _) = gpu.render(&cam, 1).unwrap();
+        let c = render_cpu(&CpuScene::Active(&active), &cam, &s);
+        let d = compare(&g, &c);
+        println!("{layout:?}: {d:?}, cpu hits {}", c.hit_count());
+        assert!(c.hit_count() > 300, "the scene is visible");
+        assert_eq!(d.interior, 0, "{layout:?}: masks differ away from silhouettes");
+        assert!(
+            d.silhouette < c.hit_count() / 50,
+            "{layout:?}: {} silhouette pixels differ",
+            d.silhouette
+        );
+        assert!(
+            d.p99_depth < 0.02 * cell,
+            "{layout:?}: depth p99 {} vs cell {cell}",
+            d.p99_depth
+        );
+    }
+}
+
+#[test]
+fn gpu_conventional_matches_the_cpu_reference_and_proposed_at_high_m() {
+    let Some(ctx) = gpu() else { return };
+    let (spline, active) = scene(Scene::Torus, 24);
+    let cam = camera(&spline, 80, 60);
+    let cell = spline.grid().h.x;
+    let conv = settings(Method::Conventional, Layout::Compact, 4000);
+    let (g, _) = GpuRenderer::new(&ctx, &spline, &active, conv, &cam)
+        .unwrap()
+        .render(&cam, 1)
+        .unwrap();
+    let cells = dense_cells(&spline);
+    let c = render_cpu(
+        &CpuScene::Dense {
+            grid: *spline.grid(),
+            cells: &cells,
+        },
+        &cam,
+        &conv,
+    );
+    let d = compare(&g, &c);
+    println!("conventional gpu vs cpu: {d:?}");
+    assert_eq!(d.interior, 0);
+    assert!(d.p99_depth < 0.02 * cell, "depth p99 {}", d.p99_depth);
+    let prop = settings(Method::Proposed, Layout::Compact, 4000);
+    let (p, _) = GpuRenderer::new(&ctx, &spline, &active, prop, &cam)
+        .unwrap()
+        .render(&cam, 1)
+        .unwrap();
+    let d = compare(&g, &p);
+    println!("conventional vs proposed: {d:?}");
+    assert_eq!(d.interior, 0);
+    assert!(d.p99_depth < 0.02 * cell, "depth p99 {}", d.p99_depth);
+}
+
+#[test]
+fn draw_order_does_not_change_the_picture() {
+    let Some(ctx) = gpu() else { return };
+    let (spline, active) = scene(Scene::Gyroid, 24);
+    let cam = camera(&spline, 64, 64);
+    let mut s = settings(Method::Proposed, Layout::Compact, 1000);
+    let (a, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+        .unwrap()
+        .render(&cam, 1)
+        .unwrap();
+    s.order = DrawOrder::Index;
+    let (b, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+        .unwrap()
+        .render(&cam, 1)
+        .unwrap();
+    let d = compare(&a, &b);
+    assert_eq!(d.interior + d.silhouette, 0, "{d:?}");
+    assert!(d.max_depth < 1e-5, "{d:?}");
+}
+
+#[test]
+fn reported_bytes_follow_the_layouts_formulas() {
+    let Some(ctx) = gpu() else { return };
+    let (spline, active) = scene(Scene::Sphere, 16);
+    let cam = camera(&spline, 8, 8);
+    let n = active.len() as u64;
+    let bytes = |method, layout| {
+        let r = GpuRenderer::new(&ctx, &spline, &active, settings(method, layout, 50), &cam).unwrap();
+        r.buffer_bytes()
+            .iter()
+            .filter(|b| b.name != "uniforms")
+            .map(|b| b.bytes)
+            .sum::<u64>()
+    };
+    assert_eq!(bytes(Method::Proposed, Layout::Paper), 1116 * n);
+    assert_eq!(bytes(Method::Proposed, Layout::Compact), 112 * n);
+    assert_eq!(bytes(Method::Conventional, Layout::Compact), 108 * 16 * 16 * 16);
+}

@@ -1,0 +1,144 @@
+// Shared by every cellmarch pass; each pass's WGSL is appended to this file.
+// A pass defines `field_at(s)`: f at distance s along the fragment's ray from
+// its start point, using the private state below.
+
+// Must be kept in sync with `FrameUniforms` in crates/render/src/gpu/uniforms.rs.
+struct Frame {
+    view_proj: mat4x4<f32>,
+    // xyz: the eye, relative to the grid's min corner.
+    eye: vec4<f32>,
+    // xyz: unit view direction; w: the step dd = diagonal / M.
+    forward: vec4<f32>,
+    // xyz: unit direction towards the light; w: ambient share.
+    light: vec4<f32>,
+    // rgb: surface colour, linear.
+    color: vec4<f32>,
+    // xyz: cell edges.
+    h: vec4<f32>,
+    // xyz: cells per axis; w: bisection iterations.
+    dims: vec4<u32>,
+    // x: cells per storage chunk (conventional); y: most steps of one ray.
+    limits: vec4<u32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+// 12 triangles of a unit cube, counter-clockwise seen from outside; corner bits
+// are x = 1, y = 2, z = 4. Faces in order -x, +x, -y, +y, -z, +z.
+const CUBE: array<u32, 36> = array<u32, 36>(
+    0u, 6u, 2u, 0u, 4u, 6u, 1u, 3u, 7u, 1u, 7u, 5u, 0u, 5u, 4u, 0u, 1u, 5u,
+    2u, 6u, 7u, 2u, 7u, 3u, 0u, 3u, 1u, 0u, 2u, 3u, 4u, 5u, 7u, 4u, 7u, 6u,
+);
+
+fn cube_corner(vertex: u32) -> vec3<f32> {
+    let c = CUBE[vertex % 36u];
+    return vec3<f32>(f32(c & 1u), f32((c >> 1u) & 1u), f32((c >> 2u) & 1u));
+}
+
+// Cell (i, j, k) of a linear index (k * ny + j) * nx + i.
+fn cell_of_index(index: u32) -> vec3<u32> {
+    let nx = frame.dims.x;
+    let ny = frame.dims.y;
+    return vec3<u32>(index % nx, (index / nx) % ny, index / (nx * ny));
+}
+
+// The fragment's ray: start point (relative to the grid's min corner) and unit direction.
+var<private> ray_start: vec3<f32>;
+var<private> ray_dir: vec3<f32>;
+
+// Quadratic Bernstein basis and its derivative.
+fn bern(u: f32) -> vec3<f32> {
+    let v = 1.0 - u;
+    return vec3<f32>(v * v, 2.0 * u * v, u * u);
+}
+
+fn bern_d(u: f32) -> vec3<f32> {
+    return vec3<f32>(-2.0 * (1.0 - u), 2.0 - 4.0 * u, 2.0 * u);
+}
+
+// Distance along the ray to the exit of the box lo..hi, from a point inside it.
+fn exit_distance(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
+    let inv = 1.0 / d;
+    let far = max((lo - p) * inv, (hi - p) * inv);
+    return max(min(far.x, min(far.y, far.z)), 0.0);
+}
+
+fn bisect(lo_start: f32, hi_start: f32) -> f32 {
+    var lo = lo_start;
+    var hi = hi_start;
+    for (var i = 0u; i < frame.dims.w; i++) {
+        let mid = 0.5 * (lo + hi);
+        if field_at(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
+// Samples at 0, dd, 2 dd, ... and at `length`; the first f(a) < 0 <= f(b) is
+// refined by bisection. Returns the hit distance, or -1 without a hit. Runs of
+// eight samples are screened first (loop overhead dominates a cheap
+// `field_at`); the run that may hold the crossing is marched one step at a time.
+fn march(length: f32) -> f32 {
+    let dd = frame.forward.w;
+    let steps = u32(clamp(ceil(length / dd), 1.0, f32(frame.limits.y)));
+    var a = 0.0;
+    var fa = field_at(0.0);
+    var k = 1u;
+    while k + 8u <= steps {
+        let s0 = f32(k) * dd;
+        let f1 = field_at(s0);
+        let f2 = field_at(s0 + dd);
+        let f3 = field_at(s0 + 2.0 * dd);
+        let f4 = field_at(s0 + 3.0 * dd);
+        let f5 = field_at(s0 + 4.0 * dd);
+        let f6 = field_at(s0 + 5.0 * dd);
+        let f7 = field_at(s0 + 6.0 * dd);
+        let f8 = field_at(s0 + 7.0 * dd);
+        let lo = min(min(min(fa, f1), min(f2, f3)), min(min(f4, f5), min(f6, f7)));
+        let hi = max(max(max(f1, f2), max(f3, f4)), max(max(f5, f6), max(f7, f8)));
+        // A crossing needs a negative sample followed by a non-negative one.
+        if lo < 0.0 && hi >= 0.0 {
+            break;
+        }
+        a = s0 + 7.0 * dd;
+        fa = f8;
+        k += 8u;
+    }
+    for (; k <= steps; k++) {
+        var b = f32(k) * dd;
+        if k == steps {
+            b = length;
+        }
+        let fb = field_at(b);
+        if fa < 0.0 && fb >= 0.0 {
+            return bisect(a, b);
+        }
+        a = b;
+        fa = fb;
+    }
+    return -1.0;
+}
+
+struct Shaded {
+    @location(0) color: vec4<f32>,
+    @location(1) depth: f32,
+    @location(2) normal: vec4<f32>,
+};
+
+// Colour, view-axis depth and outward normal of a hit at distance s along the ray.
+fn shaded_hit(s: f32, gradient: vec3<f32>) -> Shaded {
+    var n = -gradient;
+    if !(dot(n, n) > 0.0) {
+        n = -ray_dir;
+    }
+    n = normalize(n);
+    let k = frame.light.w + (1.0 - frame.light.w) * max(dot(n, frame.light.xyz), 0.0);
+    var out: Shaded;
+    out.color = vec4<f32>(frame.color.rgb * k, 1.0);
+    out.depth = dot(frame.forward.xyz, ray_start + ray_dir * s - frame.eye.xyz);
+    out.normal = vec4<f32>(n, 0.0);
+    return out;
+}

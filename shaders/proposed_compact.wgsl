@@ -1,0 +1,116 @@
+// `proposed`, compact layout: the cube of each active cell is made here from
+// the vertex and instance index; per cell 27 Bernstein values and a cell index.
+// Along the fragment's segment the cell's polynomial is a polynomial of degree
+// at most 6 in s: it is sampled at 7 points once, and the march then evaluates
+// that univariate polynomial (Newton form) instead of the 27-term tensor.
+
+// Must be kept in sync with `CompactCell` in crates/render/src/gpu/proposed_compact.rs.
+struct CompactCell {
+    bernstein: array<f32, 27>,
+    index: u32,
+};
+
+@group(0) @binding(1) var<storage, read> cells: array<CompactCell>;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) position: vec3<f32>,
+    @location(1) @interpolate(flat) cell: u32,
+};
+
+@vertex
+fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VsOut {
+    let ijk = vec3<f32>(cell_of_index(cells[instance].index));
+    let p = (ijk + cube_corner(vertex)) * frame.h.xyz;
+    var out: VsOut;
+    out.clip = frame.view_proj * vec4<f32>(p, 1.0);
+    out.position = p;
+    out.cell = instance;
+    return out;
+}
+
+var<private> coef: array<f32, 27>;
+var<private> cell_lo: vec3<f32>;
+
+fn local_at(s: f32) -> vec3<f32> {
+    return (ray_start - cell_lo + ray_dir * s) / frame.h.xyz;
+}
+
+fn bernstein_lines(bz: vec3<f32>, by: vec3<f32>, bx: vec3<f32>) -> f32 {
+    let p0 = dot(vec3<f32>(
+        dot(vec3<f32>(coef[0], coef[1], coef[2]), bz),
+        dot(vec3<f32>(coef[3], coef[4], coef[5]), bz),
+        dot(vec3<f32>(coef[6], coef[7], coef[8]), bz)), by);
+    let p1 = dot(vec3<f32>(
+        dot(vec3<f32>(coef[9], coef[10], coef[11]), bz),
+        dot(vec3<f32>(coef[12], coef[13], coef[14]), bz),
+        dot(vec3<f32>(coef[15], coef[16], coef[17]), bz)), by);
+    let p2 = dot(vec3<f32>(
+        dot(vec3<f32>(coef[18], coef[19], coef[20]), bz),
+        dot(vec3<f32>(coef[21], coef[22], coef[23]), bz),
+        dot(vec3<f32>(coef[24], coef[25], coef[26]), bz)), by);
+    return dot(vec3<f32>(p0, p1, p2), bx);
+}
+
+fn tensor_at(s: f32) -> f32 {
+    let u = local_at(s);
+    return bernstein_lines(bern(u.z), bern(u.y), bern(u.x));
+}
+
+// Newton coefficients of the segment's polynomial in y = 6 s / length (nodes y = 0..6).
+var<private> newton: array<f32, 7>;
+var<private> to_y: f32;
+
+fn setup_segment(length: f32) {
+    let v0 = tensor_at(0.0);
+    let v1 = tensor_at(length / 6.0);
+    let v2 = tensor_at(length / 3.0);
+    let v3 = tensor_at(length * 0.5);
+    let v4 = tensor_at(length * (2.0 / 3.0));
+    let v5 = tensor_at(length * (5.0 / 6.0));
+    let v6 = tensor_at(length);
+    // Forward differences at node 0, divided by k!.
+    let d1 = array<f32, 6>(v1 - v0, v2 - v1, v3 - v2, v4 - v3, v5 - v4, v6 - v5);
+    let d2 = array<f32, 5>(d1[1] - d1[0], d1[2] - d1[1], d1[3] - d1[2], d1[4] - d1[3], d1[5] - d1[4]);
+    let d3 = array<f32, 4>(d2[1] - d2[0], d2[2] - d2[1], d2[3] - d2[2], d2[4] - d2[3]);
+    let d4 = array<f32, 3>(d3[1] - d3[0], d3[2] - d3[1], d3[3] - d3[2]);
+    let d5 = array<f32, 2>(d4[1] - d4[0], d4[2] - d4[1]);
+    let d6 = d5[1] - d5[0];
+    newton = array<f32, 7>(v0, d1[0], d2[0] / 2.0, d3[0] / 6.0, d4[0] / 24.0, d5[0] / 120.0, d6 / 720.0);
+    to_y = 6.0 / max(length, 1e-30);
+}
+
+fn field_at(s: f32) -> f32 {
+    let y = s * to_y;
+    var r = newton[5] + (y - 5.0) * newton[6];
+    r = newton[4] + (y - 4.0) * r;
+    r = newton[3] + (y - 3.0) * r;
+    r = newton[2] + (y - 2.0) * r;
+    r = newton[1] + (y - 1.0) * r;
+    return newton[0] + y * r;
+}
+
+fn gradient_at(s: f32) -> vec3<f32> {
+    let u = local_at(s);
+    let g = vec3<f32>(
+        bernstein_lines(bern(u.z), bern(u.y), bern_d(u.x)),
+        bernstein_lines(bern(u.z), bern_d(u.y), bern(u.x)),
+        bernstein_lines(bern_d(u.z), bern(u.y), bern(u.x)),
+    );
+    return g / frame.h.xyz;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> Shaded {
+    coef = cells[in.cell].bernstein;
+    cell_lo = vec3<f32>(cell_of_index(cells[in.cell].index)) * frame.h.xyz;
+    ray_start = in.position;
+    ray_dir = normalize(in.position - frame.eye.xyz);
+    let length = exit_distance(ray_start, ray_dir, cell_lo, cell_lo + frame.h.xyz);
+    setup_segment(length);
+    let s = march(length);
+    if s < 0.0 {
+        discard;
+    }
+    return shaded_hit(s, gradient_at(s));
+}
