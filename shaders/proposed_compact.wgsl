@@ -58,7 +58,8 @@ fn tensor_at(s: f32) -> f32 {
 }
 
 // Newton coefficients of the segment's polynomial in y = 6 s / length (nodes y = 0..6).
-var<private> newton: array<f32, 7>;
+var<private> newton_lo: vec4<f32>;
+var<private> newton_hi: vec3<f32>;
 var<private> to_y: f32;
 
 fn setup_segment(length: f32) {
@@ -76,18 +77,19 @@ fn setup_segment(length: f32) {
     let d4 = array<f32, 3>(d3[1] - d3[0], d3[2] - d3[1], d3[3] - d3[2]);
     let d5 = array<f32, 2>(d4[1] - d4[0], d4[2] - d4[1]);
     let d6 = d5[1] - d5[0];
-    newton = array<f32, 7>(v0, d1[0], d2[0] / 2.0, d3[0] / 6.0, d4[0] / 24.0, d5[0] / 120.0, d6 / 720.0);
+    newton_lo = vec4<f32>(v0, d1[0], d2[0] / 2.0, d3[0] / 6.0);
+    newton_hi = vec3<f32>(d4[0] / 24.0, d5[0] / 120.0, d6 / 720.0);
     to_y = 6.0 / max(length, 1e-30);
 }
 
 fn field_at(s: f32) -> f32 {
     let y = s * to_y;
-    var r = newton[5] + (y - 5.0) * newton[6];
-    r = newton[4] + (y - 4.0) * r;
-    r = newton[3] + (y - 3.0) * r;
-    r = newton[2] + (y - 2.0) * r;
-    r = newton[1] + (y - 1.0) * r;
-    return newton[0] + y * r;
+    var r = newton_hi.y + (y - 5.0) * newton_hi.z;
+    r = newton_hi.x + (y - 4.0) * r;
+    r = newton_lo.w + (y - 3.0) * r;
+    r = newton_lo.z + (y - 2.0) * r;
+    r = newton_lo.y + (y - 1.0) * r;
+    return newton_lo.x + y * r;
 }
 
 fn gradient_at(s: f32) -> vec3<f32> {

@@ -1,7 +1,8 @@
 //! The `cellmarch` binary as a user runs it.
 
-use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use cellmarch_testkit::read_npy_f64;
 
 fn cellmarch(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_cellmarch"))
@@ -28,37 +29,6 @@ fn fails(args: &[&str]) -> String {
     err
 }
 
-fn shared() -> Option<PathBuf> {
-    let dir = std::env::var_os("CELLMARCH_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
-    if dir.join("contract/ellipsoid.npy").is_file() {
-        return Some(dir);
-    }
-    assert!(
-        std::env::var_os("CELLMARCH_REQUIRE_SHARED").is_none(),
-        "{} is missing",
-        dir.display()
-    );
-    eprintln!(
-        "note: {} not found; set CELLMARCH_SHARED to run this test",
-        dir.display()
-    );
-    None
-}
-
-fn read_npy(path: &Path) -> (Vec<u64>, Vec<f64>) {
-    let bytes = std::fs::read(path).unwrap();
-    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
-    let shape = npy.shape().to_vec();
-    let data = if npy.dtype().descr().contains("i4") {
-        npy.into_vec::<i32>().unwrap().into_iter().map(f64::from).collect()
-    } else {
-        npy.into_vec::<f32>().unwrap().into_iter().map(f64::from).collect()
-    };
-    (shape, data)
-}
-
 /// The quadratic basis, written again from the formula, independently of the library.
 fn b(t: f64) -> f64 {
     match t {
@@ -71,7 +41,9 @@ fn b(t: f64) -> f64 {
 
 #[test]
 fn exported_coefficients_reproduce_the_volume_at_every_cell_centre() {
-    let Some(shared) = shared() else { return };
+    let Some(shared) = cellmarch_testkit::shared_dir() else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let volume = shared.join("contract/ellipsoid.npy");
     let c_path = dir.path().join("C.npy");
@@ -86,8 +58,8 @@ fn exported_coefficients_reproduce_the_volume_at_every_cell_centre() {
         "--active-cells",
         a_path.to_str().unwrap(),
     ]);
-    let (vshape, v) = read_npy(&volume);
-    let (cshape, c) = read_npy(&c_path);
+    let (vshape, v) = read_npy_f64(&volume);
+    let (cshape, c) = read_npy_f64(&c_path);
     assert_eq!(cshape, vshape.iter().map(|n| n + 2).collect::<Vec<_>>());
     let [nx, ny, nz] = [vshape[0] as i64, vshape[1] as i64, vshape[2] as i64];
     let [_, ey, ez] = [cshape[0] as i64, cshape[1] as i64, cshape[2] as i64];
@@ -111,7 +83,7 @@ fn exported_coefficients_reproduce_the_volume_at_every_cell_centre() {
         }
     }
     assert!(worst < 2e-6, "largest difference {worst}");
-    let (ashape, _) = read_npy(&a_path);
+    let (ashape, _) = read_npy_f64(&a_path);
     assert_eq!(ashape[1], 3);
     assert!(
         ashape[0] >= 1244,

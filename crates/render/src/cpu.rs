@@ -199,6 +199,69 @@ pub fn visit_cells(grid: &Grid, o: DVec3, d: DVec3, mut visit: impl FnMut([u32; 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cellmarch_field::{ActiveSearch, CoefficientBricks, NoProgress, Spline};
+    use proptest::prelude::*;
+
+    fn random_spline(seed: u64, offset: f32) -> Spline {
+        let dims = [6, 5, 7];
+        let grid = Grid::new(dims, DVec3::new(-1.0, -0.5, 0.0), DVec3::new(0.2, 0.5, 1.4)).unwrap();
+        let extent = dims.map(|n| n + 2);
+        let mut s = seed;
+        let dense: Vec<f32> = (0..extent.iter().product::<u32>())
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0 + offset
+            })
+            .collect();
+        Spline::new(grid, CoefficientBricks::from_dense(extent, &dense)).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// With a step far below the field's detail, marching only the active
+        /// cells finds the same first crossing as marching the whole domain.
+        #[test]
+        fn active_cells_and_whole_domain_find_the_same_first_crossing(
+            seed in 0u64..10_000,
+            offset in -0.6f32..0.6,
+            dir in proptest::array::uniform3(-1.0f64..1.0),
+        ) {
+            let spline = random_spline(seed, offset);
+            let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+            let cells = crate::dense_cells(&spline);
+            let grid = *spline.grid();
+            prop_assume!(DVec3::from_array(dir).length() > 0.1);
+            let d = DVec3::from_array(dir).normalize();
+            let size = grid.h * grid.dims_f64();
+            let o = size * 0.5 - d * size.length();
+            let dd = grid.h.min_element() / 400.0;
+            let a = trace_active(&active, o, d, dd, 30);
+            let b = trace_dense(&grid, &cells, o, d, dd, 30);
+            match (a, b) {
+                (Some(a), Some(b)) => prop_assert!((a.t - b.t).abs() < 2.0 * dd, "{} vs {}", a.t, b.t),
+                (None, None) => {}
+                (a, b) => prop_assert!(false, "one method hit and the other not: {:?} {:?}", a, b),
+            }
+        }
+    }
+
+    #[test]
+    fn random_fields_are_hit_by_most_central_rays() {
+        let hits = (0..40u64)
+            .filter(|&seed| {
+                let spline = random_spline(seed, 0.0);
+                let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+                let grid = spline.grid();
+                let size = grid.h * grid.dims_f64();
+                let d = DVec3::new(0.3, 0.2, 1.0).normalize();
+                trace_active(&active, size * 0.5 - d * size.length(), d, 1e-3, 10).is_some()
+            })
+            .count();
+        assert!(
+            hits > 30,
+            "{hits} of 40 rays hit: the property test above would compare too few hits"
+        );
+    }
 
     #[test]
     fn dda_visits_the_cells_the_ray_crosses_in_order() {

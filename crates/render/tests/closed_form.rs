@@ -2,10 +2,9 @@
 
 mod common;
 
-use cellmarch_field::{Grid, NoProgress, Scene, fit_volume, io};
+use cellmarch_field::{NoProgress, Scene};
 use cellmarch_render::{Camera, CpuScene, GpuRenderer, Layout, Method, RenderOutput, RenderSettings, render_cpu};
-use common::{camera, gpu, scene, shared_dir};
-use glam::DVec3;
+use common::{camera, gpu, scene};
 
 /// The analytic depth of the ball of radius 0.8 at the origin, per pixel.
 fn sphere_depth(cam: &Camera) -> Vec<Option<f64>> {
@@ -81,39 +80,14 @@ fn sphere_depth_matches_the_closed_form_on_cpu_and_gpu() {
     check_sphere(&out, &cam, cell, "gpu conventional");
 }
 
-fn read_f32(path: &std::path::Path) -> Vec<f32> {
-    let bytes = std::fs::read(path).unwrap();
-    npyz::NpyFile::new(&bytes[..]).unwrap().into_vec::<f32>().unwrap()
-}
-
 #[test]
 fn contract_depth_and_normals_are_reproduced() {
-    let Some(shared) = shared_dir() else { return };
-    let dir = shared.join("contract");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("contract.json")).unwrap()).unwrap();
-    let v3 = |v: &serde_json::Value| DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap());
-    let c = &json["camera"];
-    let cam = Camera {
-        eye: v3(&c["eye"]),
-        target: v3(&c["target"]),
-        up: v3(&c["up"]),
-        fov_degrees: c["fov"].as_f64().unwrap(),
-        width: c["size"][0].as_u64().unwrap() as u32,
-        height: c["size"][1].as_u64().unwrap() as u32,
-    };
-    let volume = io::read_volume_npy(&dir.join("ellipsoid.npy")).unwrap();
-    let b: Vec<f64> = json["bounds"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
-    let grid = Grid::new(volume.dims, DVec3::new(b[0], b[1], b[2]), DVec3::new(b[3], b[4], b[5])).unwrap();
-    let spline = fit_volume(&volume, grid).unwrap();
+    let Some(c) = cellmarch_testkit::contract() else { return };
+    let (spline, cam, json) = (&c.spline, c.camera, &c.json);
+    let grid = *spline.grid();
     let active = spline.active_cells(cellmarch_field::ActiveSearch::Exact, &NoProgress);
-    let depth = read_f32(&dir.join("depth_Z.npy"));
-    let normals = read_f32(&dir.join("normals.npy"));
+    let (_, depth) = cellmarch_testkit::read_npy_f64(&c.dir.join("depth_Z.npy"));
+    let (_, normals) = cellmarch_testkit::read_npy_f64(&c.dir.join("normals.npy"));
     let cell = grid.h.x;
     let s = RenderSettings {
         steps: 5000,
@@ -122,7 +96,7 @@ fn contract_depth_and_normals_are_reproduced() {
     };
     let mut outputs = vec![("cpu", render_cpu(&CpuScene::Active(&active), &cam, &s))];
     if let Some(ctx) = gpu() {
-        let (out, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+        let (out, _) = GpuRenderer::new(&ctx, spline, &active, s, &cam)
             .unwrap()
             .render(&cam, 1)
             .unwrap();
@@ -135,12 +109,12 @@ fn contract_depth_and_normals_are_reproduced() {
         for n in 0..depth.len() {
             match (depth[n].is_finite(), out.is_hit(n)) {
                 (true, true) => {
-                    worst_z = worst_z.max(f64::from((out.depth[n] - depth[n]).abs()));
+                    worst_z = worst_z.max((f64::from(out.depth[n]) - depth[n]).abs());
                     let dn = (0..3)
-                        .map(|a| (out.normals[n][a] - normals[3 * n + a]).powi(2))
-                        .sum::<f32>()
+                        .map(|a| (f64::from(out.normals[n][a]) - normals[3 * n + a]).powi(2))
+                        .sum::<f64>()
                         .sqrt();
-                    worst_n = worst_n.max(f64::from(dn));
+                    worst_n = worst_n.max(dn);
                 }
                 (false, false) => {}
                 _ => coverage += 1,

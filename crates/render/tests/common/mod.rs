@@ -2,8 +2,6 @@
 
 #![allow(dead_code, reason = "each test file uses a different part")]
 
-use std::path::PathBuf;
-
 use cellmarch_field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_scene};
 use cellmarch_render::{Camera, GpuContext, RenderOutput};
 
@@ -93,24 +91,4 @@ fn neighbours(x: usize, y: usize, w: usize, h: usize) -> impl Iterator<Item = us
         .flat_map(move |dy| (-1..=1i64).map(move |dx| (x + dx, y + dy)))
         .filter(move |&(px, py)| px >= 0 && py >= 0 && px < w as i64 && py < h as i64)
         .map(move |(px, py)| py as usize * w + px as usize)
-}
-
-/// The shared folder, as the top-level tests find it.
-pub fn shared_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("CELLMARCH_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
-    if dir.join("contract/contract.json").is_file() {
-        return Some(dir);
-    }
-    assert!(
-        std::env::var_os("CELLMARCH_REQUIRE_SHARED").is_none(),
-        "{} is missing",
-        dir.display()
-    );
-    eprintln!(
-        "note: {} not found; set CELLMARCH_SHARED to run this test",
-        dir.display()
-    );
-    None
 }
