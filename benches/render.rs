@@ -4,7 +4,7 @@
 //! The holey sphere at `CELLMARCH_BENCH_RES` cells (default 32), an image of
 //! `CELLMARCH_BENCH_SIZE` pixels square (default 512), M = `CELLMARCH_BENCH_STEPS`
 //! (default 5000), 10 bisections. Each method renders one warm-up frame, then
-//! `CELLMARCH_BENCH_FRAMES` frames (default 3; 1 for `conventional`); the
+//! `CELLMARCH_BENCH_FRAMES` frames (default 3); the
 //! table gives the median frame time from GPU timestamps where the adapter has them.
 
 use cellmarch::field::{ActiveSearch, NoProgress, Scene, fit_scene};
@@ -51,7 +51,7 @@ fn main() {
             Method::Conventional,
             Layout::Compact,
             DrawOrder::FrontToBack,
-            1,
+            frames,
         ),
         (
             "proposed, paper layout",

@@ -17,7 +17,8 @@ struct Frame {
     h: vec4<f32>,
     // xyz: cells per axis; w: bisection iterations.
     dims: vec4<u32>,
-    // x: cells per storage chunk (conventional); y: most steps of one ray.
+    // x: cells per storage chunk (conventional); y: most steps of one ray;
+    // z: bits per stored cell index (compact).
     limits: vec4<u32>,
 };
 

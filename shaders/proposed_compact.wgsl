@@ -1,31 +1,45 @@
 // `proposed`, compact layout: the cube of each active cell is made here from
-// the vertex and instance index; per cell 27 Bernstein values and a cell index.
+// the vertex and instance index.
 // Along the fragment's segment the cell's polynomial is a polynomial of degree
 // at most 6 in s: it is sampled at 7 points once, and the march then evaluates
 // that univariate polynomial (Newton form) instead of the 27-term tensor.
 
-// Must be kept in sync with `CompactCell` in crates/render/src/gpu/proposed_compact.rs.
-struct CompactCell {
-    bernstein: array<f32, 27>,
-    index: u32,
-};
+// Per active cell, in draw order: 27 Bernstein values, and the cell's linear
+// index packed in 24 bits (4 cells per 3 words; grids of up to 2^24 cells) or,
+// when `frame.limits.z` is 32, one word each.
+@group(0) @binding(1) var<storage, read> bernstein: array<f32>;
+@group(0) @binding(2) var<storage, read> cell_ids: array<u32>;
 
-@group(0) @binding(1) var<storage, read> cells: array<CompactCell>;
+fn cell_id(n: u32) -> u32 {
+    if frame.limits.z == 32u {
+        return cell_ids[n];
+    }
+    let bit = n * 24u;
+    let word = bit / 32u;
+    let shift = bit % 32u;
+    var v = cell_ids[word] >> shift;
+    if shift > 8u {
+        v = v | (cell_ids[word + 1u] << (32u - shift));
+    }
+    return v & 0xffffffu;
+}
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) position: vec3<f32>,
     @location(1) @interpolate(flat) cell: u32,
+    @location(2) @interpolate(flat) id: u32,
 };
 
 @vertex
 fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VsOut {
-    let ijk = vec3<f32>(cell_of_index(cells[instance].index));
-    let p = (ijk + cube_corner(vertex)) * frame.h.xyz;
+    let id = cell_id(instance);
+    let p = (vec3<f32>(cell_of_index(id)) + cube_corner(vertex)) * frame.h.xyz;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
     out.position = p;
     out.cell = instance;
+    out.id = id;
     return out;
 }
 
@@ -104,8 +118,10 @@ fn gradient_at(s: f32) -> vec3<f32> {
 
 @fragment
 fn fs_main(in: VsOut) -> Shaded {
-    coef = cells[in.cell].bernstein;
-    cell_lo = vec3<f32>(cell_of_index(cells[in.cell].index)) * frame.h.xyz;
+    for (var n = 0u; n < 27u; n++) {
+        coef[n] = bernstein[in.cell * 27u + n];
+    }
+    cell_lo = vec3<f32>(cell_of_index(in.id)) * frame.h.xyz;
     ray_start = in.position;
     ray_dir = normalize(in.position - frame.eye.xyz);
     let length = exit_distance(ray_start, ray_dir, cell_lo, cell_lo + frame.h.xyz);

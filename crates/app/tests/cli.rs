@@ -208,7 +208,10 @@ fn render_writes_every_output() {
     assert!(["gpu-timestamps", "wall-clock"].contains(&s["timing"].as_str().unwrap()));
     let active = s["active_cells"].as_u64().unwrap();
     if s["renderer"] == "gpu" {
-        assert_eq!(s["device_bytes"].as_u64().unwrap(), 176 + 112 * active);
+        assert_eq!(
+            s["device_bytes"].as_u64().unwrap(),
+            176 + 108 * active + 4 * (3 * active).div_ceil(4)
+        );
     }
 }
 

@@ -22,7 +22,8 @@ pub enum Layout {
     /// buffer, and 36 vertices of 7 f32 (position, normal, index) per cell: 1116 bytes.
     Paper,
     /// The cube made in the vertex shader from the vertex and instance index;
-    /// per cell 27 f32 Bernstein values and one u32 cell index: 112 bytes.
+    /// per cell 27 f32 Bernstein values and the cell index in 24 bits (32 on
+    /// grids of more than 2^24 cells): at most 111 bytes (112).
     Compact,
 }
 

@@ -114,6 +114,11 @@ fn reported_bytes_follow_the_layouts_formulas() {
             .sum::<u64>()
     };
     assert_eq!(bytes(Method::Proposed, Layout::Paper), 1116 * n);
-    assert_eq!(bytes(Method::Proposed, Layout::Compact), 112 * n);
+    // 24-bit cell indices: 4 per 3 words.
+    assert_eq!(
+        bytes(Method::Proposed, Layout::Compact),
+        108 * n + 4 * (3 * n).div_ceil(4)
+    );
+    assert!(bytes(Method::Proposed, Layout::Compact) * 10 <= bytes(Method::Proposed, Layout::Paper));
     assert_eq!(bytes(Method::Conventional, Layout::Compact), 108 * 16 * 16 * 16);
 }

@@ -21,7 +21,7 @@ use proposed_compact::ProposedCompact;
 use proposed_paper::ProposedPaper;
 use targets::Targets;
 use timing::Timestamps;
-use uniforms::FrameUniforms;
+use uniforms::{FrameUniforms, PassWords};
 
 use crate::{Camera, DrawOrder, Layout, Method, RenderError, RenderOutput, RenderSettings};
 
@@ -138,7 +138,12 @@ impl GpuRenderer {
         settings.validate()?;
         let uniforms = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("frame uniforms"),
-            contents: bytemuck::bytes_of(&FrameUniforms::new(spline.grid(), camera, &settings, 1)),
+            contents: bytemuck::bytes_of(&FrameUniforms::new(
+                spline.grid(),
+                camera,
+                &settings,
+                PassWords::default(),
+            )),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let scope = ErrorScope::push(&ctx.device);
@@ -191,11 +196,21 @@ impl GpuRenderer {
     /// Renders `frames` frames (at least one) of `camera` and reads the last back.
     pub fn render(&mut self, camera: &Camera, frames: u32) -> Result<(RenderOutput, FrameTiming), RenderError> {
         camera.validate()?;
-        let chunk = match &self.pass {
-            Pass::Conventional(p) => p.chunk_cells(),
-            _ => 1,
+        let pass = match &self.pass {
+            Pass::Conventional(p) => PassWords {
+                cells_per_chunk: p.chunk_cells(),
+                index_bits: 0,
+            },
+            Pass::Compact(p) => PassWords {
+                cells_per_chunk: 1,
+                index_bits: p.index_bits(),
+            },
+            Pass::Paper(_) => PassWords {
+                cells_per_chunk: 1,
+                index_bits: 0,
+            },
         };
-        let u = FrameUniforms::new(&self.grid, camera, &self.settings, chunk);
+        let u = FrameUniforms::new(&self.grid, camera, &self.settings, pass);
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         if self.targets.as_ref().map(Targets::size) != Some((camera.width, camera.height)) {
             self.targets = Some(Targets::new(&self.ctx.device, camera.width, camera.height)?);
@@ -273,7 +288,6 @@ impl ErrorScope {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use proposed_compact::CompactCell;
 
     /// The byte offsets of `name`'s members as naga lays the WGSL struct out.
     fn wgsl_layout(source: &str, name: &str) -> (Vec<u32>, u32) {
@@ -311,14 +325,6 @@ mod tests {
         .map(|o| o as u32);
         assert_eq!(offsets, rust);
         assert_eq!(size as usize, size_of::<FrameUniforms>());
-    }
-
-    #[test]
-    fn compact_cell_matches_the_wgsl_struct() {
-        let (offsets, size) = wgsl_layout(shaders::PROPOSED_COMPACT, "CompactCell");
-        assert_eq!(offsets, vec![0, std::mem::offset_of!(CompactCell, index) as u32]);
-        assert_eq!(size as usize, size_of::<CompactCell>());
-        assert_eq!(size_of::<CompactCell>(), 112, "the compact layout's bytes per cell");
     }
 
     #[test]

@@ -1,5 +1,7 @@
-//! `proposed`, compact layout: one storage buffer of [`CompactCell`]s; the
-//! vertex shader makes each cube from the vertex and instance index.
+//! `proposed`, compact layout: per active cell 27 Bernstein values (108 bytes)
+//! and its cell index in 24 bits (32 bits on grids of more than 2^24 cells),
+//! so at most 111 bytes per cell (112 on the largest grids); the vertex shader
+//! makes each cube from the vertex and instance index.
 
 use wgpu::util::DeviceExt;
 
@@ -7,17 +9,24 @@ use super::pipeline::{Raster, bind_group, bind_group_layout, render_pipeline};
 use super::{BufferBytes, check_binding, shaders};
 use crate::dense::linear_index;
 use crate::{GpuContext, RenderError};
-use cellmarch_field::{ActiveCells, BernsteinCell};
+use cellmarch_field::ActiveCells;
 
-/// One active cell on the device. Must be kept in sync with `CompactCell` in
-/// `shaders/proposed_compact.wgsl`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct CompactCell {
-    /// The 27 Bernstein control values.
-    pub bernstein: [f32; 27],
-    /// The cell's linear index (k * ny + j) * nx + i.
-    pub index: u32,
+/// Grids of at most this many cells store each cell index in 24 bits.
+pub const PACKED_INDEX_CELLS: u64 = 1 << 24;
+
+/// Cell indices packed as `cell_id` in `shaders/proposed_compact.wgsl` reads
+/// them: 24 bits each, little-endian bit order, 4 indices per 3 words.
+pub fn pack_24(ids: &[u32]) -> Vec<u32> {
+    let mut words = vec![0u32; (ids.len() * 3).div_ceil(4)];
+    for (n, &id) in ids.iter().enumerate() {
+        let bit = n * 24;
+        let (word, shift) = (bit / 32, bit % 32);
+        words[word] |= id << shift;
+        if shift > 8 {
+            words[word + 1] |= id >> (32 - shift);
+        }
+    }
+    words
 }
 
 /// The pass.
@@ -25,6 +34,7 @@ pub struct ProposedCompact {
     pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     count: u32,
+    index_bits: u32,
     bytes: Vec<BufferBytes>,
 }
 
@@ -43,24 +53,30 @@ impl ProposedCompact {
                 message: format!("grid {dims:?} has more than 2^32 cells; the compact layout indexes cells in 32 bits"),
             });
         }
-        let bytes = order.len() as u64 * size_of::<CompactCell>() as u64;
-        check_binding(ctx, "the compact layout's cells", bytes)?;
-        let cells: Vec<CompactCell> = order
+        let bernstein: Vec<f32> = order.iter().flat_map(|&n| active.cells()[n as usize].0).collect();
+        let ids: Vec<u32> = order
             .iter()
-            .map(|&n| {
-                let BernsteinCell(b) = active.cells()[n as usize];
-                CompactCell {
-                    bernstein: b,
-                    index: linear_index(dims, active.cell_index(n as usize)) as u32,
-                }
-            })
+            .map(|&n| linear_index(dims, active.cell_index(n as usize)) as u32)
             .collect();
-        let buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("compact cells"),
-            contents: nonempty(bytemuck::cast_slice(&cells)),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let layout = bind_group_layout(&ctx.device, "proposed compact", 1);
+        let index_bits = if active.grid().cell_count() <= PACKED_INDEX_CELLS {
+            24
+        } else {
+            32
+        };
+        let ids = if index_bits == 24 { pack_24(&ids) } else { ids };
+        let coefficient_bytes = bernstein.len() as u64 * 4;
+        let index_bytes = ids.len() as u64 * 4;
+        check_binding(ctx, "the compact layout's coefficients", coefficient_bytes)?;
+        let storage = |label: &str, data: &[u8]| {
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: nonempty(data),
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let coefficients = storage("compact coefficients", bytemuck::cast_slice(&bernstein));
+        let indices = storage("compact cell indices", bytemuck::cast_slice(&ids));
+        let layout = bind_group_layout(&ctx.device, "proposed compact", 2);
         let raster = Raster {
             cull: wgpu::Face::Back,
             depth_compare: wgpu::CompareFunction::Less,
@@ -75,14 +91,26 @@ impl ProposedCompact {
             raster,
         );
         Ok(Self {
-            bind_group: bind_group(&ctx.device, &layout, uniforms, &[&buffer]),
+            bind_group: bind_group(&ctx.device, &layout, uniforms, &[&coefficients, &indices]),
             pipeline,
             count: order.len() as u32,
-            bytes: vec![BufferBytes {
-                name: "cells (27 f32 + u32 index)",
-                bytes,
-            }],
+            index_bits,
+            bytes: vec![
+                BufferBytes {
+                    name: "coefficients (27 f32 Bernstein per cell)",
+                    bytes: coefficient_bytes,
+                },
+                BufferBytes {
+                    name: "cell indices (24 or 32 bits per cell)",
+                    bytes: index_bytes,
+                },
+            ],
         })
+    }
+
+    /// Bits per stored cell index, for the uniforms.
+    pub fn index_bits(&self) -> u32 {
+        self.index_bits
     }
 
     /// Records the draw.
@@ -104,4 +132,30 @@ impl ProposedCompact {
 /// wgpu refuses empty buffers: an empty upload becomes one zeroed word.
 pub fn nonempty(bytes: &[u8]) -> &[u8] {
     if bytes.is_empty() { &[0; 4] } else { bytes }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shader's `cell_id`, in Rust.
+    fn unpack(words: &[u32], n: usize) -> u32 {
+        let bit = n * 24;
+        let (word, shift) = (bit / 32, bit % 32);
+        let mut v = words[word] >> shift;
+        if shift > 8 {
+            v |= words[word + 1] << (32 - shift);
+        }
+        v & 0xff_ffff
+    }
+
+    #[test]
+    fn packed_indices_read_back() {
+        let ids: Vec<u32> = (0..103u32).map(|n| (n * 2_654_435_761u32) & 0xff_ffff).collect();
+        let words = pack_24(&ids);
+        assert_eq!(words.len(), (103 * 3usize).div_ceil(4));
+        for (n, &id) in ids.iter().enumerate() {
+            assert_eq!(unpack(&words, n), id, "index {n}");
+        }
+    }
 }

@@ -24,13 +24,23 @@ pub struct FrameUniforms {
     pub h: [f32; 4],
     /// xyz: cells per axis; w: bisection iterations.
     pub dims: [u32; 4],
-    /// x: cells per storage chunk (conventional); y: most steps of one ray.
+    /// x: cells per storage chunk (conventional); y: most steps of one ray;
+    /// z: bits per stored cell index (compact).
     pub limits: [u32; 4],
+}
+
+/// The words of the uniforms that belong to one pass.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PassWords {
+    /// Cells per storage chunk (conventional).
+    pub cells_per_chunk: u32,
+    /// Bits per stored cell index (compact).
+    pub index_bits: u32,
 }
 
 impl FrameUniforms {
     /// The uniforms of one frame.
-    pub fn new(grid: &Grid, camera: &Camera, settings: &RenderSettings, cells_per_chunk: u32) -> Self {
+    pub fn new(grid: &Grid, camera: &Camera, settings: &RenderSettings, pass: PassWords) -> Self {
         let frame = camera.frame();
         let (near, far) = camera.depth_range(grid.min, grid.max());
         let vp = camera.view_projection(grid.min, near, far).as_mat4().to_cols_array_2d();
@@ -46,7 +56,7 @@ impl FrameUniforms {
             color: [c[0] as f32, c[1] as f32, c[2] as f32, 1.0],
             h: v4(grid.h, 0.0),
             dims: [grid.dims[0], grid.dims[1], grid.dims[2], settings.bisection],
-            limits: [cells_per_chunk.max(1), MAX_STEPS, 0, 0],
+            limits: [pass.cells_per_chunk.max(1), MAX_STEPS, pass.index_bits, 0],
         }
     }
 }
