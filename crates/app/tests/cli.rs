@@ -218,43 +218,29 @@ fn render_writes_every_output() {
 #[test]
 fn a_missing_adapter_falls_back_to_the_cpu_with_one_note() {
     let dir = tempfile::tempdir().unwrap();
-    let png = dir.path().join("a.png");
-    let gpu_png = dir.path().join("b.png");
-    let args = [
-        "render",
-        "--scene",
-        "torus",
-        "--res",
-        "12",
-        "--size",
-        "24x24",
-        "-o",
-        png.to_str().unwrap(),
-    ];
-    let out = cellmarch_env(&args, &[("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")]);
+    let (fallback, cpu) = (dir.path().join("fallback.png"), dir.path().join("cpu.png"));
+    let args = |png: &std::path::Path, extra: &'static [&'static str]| {
+        let mut v = vec!["render", "--scene", "torus", "--res", "12", "--size", "24x24", "-o"];
+        v.push(png.to_str().unwrap());
+        v.extend_from_slice(extra);
+        v.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |a: Vec<String>, env: &[(&str, &str)]| {
+        let refs: Vec<&str> = a.iter().map(String::as_str).collect();
+        cellmarch_env(&refs, env)
+    };
+    let out = run(
+        args(&fallback, &[]),
+        &[("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")],
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert_eq!(err.matches("rendering on the CPU").count(), 1, "{err}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("CPU"));
-    let cpu = cellmarch_env(
-        &[
-            "render",
-            "--scene",
-            "torus",
-            "--res",
-            "12",
-            "--size",
-            "24x24",
-            "--cpu",
-            "-o",
-            gpu_png.to_str().unwrap(),
-        ],
-        &[],
-    );
-    assert!(cpu.status.success());
+    assert!(run(args(&cpu, &["--cpu"]), &[]).status.success());
     assert_eq!(
-        std::fs::read(&png).unwrap(),
-        std::fs::read(&gpu_png).unwrap(),
+        std::fs::read(&fallback).unwrap(),
+        std::fs::read(&cpu).unwrap(),
         "the fallback is the CPU renderer"
     );
 }
