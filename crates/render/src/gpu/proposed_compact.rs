@@ -151,7 +151,7 @@ mod tests {
 
     #[test]
     fn packed_indices_read_back() {
-        let ids: Vec<u32> = (0..103u32).map(|n| (n * 2_654_435_761u32) & 0xff_ffff).collect();
+        let ids: Vec<u32> = (0..103u32).map(|n| n.wrapping_mul(2_654_435_761) & 0xff_ffff).collect();
         let words = pack_24(&ids);
         assert_eq!(words.len(), (103 * 3usize).div_ceil(4));
         for (n, &id) in ids.iter().enumerate() {
