@@ -45,7 +45,7 @@ pub fn read_volume_npy(path: &Path) -> Result<Volume, FieldError> {
     Volume::new(dims, data).map_err(|e| bad(e.to_string()))
 }
 
-/// Writes the coefficients as f32 of shape (nx+2, ny+2, nz+2), C[a,b,c] = c_{a-1,b-1,c-1},
+/// Writes the coefficients as f32 of shape (nx+2, ny+2, nz+2), `C[a,b,c] = c_{a-1,b-1,c-1}`,
 /// NaN where a band-limited field stores none.
 pub fn write_coefficients_npy(spline: &Spline, path: &Path) -> Result<(), FieldError> {
     let extent = spline.coefficients().extent();
