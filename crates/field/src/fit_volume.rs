@@ -31,8 +31,7 @@ impl Volume {
             ));
         }
         if let Some(bad) = data.iter().position(|v| !v.is_finite()) {
-            let (nx, ny, nz) = (dims[0] as usize, dims[1] as usize, dims[2] as usize);
-            let _ = nx;
+            let (ny, nz) = (dims[1] as usize, dims[2] as usize);
             return Err(FieldError::bad_parameter(
                 "volume",
                 format!(

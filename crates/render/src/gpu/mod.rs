@@ -62,7 +62,7 @@ pub struct FrameTiming {
 
 impl FrameTiming {
     /// The statistics of `frames_ms`.
-    pub fn of(mut frames_ms: Vec<f64>, source: TimingSource) -> Self {
+    pub fn of(frames_ms: Vec<f64>, source: TimingSource) -> Self {
         let mut sorted = frames_ms.clone();
         sorted.sort_by(f64::total_cmp);
         let median_ms = match sorted.len() {
@@ -70,7 +70,6 @@ impl FrameTiming {
             n if n % 2 == 1 => sorted[n / 2],
             n => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
         };
-        frames_ms.shrink_to_fit();
         Self {
             frames_ms,
             median_ms,
