@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use cellmarch_field::{FitMethod, PointsFitOptions};
 use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -9,6 +10,9 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 #[derive(Debug, Parser)]
 #[command(name = "cellmarch", version, about)]
 pub struct Cli {
+    /// Worker threads for fitting and the CPU renderer (0: one per core).
+    #[arg(long, global = true, default_value_t = 0)]
+    pub threads: usize,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -164,21 +168,87 @@ pub enum SearchKind {
 /// Where the field comes from: a file or a built-in scene.
 #[derive(Debug, Args)]
 pub struct InputArgs {
-    /// A `.npy` volume (f32/f64, C order, shape (nx, ny, nz), cell-centred) or a `.cmf` field.
+    /// A `.npy` volume (f32/f64, C order, shape (nx, ny, nz), cell-centred), a `.cmf` field,
+    /// or a scan: `.obj` or `.ply` mesh, or `.ply` point cloud with normals.
     #[arg(value_name = "INPUT", required_unless_present = "scene", conflicts_with = "scene")]
     pub path: Option<PathBuf>,
     /// A built-in scene instead of a file.
     #[arg(long, value_parser = PossibleValuesParser::new(cellmarch_field::Scene::ALL.map(|s| s.name())))]
     pub scene: Option<String>,
-    /// Cells along the longest side of a scene's domain.
+    /// Cells along the longest side of the domain (scenes and scans).
     #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..=1048576))]
     pub res: u32,
-    /// The domain: xmin,ymin,zmin,xmax,ymax,zmax (default: a scene's own, or 0..n for a volume).
+    /// The domain: xmin,ymin,zmin,xmax,ymax,zmax (default: a scene's own, 0..n for a volume, or
+    /// for a scan a cube around its bounding box with a margin of 4 cells).
     #[arg(long, value_parser = parse_bounds, allow_hyphen_values = true)]
     pub bounds: Option<[f64; 6]>,
     /// The volume is a signed distance, negative inside: negate it.
     #[arg(long)]
     pub inside_negative: bool,
+    /// How a scan is fitted (default: distance for a mesh, points for a point cloud).
+    #[arg(long, value_enum)]
+    pub fit: Option<FitArg>,
+    /// The points fit: weight of f = 0 at the points.
+    #[arg(long, default_value_t = PointsFitOptions::default().point_weight, value_parser = positive)]
+    pub point_weight: f64,
+    /// The points fit: weight of the gradient matching the inward normals.
+    #[arg(long, default_value_t = PointsFitOptions::default().normal_weight, value_parser = non_negative)]
+    pub normal_weight: f64,
+    /// The points fit: weight of the Hessian (smoothness) energy per cell.
+    #[arg(long, default_value_t = PointsFitOptions::default().smoothness_weight, value_parser = non_negative)]
+    pub smoothness: f64,
+    /// The points fit: band half-width in cells around the points.
+    #[arg(long, default_value_t = PointsFitOptions::default().band_cells, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub band: u32,
+    /// The points fit: conjugate-gradient iterations at most.
+    #[arg(long, default_value_t = PointsFitOptions::default().max_iterations, value_parser = clap::value_parser!(u32).range(1..))]
+    pub iterations: u32,
+}
+
+impl InputArgs {
+    /// The points fit's options from the flags.
+    pub fn points_options(&self) -> PointsFitOptions {
+        PointsFitOptions {
+            point_weight: self.point_weight,
+            normal_weight: self.normal_weight,
+            smoothness_weight: self.smoothness,
+            band_cells: self.band,
+            max_iterations: self.iterations,
+            ..PointsFitOptions::default()
+        }
+    }
+}
+
+/// `--fit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FitArg {
+    /// Signed distance to the triangles, signed by the winding number.
+    Distance,
+    /// Least squares to the points and their normals, with a smoothness energy.
+    Points,
+}
+
+impl From<FitArg> for FitMethod {
+    fn from(f: FitArg) -> Self {
+        match f {
+            FitArg::Distance => FitMethod::Distance,
+            FitArg::Points => FitMethod::Points,
+        }
+    }
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}': expected a positive number")),
+    }
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("'{s}': expected a number of 0 or more")),
+    }
 }
 
 fn parse_bounds(s: &str) -> Result<[f64; 6], String> {

@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use cellmarch_field::{ActiveCells, ActiveSearch, Spline, io};
 use serde::Serialize;
 
@@ -12,10 +12,19 @@ use crate::progress::TerminalProgress;
 
 /// Runs one command line.
 pub fn run(cli: Cli) -> Result<()> {
+    if cli.threads > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(cli.threads)
+            .build_global()
+            .context("--threads: the thread pool could not be started")?;
+    }
     let progress = TerminalProgress::new();
     match cli.command {
         Command::Fit { input, output } => {
-            let spline = timed("fit", || input::load(&input, &progress))?;
+            let (spline, summary) = timed("fit", || input::load_with_summary(&input, &progress))?;
+            if let Some(s) = summary {
+                print_scan_summary(&s);
+            }
             io::save_cmf(&spline, &output)?;
             println!(
                 "wrote {} ({} coefficient bricks, {} bytes of coefficients)",
@@ -172,4 +181,27 @@ impl Info {
             );
         }
     }
+}
+
+fn print_scan_summary(s: &input::ScanSummary) {
+    println!("fit: {}", s.report.method.name());
+    if let Some(c) = s.report.convergence {
+        println!(
+            "  conjugate gradients: {} unknowns, {} points, {} iterations, residual {:.2e} of the first ({})",
+            c.unknowns,
+            c.points_used,
+            c.iterations,
+            c.relative_residual,
+            if c.converged {
+                "converged"
+            } else {
+                "NOT converged: raise --iterations"
+            }
+        );
+    }
+    let d = &s.distances;
+    println!(
+        "  input vertices from the fitted surface: median {:.3} cells, 99th percentile {:.3}, max {:.3}; {} of {} with no surface within 4 cells",
+        d.median, d.p99, d.max, d.missed, d.points
+    );
 }

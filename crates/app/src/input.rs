@@ -1,18 +1,35 @@
-//! Turning an INPUT (a scene, a `.npy` volume or a `.cmf` field) into a spline.
+//! Turning an INPUT (a scene, a `.npy` volume, a `.cmf` field or a scan) into a spline.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use cellmarch_field::{Grid, Scene, Spline, fit_scene, fit_volume, io};
+use cellmarch_field::{
+    FitReport, Grid, Scan, ScanFitOptions, Scene, Spline, SurfaceDistances, fit_scan, fit_scene, fit_volume, io,
+    surface_distances,
+};
 use glam::DVec3;
 
 use crate::cli::InputArgs;
 use crate::progress::TerminalProgress;
 
+/// What fitting a scan did: the method, the solver, and how far the scan's
+/// vertices lie from the fitted surface.
+pub struct ScanSummary {
+    /// The fit's own report.
+    pub report: FitReport,
+    /// Vertex distances from the surface, in cells.
+    pub distances: SurfaceDistances,
+}
+
 /// The spline of `args`, fitted or loaded.
 pub fn load(args: &InputArgs, progress: &TerminalProgress) -> Result<Spline> {
+    Ok(load_with_summary(args, progress)?.0)
+}
+
+/// The spline of `args`, and for a scan what its fit did.
+pub fn load_with_summary(args: &InputArgs, progress: &TerminalProgress) -> Result<(Spline, Option<ScanSummary>)> {
     if let Some(name) = &args.scene {
-        return load_scene(name, args, progress);
+        return Ok((load_scene(name, args, progress)?, None));
     }
     let path = args
         .path
@@ -24,7 +41,8 @@ pub fn load(args: &InputArgs, progress: &TerminalProgress) -> Result<Spline> {
         .map(str::to_ascii_lowercase)
         .as_deref()
     {
-        Some("npy") => load_volume(path, args),
+        Some("npy") => Ok((load_volume(path, args)?, None)),
+        Some("obj" | "ply") => load_scan(path, args, progress).map(|(s, r)| (s, Some(r))),
         Some("cmf") => {
             if args.bounds.is_some() || args.inside_negative {
                 bail!(
@@ -32,10 +50,10 @@ pub fn load(args: &InputArgs, progress: &TerminalProgress) -> Result<Spline> {
                     path.display()
                 );
             }
-            Ok(io::load_cmf(path)?)
+            Ok((io::load_cmf(path)?, None))
         }
         _ => bail!(
-            "{}: unknown input type; expected a .npy volume or a .cmf field",
+            "{}: unknown input type; expected a .npy volume, a .cmf field, or an .obj or .ply scan",
             path.display()
         ),
     }
@@ -53,6 +71,34 @@ fn load_scene(name: &str, args: &InputArgs, progress: &TerminalProgress) -> Resu
             Ok(cellmarch_field::fit_closure(&scene, grid, progress)?)
         }
     }
+}
+
+fn load_scan(path: &Path, args: &InputArgs, progress: &TerminalProgress) -> Result<(Spline, ScanSummary)> {
+    if args.inside_negative {
+        bail!(
+            "{}: --inside-negative applies to .npy volumes, not to a scan",
+            path.display()
+        );
+    }
+    let scan = io::read_scan(path)?;
+    let grid = match args.bounds {
+        None => scan.domain(args.res),
+        Some(b) => Grid::cubic(args.res, DVec3::new(b[0], b[1], b[2]), DVec3::new(b[3], b[4], b[5])),
+    }
+    .with_context(|| format!("the domain of {}", path.display()))?;
+    let options = ScanFitOptions {
+        method: args.fit.map(Into::into),
+        points: args.points_options(),
+    };
+    let (spline, report) =
+        fit_scan(&scan, grid, &options, progress).with_context(|| format!("fitting {}", path.display()))?;
+    let distances = vertex_distances(&scan, &spline);
+    Ok((spline, ScanSummary { report, distances }))
+}
+
+/// How far the scan's vertices lie from the fitted surface, searched 4 cells each way.
+fn vertex_distances(scan: &Scan, spline: &Spline) -> SurfaceDistances {
+    surface_distances(spline, scan.positions(), 4.0)
 }
 
 fn load_volume(path: &Path, args: &InputArgs) -> Result<Spline> {

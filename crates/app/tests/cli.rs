@@ -124,7 +124,7 @@ fn bad_input_gives_one_clear_message() {
     );
     assert!(fails(&["info", "--scene", "sphere", "--res", "0"]).contains("--res"));
     assert!(fails(&["info", junk, "--bounds", "1,2,3"]).contains("six"));
-    assert!(fails(&["info", "thing.stl"]).contains("expected a .npy volume or a .cmf field"));
+    assert!(fails(&["info", "thing.stl"]).contains("expected a .npy volume, a .cmf field, or an .obj or .ply scan"));
     assert!(fails(&["export", "--scene", "sphere", "--res", "8"]).contains("--coefficients"));
     let out = dir.path().join("missing-dir/C.npy");
     let err = fails(&[
@@ -272,4 +272,53 @@ fn bad_render_flags_give_one_clear_message() {
     assert!(with(&["--eye", "1,2"]).contains("three"));
     assert!(!std::path::Path::new("/tmp/cellmarch-never.json").exists());
     assert!(fails(&["render", "--scene", "sphere"]).contains("-o IMAGE.png"));
+}
+
+#[test]
+fn scans_fit_from_the_command_line_with_either_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("tetra.obj");
+    // A tetrahedron, counter-clockwise seen from outside.
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
+    let cmf = dir.path().join("t.cmf");
+    let (o, c) = (obj.to_str().unwrap(), cmf.to_str().unwrap());
+    let out = ok(&["fit", o, "--res", "24", "-o", c]);
+    assert!(out.contains("fit: distance") && out.contains("median"), "{out}");
+    let out = ok(&["fit", o, "--res", "24", "--fit", "points", "--threads", "1", "-o", c]);
+    assert!(out.contains("fit: points") && out.contains("converged"), "{out}");
+    let info = ok(&["info", c, "--json"]);
+    let json: serde_json::Value = serde_json::from_str(&info).unwrap();
+    assert!(json["exact"]["active_cells"].as_u64().unwrap() > 0, "{info}");
+    // Every command that takes an INPUT takes a scan.
+    let info = ok(&["info", o, "--res", "16", "--json"]);
+    assert!(info.contains("active_cells"), "{info}");
+}
+
+#[test]
+fn bad_scans_give_one_clear_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let cloud = dir.path().join("cloud.ply");
+    std::fs::write(
+        &cloud,
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n",
+    )
+    .unwrap();
+    let c = cloud.to_str().unwrap();
+    let out = dir.path().join("x.cmf");
+    let o = out.to_str().unwrap();
+    let err = fails(&["fit", c, "-o", o]);
+    assert!(err.contains("cloud.ply") && err.contains("normals"), "{err}");
+    let err = fails(&["fit", c, "--fit", "distance", "-o", o]);
+    assert!(err.contains("triangles"), "{err}");
+    let broken = dir.path().join("broken.obj");
+    std::fs::write(&broken, "v 0 0 0\nf 1 2 7\n").unwrap();
+    let err = fails(&["fit", broken.to_str().unwrap(), "-o", o]);
+    assert!(err.contains("broken.obj"), "{err}");
+    let err = fails(&["fit", c, "--point-weight", "0", "-o", o]);
+    assert!(err.contains("--point-weight"), "{err}");
+    assert!(!out.exists(), "no output is left behind");
 }

@@ -11,12 +11,27 @@ const BRICK_LEN: usize = BRICK * BRICK * BRICK;
 /// near its surface. A coefficient that is not stored reads as NaN.
 ///
 /// Inside a brick, coefficient (a, b, c) sits at `((a % 8) * 8 + b % 8) * 8 + c % 8`.
-#[derive(Debug, Clone, PartialEq)]
+/// Equality compares the stored bits, so NaN (not stored) equals NaN.
+#[derive(Debug, Clone)]
 pub struct CoefficientBricks {
     extent: [u32; 3],
     slots: HashMap<[u32; 3], u32>,
     coords: Vec<[u32; 3]>,
     values: Vec<f32>,
+}
+
+impl PartialEq for CoefficientBricks {
+    fn eq(&self, other: &Self) -> bool {
+        self.extent == other.extent
+            && self.slots == other.slots
+            && self.coords == other.coords
+            && self.values.len() == other.values.len()
+            && self
+                .values
+                .iter()
+                .zip(&other.values)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
 }
 
 impl CoefficientBricks {
@@ -63,17 +78,25 @@ impl CoefficientBricks {
         Some(&self.values[slot * BRICK_LEN..(slot + 1) * BRICK_LEN])
     }
 
-    /// Stores (or replaces) brick `coord`. Values beyond the extent are ignored on reads.
+    /// Stores (or replaces) brick `coord`; values beyond the extent are stored as NaN
+    /// (not stored), as are NaN values.
     pub fn insert_brick(&mut self, coord: [u32; 3], values: &[f32]) {
         assert_eq!(values.len(), BRICK_LEN, "a brick holds 8^3 values");
-        if let Some(&slot) = self.slots.get(&coord) {
-            let s = slot as usize;
-            self.values[s * BRICK_LEN..(s + 1) * BRICK_LEN].copy_from_slice(values);
-            return;
+        let slot = match self.slots.get(&coord) {
+            Some(&slot) => slot as usize,
+            None => {
+                self.slots.insert(coord, self.coords.len() as u32);
+                self.coords.push(coord);
+                self.values.resize(self.values.len() + BRICK_LEN, f32::NAN);
+                self.coords.len() - 1
+            }
+        };
+        let out = &mut self.values[slot * BRICK_LEN..(slot + 1) * BRICK_LEN];
+        for (m, (o, v)) in out.iter_mut().zip(values).enumerate() {
+            let a = [0, 1, 2].map(|d| coord[d] as usize * BRICK + [m / 64, m / 8 % 8, m % 8][d]);
+            let inside = (0..3).all(|d| a[d] < self.extent[d] as usize);
+            *o = if inside { *v } else { f32::NAN };
         }
-        self.slots.insert(coord, self.coords.len() as u32);
-        self.coords.push(coord);
-        self.values.extend_from_slice(values);
     }
 
     /// The coefficient at storage index `a` (a = i + 1), or NaN where none is stored.

@@ -12,6 +12,7 @@
 //! L (|h| + 1.6 h_max) all 27 have the sign of f(centre): the spline has no zero
 //! in that cell, and the exact active-cell search would drop it anyway.
 
+use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::bricks::BRICK;
@@ -37,8 +38,19 @@ pub fn fit_closure(f: &dyn Closure, grid: Grid, progress: &dyn Progress) -> Resu
         ));
     }
     let band_blocks = find_band_blocks(f, &grid, lipschitz);
+    fit_blocks(f, grid, &band_blocks, progress)
+}
+
+/// Fits `f` by the quasi-interpolant on the cells of `blocks` (8^3-cell blocks,
+/// in block coordinates) and stores nothing elsewhere.
+pub(crate) fn fit_blocks(
+    f: &dyn Closure,
+    grid: Grid,
+    blocks: &[[u32; 3]],
+    progress: &dyn Progress,
+) -> Result<Spline, FieldError> {
     let mut store = CoefficientBricks::new(grid.dims.map(|n| n + 2));
-    let bricks = bricks_of_blocks(&band_blocks, store.brick_extent());
+    let bricks = bricks_of_blocks(blocks, store.brick_extent());
     progress.start("fitting coefficient bricks", bricks.len() as u64);
     let values: Vec<Vec<f32>> = bricks
         .par_iter()
@@ -56,7 +68,7 @@ pub fn fit_closure(f: &dyn Closure, grid: Grid, progress: &dyn Progress) -> Resu
 }
 
 /// Blocks of 8^3 cells (in block coordinates) that may hold a zero of the spline.
-fn find_band_blocks(f: &dyn Closure, grid: &Grid, lipschitz: f64) -> Vec<[u32; 3]> {
+pub(crate) fn find_band_blocks(f: &dyn Closure, grid: &Grid, lipschitz: f64) -> Vec<[u32; 3]> {
     let blocks = grid.dims.map(|n| n.div_ceil(BRICK as u32));
     let top = blocks.iter().copied().max().unwrap_or(1).next_power_of_two();
     let tau = lipschitz * (grid.h.length() + 1.6 * grid.h.max_element());
@@ -139,12 +151,14 @@ fn quasi_interpolate_brick(f: &dyn Closure, grid: &Grid, coord: [u32; 3]) -> Vec
     // Storage index a = 8 B + m holds c_{a-1}; it needs samples at cells a-2, a-1, a.
     let first = coord.map(|c| i64::from(c) * b - 2);
     let mut samples = vec![0.0f64; S * S * S];
+    let mut row = [DVec3::ZERO; S];
     for x in 0..S {
         for y in 0..S {
-            for z in 0..S {
-                let cell = [first[0] + x as i64, first[1] + y as i64, first[2] + z as i64];
-                samples[(x * S + y) * S + z] = f.eval(grid.cell_centre(cell));
+            for (z, p) in row.iter_mut().enumerate() {
+                *p = grid.cell_centre([first[0] + x as i64, first[1] + y as i64, first[2] + z as i64]);
             }
+            let at = (x * S + y) * S;
+            f.eval_row(&row, &mut samples[at..at + S]);
         }
     }
     let q = |a: f64, c: f64, d: f64| (-a + 10.0 * c - d) * 0.125;
@@ -179,7 +193,6 @@ fn quasi_interpolate_brick(f: &dyn Closure, grid: &Grid, coord: [u32; 3]) -> Vec
 mod tests {
     use super::*;
     use crate::NoProgress;
-    use glam::DVec3;
 
     struct Quadratic;
     impl Closure for Quadratic {

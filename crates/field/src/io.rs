@@ -1,9 +1,11 @@
-//! Files: `.npy` volumes and exports, and the `.cmf` field format.
+//! Files: `.npy` volumes and exports, `.obj` and `.ply` scans, and the `.cmf` field format.
 
 mod atomic;
 mod cmf;
 mod npy;
+mod scan;
 
 pub use atomic::write_atomically;
 pub use cmf::{CMF_MAGIC, CMF_VERSION, load_cmf, save_cmf};
 pub use npy::{read_volume_npy, write_active_cells_npy, write_coefficients_npy};
+pub use scan::{read_obj, read_ply, read_scan};

@@ -18,6 +18,21 @@
 //! assert!(inside > 0.0);
 //! ```
 //!
+//! Scans (meshes and oriented point clouds from `.obj` and `.ply` files) are
+//! fitted by [`fit_scan`]: the exact signed distance to the triangles, signed by
+//! the generalized winding number ([`FitMethod::Distance`]), or least squares to
+//! the points and normals with a smoothness energy ([`FitMethod::Points`]).
+//!
+//! ```
+//! use cellmarch_field::{NoProgress, Scan, ScanFitOptions, fit_scan, surface_distances};
+//!
+//! let scan = Scan::uv_sphere(0.5, 24, 48); // or io::read_scan(path)
+//! let grid = scan.domain(32).unwrap(); // a cube around it, 32 cells a side
+//! let (spline, report) = fit_scan(&scan, grid, &ScanFitOptions::default(), &NoProgress).unwrap();
+//! let d = surface_distances(&spline, scan.positions(), 4.0);
+//! assert!(d.median < 0.1, "{report:?}: {d:?}"); // in cells
+//! ```
+//!
 //! Conventions: f > 0 inside, f < 0 outside; volumes are cell-centred
 //! (`V[i,j,k]` = f at the centre of cell (i,j,k)), indexed x fastest-varying
 //! last (C order, shape (nx, ny, nz)).
@@ -33,6 +48,7 @@ mod grid;
 pub mod io;
 mod morton;
 mod progress;
+mod scan;
 mod scene;
 mod spline;
 #[cfg(test)]
@@ -48,5 +64,10 @@ pub use fit_volume::{Volume, fit_volume};
 pub use grid::Grid;
 pub use morton::{morton_decode, morton_encode};
 pub use progress::{NoProgress, Progress};
+pub use scan::{
+    Convergence, FitMethod, FitReport, Hole, PointsFitOptions, SCAN_MARGIN_CELLS, Scan, ScanFitOptions,
+    SurfaceDistances, TRUNCATION_CELLS, TriangleBvh, distance_to_surface, fit_distance, fit_points, fit_scan,
+    surface_distances,
+};
 pub use scene::{Closure, Scene};
 pub use spline::Spline;

@@ -17,6 +17,13 @@ pub trait Closure: Sync {
     fn eval(&self, x: DVec3) -> f64;
     /// An upper bound of |grad f| over the domain.
     fn lipschitz(&self) -> f64;
+    /// f at each of `xs` (points along a line, in order), into `out`; a closure
+    /// may override this to reuse work between neighbouring points.
+    fn eval_row(&self, xs: &[DVec3], out: &mut [f64]) {
+        for (x, o) in xs.iter().zip(out) {
+            *o = self.eval(*x);
+        }
+    }
 }
 
 /// The built-in scenes.

@@ -30,6 +30,13 @@ pub fn shared_dir() -> Option<PathBuf> {
     None
 }
 
+/// A scan in the shared folder's `data/` (`bunny.ply`, `armadillo.obj`,
+/// `venus.ply`), read; `None` as [`shared_dir`] says.
+pub fn shared_scan(name: &str) -> Option<cellmarch_field::Scan> {
+    let path = shared_dir()?.join("data").join(name);
+    Some(io::read_scan(&path).unwrap_or_else(|e| panic!("{e}")))
+}
+
 /// A `.npy` file's shape and values as f64 (f32, f64 or int32 files).
 pub fn read_npy_f64(path: &Path) -> (Vec<u64>, Vec<f64>) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

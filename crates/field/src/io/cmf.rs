@@ -1,21 +1,24 @@
 //! The `.cmf` file: a fitted spline, versioned and checksummed.
 //!
-//! Layout, all little-endian (version 1):
+//! Layout, all little-endian (version 2):
 //!
 //! | bytes | content |
 //! |---|---|
 //! | 8 | magic `CMFIELD\0` |
-//! | 4 | version, u32 = 1 |
+//! | 4 | version, u32 = 2 |
 //! | 12 | dims (nx, ny, nz), u32 each |
 //! | 24 | min corner (x, y, z), f64 each |
 //! | 24 | cell edges (hx, hy, hz), f64 each |
 //! | 4 | brick edge, u32 = 8 |
 //! | 8 | brick count n, u64 |
-//! | n * 2060 | per brick: its coordinates (3 u32), then 512 f32 coefficients at storage index `((a % 8) * 8 + b % 8) * 8 + c % 8` (see [`crate::CoefficientBricks`]) |
+//! | n * 2124 | per brick: its coordinates (3 u32), a mask of 512 bits (64 bytes, bit m of byte m / 8 for coefficient m: stored), then 512 f32 coefficients at m = `((a % 8) * 8 + b % 8) * 8 + c % 8` (see [`crate::CoefficientBricks`]) |
 //! | 4 | CRC-32 (IEEE) of every byte before it |
 //!
-//! Coefficients inside the extent (nx + 2, ny + 2, nz + 2) must be finite;
-//! those beyond it are NaN. Bricks not stored are outside the field's band.
+//! Stored coefficients must be finite and inside the extent (nx + 2, ny + 2,
+//! nz + 2); the values of the others are written as 0 and read as not stored
+//! (a fit may store part of a brick, as the points fit does at its band's edge).
+//! Bricks not stored are outside the field's band. Version 1 (no mask, every
+//! coefficient inside the extent stored) is still read.
 
 use std::io::Write;
 use std::path::Path;
@@ -28,10 +31,12 @@ use crate::{CoefficientBricks, FieldError, Grid, Spline};
 /// The first eight bytes of every `.cmf` file.
 pub const CMF_MAGIC: &[u8; 8] = b"CMFIELD\0";
 /// The version this build writes and the newest it reads.
-pub const CMF_VERSION: u32 = 1;
+pub const CMF_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 12 + 24 + 24 + 4 + 8;
 const BRICK_LEN: usize = BRICK * BRICK * BRICK;
-const BRICK_BYTES: usize = 12 + 4 * BRICK_LEN;
+const MASK_BYTES: usize = BRICK_LEN / 8;
+const BRICK_BYTES_V1: usize = 12 + 4 * BRICK_LEN;
+const BRICK_BYTES: usize = 12 + MASK_BYTES + 4 * BRICK_LEN;
 
 /// Saves `spline` to `path` (atomically).
 pub fn save_cmf(spline: &Spline, path: &Path) -> Result<(), FieldError> {
@@ -57,7 +62,16 @@ pub fn save_cmf(spline: &Spline, path: &Path) -> Result<(), FieldError> {
             buf.clear();
             coord.iter().for_each(|c| buf.extend_from_slice(&c.to_le_bytes()));
             let values = store.brick(coord).expect("listed bricks are stored");
-            values.iter().for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
+            let mut mask = [0u8; MASK_BYTES];
+            for (m, v) in values.iter().enumerate() {
+                if !v.is_nan() {
+                    mask[m / 8] |= 1 << (m % 8);
+                }
+            }
+            buf.extend_from_slice(&mask);
+            values
+                .iter()
+                .for_each(|v| buf.extend_from_slice(&if v.is_nan() { 0.0f32 } else { *v }.to_le_bytes()));
             out.write_all(&buf)?;
         }
         let crc = out.crc.clone().finalize();
@@ -116,7 +130,8 @@ fn parse_cmf(bytes: &[u8]) -> Result<Spline, String> {
     if brick as usize != BRICK {
         return Err(format!("brick edge {brick}; expected {BRICK}"));
     }
-    let expected = (HEADER as u128) + u128::from(count) * BRICK_BYTES as u128 + 4;
+    let brick_bytes = if version == 1 { BRICK_BYTES_V1 } else { BRICK_BYTES };
+    let expected = (HEADER as u128) + u128::from(count) * brick_bytes as u128 + 4;
     if expected != bytes.len() as u128 {
         return Err(format!(
             "truncated or oversized: {} bricks need {expected} bytes, the file has {}",
@@ -151,12 +166,23 @@ fn parse_cmf(bytes: &[u8]) -> Result<Spline, String> {
         if store.brick(coord).is_some() {
             return Err(format!("brick {coord:?} is stored twice"));
         }
+        let mask: [u8; MASK_BYTES] = if version == 1 { [0xff; MASK_BYTES] } else { r.take() };
         for (n, v) in values.iter_mut().enumerate() {
             *v = r.f32();
             let a = [0, 1, 2].map(|d| coord[d] as usize * BRICK + [n / 64, n / 8 % 8, n % 8][d]);
             let inside = (0..3).all(|d| a[d] < extent[d] as usize);
-            if inside && !v.is_finite() {
-                let cell = a.map(|x| x as i64 - 1);
+            let cell = a.map(|x| x as i64 - 1);
+            let stored = mask[n / 8] >> (n % 8) & 1 == 1;
+            if !stored || !inside {
+                if stored && version > 1 {
+                    return Err(format!(
+                        "coefficient c{cell:?} is marked stored but lies outside the grid"
+                    ));
+                }
+                *v = f32::NAN;
+                continue;
+            }
+            if !v.is_finite() {
                 return Err(format!("coefficient c{cell:?} is {v}; expected a finite value"));
             }
         }
@@ -212,6 +238,43 @@ mod tests {
     }
 
     #[test]
+    fn partly_stored_bricks_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.cmf");
+        let grid = Grid::cubic(12, DVec3::ZERO, DVec3::ONE).unwrap();
+        let mut store = CoefficientBricks::new([14; 3]);
+        let values: Vec<f32> = (0..BRICK_LEN)
+            .map(|m| if m % 3 == 0 { f32::NAN } else { m as f32 })
+            .collect();
+        store.insert_brick([0, 1, 0], &values);
+        let s = Spline::new(grid, store).unwrap();
+        save_cmf(&s, &path).unwrap();
+        let back = load_cmf(&path).unwrap();
+        assert_eq!(back, s);
+        assert!(back.coefficients().get([0, 8, 0]).is_nan(), "m = 0 was not stored");
+        assert_eq!(back.coefficients().get([0, 8, 1]), 1.0);
+    }
+
+    #[test]
+    fn version_1_files_are_still_read() {
+        let (_dir, path, s) = saved();
+        let v2 = std::fs::read(&path).unwrap();
+        // Rewrite as version 1: drop each brick's mask.
+        let count = (v2.len() - HEADER - 4) / BRICK_BYTES;
+        let mut v1 = v2[..HEADER].to_vec();
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        for b in 0..count {
+            let at = HEADER + b * BRICK_BYTES;
+            v1.extend_from_slice(&v2[at..at + 12]);
+            v1.extend_from_slice(&v2[at + 12 + MASK_BYTES..at + BRICK_BYTES]);
+        }
+        let crc = crc32fast::hash(&v1);
+        v1.extend_from_slice(&crc.to_le_bytes());
+        std::fs::write(&path, &v1).unwrap();
+        assert_eq!(load_cmf(&path).unwrap(), s);
+    }
+
+    #[test]
     fn damaged_files_are_refused_with_a_reason() {
         let (_dir, path, _) = saved();
         let good = std::fs::read(&path).unwrap();
@@ -239,7 +302,7 @@ mod tests {
         let (_dir, path, _) = saved();
         let mut bytes = std::fs::read(&path).unwrap();
         // First value of the first brick, then fix the checksum.
-        let at = HEADER + 12;
+        let at = HEADER + 12 + MASK_BYTES;
         bytes[at..at + 4].copy_from_slice(&f32::INFINITY.to_le_bytes());
         let n = bytes.len();
         let crc = crc32fast::hash(&bytes[..n - 4]);

@@ -1,0 +1,248 @@
+//! Scans in: Wavefront `.obj` (through `tobj`) and `.ply` (through `ply-rs-bw`).
+
+use std::path::Path;
+
+use glam::DVec3;
+use ply_rs_bw::parser::Parser;
+use ply_rs_bw::ply::{DefaultElement, Property};
+
+use crate::{FieldError, Scan};
+
+/// Reads a mesh or point cloud from an `.obj` or `.ply` file (by extension).
+pub fn read_scan(path: &Path) -> Result<Scan, FieldError> {
+    match extension(path).as_deref() {
+        Some("obj") => read_obj(path),
+        Some("ply") => read_ply(path),
+        _ => Err(FieldError::bad_file(path, "unknown scan type; expected .obj or .ply")),
+    }
+}
+
+/// The lower-case extension of `path`.
+pub(crate) fn extension(path: &Path) -> Option<String> {
+    path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
+}
+
+/// Reads an `.obj`: every object's triangles (polygons fanned), with its `vn` normals if
+/// every vertex has one.
+pub fn read_obj(path: &Path) -> Result<Scan, FieldError> {
+    let bytes = std::fs::read(path).map_err(|e| FieldError::io(path, e))?;
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj_buf(&mut &bytes[..], &options, |_| Err(tobj::LoadError::OpenFileFailed))
+        .map_err(|e| FieldError::bad_file(path, format!("not a readable .obj file ({e})")))?;
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    let mut normals = Vec::new();
+    let mut all_normals = true;
+    for m in &models {
+        let mesh = &m.mesh;
+        let base = positions.len() as u32;
+        positions.extend(mesh.positions.chunks_exact(3).map(|p| DVec3::new(p[0], p[1], p[2])));
+        let count = mesh.positions.len() / 3;
+        if mesh.normals.len() == mesh.positions.len() {
+            normals.extend(mesh.normals.chunks_exact(3).map(|n| DVec3::new(n[0], n[1], n[2])));
+        } else {
+            all_normals = false;
+        }
+        for t in mesh.indices.chunks_exact(3) {
+            if let Some(&bad) = t.iter().find(|&&i| i as usize >= count) {
+                return Err(FieldError::bad_file(
+                    path,
+                    format!("a face refers to vertex {} but the object has {count}", bad + 1),
+                ));
+            }
+            triangles.push([base + t[0], base + t[1], base + t[2]]);
+        }
+    }
+    let normals = (all_normals && !normals.is_empty()).then_some(normals);
+    Scan::new(positions, triangles, normals).map_err(|e| FieldError::bad_file(path, e.to_string()))
+}
+
+/// Reads a `.ply` (ascii, binary little or big endian): `vertex` with `x y z` and
+/// optionally `nx ny nz`, and optionally `face` with `vertex_indices` (or `vertex_index`).
+pub fn read_ply(path: &Path) -> Result<Scan, FieldError> {
+    let bad = |m: String| FieldError::bad_file(path, m);
+    let file = std::fs::File::open(path).map_err(|e| FieldError::io(path, e))?;
+    let mut reader = std::io::BufReader::new(file);
+    let ply = Parser::<DefaultElement>::new()
+        .read_ply(&mut reader)
+        .map_err(|e| bad(format!("not a readable .ply file ({e})")))?;
+    let vertices = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| bad("no 'vertex' element; expected one with x, y, z".into()))?;
+    let vector = |v: &DefaultElement, n: usize, keys: [&str; 3]| -> Result<DVec3, FieldError> {
+        let get = |key: &str| {
+            v.get(key).and_then(scalar).ok_or_else(|| {
+                bad(format!(
+                    "vertex {n} has no number '{key}'; expected {}",
+                    keys.join(", ")
+                ))
+            })
+        };
+        Ok(DVec3::new(get(keys[0])?, get(keys[1])?, get(keys[2])?))
+    };
+    let positions = (vertices.iter().enumerate())
+        .map(|(n, v)| vector(v, n, ["x", "y", "z"]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let has_normals = vertices.first().is_some_and(|v| v.contains_key("nx"));
+    let normals = has_normals
+        .then(|| {
+            (vertices.iter().enumerate())
+                .map(|(n, v)| vector(v, n, ["nx", "ny", "nz"]))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .transpose()?;
+    let mut triangles = Vec::new();
+    for (n, face) in ply.payload.get("face").into_iter().flatten().enumerate() {
+        let list = face
+            .get("vertex_indices")
+            .or_else(|| face.get("vertex_index"))
+            .and_then(index_list)
+            .ok_or_else(|| bad(format!("face {n} has no index list 'vertex_indices'")))?;
+        if list.iter().any(|&i| i < 0 || i as usize >= positions.len()) {
+            return Err(bad(format!(
+                "face {n} refers to vertices {list:?} but there are {} (0 to {})",
+                positions.len(),
+                positions.len().saturating_sub(1)
+            )));
+        }
+        // A polygon becomes a fan of triangles; a face of fewer than 3 vertices adds none.
+        for k in 1..list.len().saturating_sub(1) {
+            triangles.push([list[0] as u32, list[k] as u32, list[k + 1] as u32]);
+        }
+    }
+    Scan::new(positions, triangles, normals).map_err(|e| bad(e.to_string()))
+}
+
+fn scalar(p: &Property) -> Option<f64> {
+    Some(match *p {
+        Property::Char(v) => f64::from(v),
+        Property::UChar(v) => f64::from(v),
+        Property::Short(v) => f64::from(v),
+        Property::UShort(v) => f64::from(v),
+        Property::Int(v) => f64::from(v),
+        Property::UInt(v) => f64::from(v),
+        Property::Float(v) => f64::from(v),
+        Property::Double(v) => v,
+        _ => return None,
+    })
+}
+
+fn index_list(p: &Property) -> Option<Vec<i64>> {
+    Some(match p {
+        Property::ListChar(v) => v.iter().map(|&i| i64::from(i)).collect(),
+        Property::ListUChar(v) => v.iter().map(|&i| i64::from(i)).collect(),
+        Property::ListShort(v) => v.iter().map(|&i| i64::from(i)).collect(),
+        Property::ListUShort(v) => v.iter().map(|&i| i64::from(i)).collect(),
+        Property::ListInt(v) => v.iter().map(|&i| i64::from(i)).collect(),
+        Property::ListUInt(v) => v.iter().map(|&i| i64::from(i)).collect(),
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ply_rs_bw::ply::{Addable, ElementDef, Encoding, Ply, PropertyDef, PropertyType, ScalarType};
+    use ply_rs_bw::writer::Writer;
+
+    const TETRA: [[f64; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    const FACES: [[i32; 3]; 4] = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+
+    fn write_ply(path: &Path, encoding: Encoding, faces: bool, normals: bool) {
+        let mut ply = Ply::<DefaultElement>::new();
+        ply.header.encoding = encoding;
+        let mut vertex = ElementDef::new("vertex".to_string());
+        let mut names = vec!["x", "y", "z"];
+        if normals {
+            names.extend(["nx", "ny", "nz"]);
+        }
+        for n in &names {
+            vertex
+                .properties
+                .add(PropertyDef::new(n.to_string(), PropertyType::Scalar(ScalarType::Float)));
+        }
+        ply.header.elements.add(vertex);
+        let rows: Vec<DefaultElement> = TETRA
+            .iter()
+            .map(|p| {
+                let mut e = DefaultElement::new();
+                for (k, n) in names.iter().enumerate() {
+                    let v = if k < 3 { p[k] } else { p[k - 3] - 0.25 };
+                    e.insert(n.to_string(), Property::Float(v as f32));
+                }
+                e
+            })
+            .collect();
+        ply.payload.insert("vertex".to_string(), rows);
+        if faces {
+            let mut face = ElementDef::new("face".to_string());
+            face.properties.add(PropertyDef::new(
+                "vertex_indices".to_string(),
+                PropertyType::List(ScalarType::UChar, ScalarType::Int),
+            ));
+            ply.header.elements.add(face);
+            let rows = FACES
+                .iter()
+                .map(|f| {
+                    let mut e = DefaultElement::new();
+                    e.insert("vertex_indices".to_string(), Property::ListInt(f.to_vec()));
+                    e
+                })
+                .collect();
+            ply.payload.insert("face".to_string(), rows);
+        }
+        let mut file = std::fs::File::create(path).unwrap();
+        Writer::new().write_ply(&mut file, &mut ply).unwrap();
+    }
+
+    #[test]
+    fn ply_in_every_encoding_reads_the_same() {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, enc) in [
+            ("a", Encoding::Ascii),
+            ("le", Encoding::BinaryLittleEndian),
+            ("be", Encoding::BinaryBigEndian),
+        ] {
+            for (faces, normals) in [(true, false), (false, true), (true, true)] {
+                let path = dir.path().join(format!("{name}{faces}{normals}.ply"));
+                write_ply(&path, enc, faces, normals);
+                let scan = read_scan(&path).unwrap();
+                assert_eq!(scan.positions().len(), 4);
+                assert_eq!(scan.positions()[3], DVec3::Z);
+                assert_eq!(scan.triangles().len(), if faces { 4 } else { 0 });
+                assert_eq!(scan.file_normals().is_some(), normals, "{path:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn obj_reads_polygons_as_triangles() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("q.obj");
+        std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+        let scan = read_scan(&path).unwrap();
+        assert_eq!(scan.triangles().len(), 2);
+        assert!(scan.file_normals().is_none());
+    }
+
+    #[test]
+    fn broken_files_name_the_problem() {
+        let dir = tempfile::tempdir().unwrap();
+        let obj = dir.path().join("bad.obj");
+        std::fs::write(&obj, "v 0 0 0\nf 1 2 3\n").unwrap();
+        let e = read_scan(&obj).unwrap_err().to_string();
+        assert!(e.contains("bad.obj"), "{e}");
+        let ply = dir.path().join("bad.ply");
+        std::fs::write(&ply, "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n3 0 1 2\n").unwrap();
+        let e = read_scan(&ply).unwrap_err().to_string();
+        assert!(e.contains("face 0") && e.contains("bad.ply"), "{e}");
+        let garbage = dir.path().join("g.ply");
+        std::fs::write(&garbage, [0u8, 159, 146, 150, 1, 2]).unwrap();
+        assert!(read_scan(&garbage).unwrap_err().to_string().contains("g.ply"));
+    }
+}
