@@ -3,7 +3,8 @@
 //!
 //! The holey sphere at `CELLMARCH_BENCH_RES` cells (default 32), an image of
 //! `CELLMARCH_BENCH_SIZE` pixels square (default 512), M = `CELLMARCH_BENCH_STEPS`
-//! (default 5000), 10 bisections. Each method renders one warm-up frame, then
+//! (default 5000; `proposed` also at M / 10), 10 bisections, and `exact` (no M).
+//! Each method renders one warm-up frame, then
 //! `CELLMARCH_BENCH_FRAMES` frames (default 3); the
 //! table gives the median frame time from GPU timestamps where the adapter has them.
 
@@ -43,40 +44,56 @@ fn main() {
         ctx.adapter.name,
         ctx.adapter.backend
     );
-    println!("| method | frame ms (median) | speed-up | device bytes | bytes per active cell | hit pixels |");
-    println!("|---|---|---|---|---|---|");
+    println!("| method | M | frame ms (median) | speed-up | device bytes | bytes per active cell | hit pixels |");
+    println!("|---|---|---|---|---|---|---|");
+    // (name, method, layout, order, M): M / 10 shows `proposed` at a coarser step.
+    let coarse = (steps / 10).max(1);
     let runs = [
         (
             "conventional",
             Method::Conventional,
             Layout::Compact,
             DrawOrder::FrontToBack,
-            frames,
+            steps,
         ),
         (
             "proposed, paper layout",
             Method::Proposed,
             Layout::Paper,
             DrawOrder::FrontToBack,
-            frames,
+            steps,
         ),
         (
             "proposed, compact layout",
             Method::Proposed,
             Layout::Compact,
             DrawOrder::FrontToBack,
-            frames,
+            steps,
         ),
         (
             "proposed, compact, index order",
             Method::Proposed,
             Layout::Compact,
             DrawOrder::Index,
-            frames,
+            steps,
+        ),
+        (
+            "proposed, compact layout",
+            Method::Proposed,
+            Layout::Compact,
+            DrawOrder::FrontToBack,
+            coarse,
+        ),
+        (
+            "exact (no M)",
+            Method::Exact,
+            Layout::Compact,
+            DrawOrder::FrontToBack,
+            steps,
         ),
     ];
     let mut baseline = None;
-    for (name, method, layout, order, frames) in runs {
+    for (name, method, layout, order, steps) in runs {
         let settings = RenderSettings {
             method,
             layout,
@@ -97,7 +114,12 @@ fn main() {
         let ms = timing.median_ms;
         let base = *baseline.get_or_insert(ms);
         println!(
-            "| {name} | {ms:.1} ({:?}, {} frames) | {:.1}x | {bytes} | {:.0} | {} |",
+            "| {name} | {} | {ms:.1} ({:?}, {} frames) | {:.1}x | {bytes} | {:.0} | {} |",
+            if method == Method::Exact {
+                "-".to_string()
+            } else {
+                steps.to_string()
+            },
             timing.source,
             timing.frames_ms.len(),
             base / ms,

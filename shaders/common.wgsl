@@ -13,7 +13,7 @@ struct Frame {
     light: vec4<f32>,
     // rgb: surface colour, linear.
     color: vec4<f32>,
-    // xyz: cell edges.
+    // xyz: cell edges; w: the `exact` tolerance in cell units.
     h: vec4<f32>,
     // xyz: cells per axis; w: bisection iterations.
     dims: vec4<u32>,

@@ -82,6 +82,9 @@ pub struct RenderArgs {
     /// Bisection iterations after a sign change.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=i64::from(cellmarch_render::MAX_BISECTION)))]
     pub bisection: u32,
+    /// `exact`: the root's tolerance in cell units (1e-7 to 0.5).
+    #[arg(long, default_value_t = cellmarch_render::exact::DEFAULT_TOLERANCE, value_parser = tolerance)]
+    pub tolerance: f64,
     /// Draw order of the active cells.
     #[arg(long, value_enum, default_value_t = OrderArg::FrontToBack)]
     pub order: OrderArg,
@@ -136,6 +139,8 @@ pub enum MethodArg {
     Proposed,
     /// March every ray through the whole domain.
     Conventional,
+    /// The active cells with each cell's first root found exactly (no --steps).
+    Exact,
 }
 
 /// The layouts of `proposed`.
@@ -234,6 +239,13 @@ impl From<FitArg> for FitMethod {
             FitArg::Distance => FitMethod::Distance,
             FitArg::Points => FitMethod::Points,
         }
+    }
+}
+
+fn tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (1e-7..=0.5).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}': expected a number from 1e-7 to 0.5 (cell units)")),
     }
 }
 

@@ -75,6 +75,7 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
         method: match args.method {
             MethodArg::Proposed => Method::Proposed,
             MethodArg::Conventional => Method::Conventional,
+            MethodArg::Exact => Method::Exact,
         },
         layout: match args.layout {
             LayoutArg::Paper => Layout::Paper,
@@ -82,6 +83,7 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
         },
         steps: args.steps,
         bisection: args.bisection,
+        tolerance: args.tolerance,
         order: match args.order {
             OrderArg::FrontToBack => DrawOrder::FrontToBack,
             OrderArg::Index => DrawOrder::Index,
@@ -135,14 +137,14 @@ fn render_on_cpu(
 ) -> Result<Rendered> {
     let dense = match settings.method {
         Method::Conventional => dense_cells(spline),
-        Method::Proposed => Vec::new(),
+        _ => Vec::new(),
     };
     let scene = match settings.method {
-        Method::Proposed => CpuScene::Active(active),
         Method::Conventional => CpuScene::Dense {
             grid: *spline.grid(),
             cells: &dense,
         },
+        _ => CpuScene::Active(active),
     };
     let mut times = Vec::new();
     let mut output = None;
@@ -152,7 +154,7 @@ fn render_on_cpu(
         times.push(started.elapsed().as_secs_f64() * 1e3);
     }
     let buffers = match settings.method {
-        Method::Proposed => {
+        Method::Proposed | Method::Exact => {
             let m = active.memory();
             vec![
                 BufferBytes {
@@ -202,12 +204,14 @@ fn method_name(m: Method) -> &'static str {
     match m {
         Method::Proposed => "proposed",
         Method::Conventional => "conventional",
+        Method::Exact => "exact",
     }
 }
 
 fn layout_name(s: &RenderSettings) -> &'static str {
     match (s.method, s.layout) {
         (Method::Conventional, _) => "(dense)",
+        (Method::Exact, _) => "(compact layout)",
         (_, Layout::Paper) => "(paper layout)",
         (_, Layout::Compact) => "(compact layout)",
     }

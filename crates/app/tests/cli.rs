@@ -322,3 +322,38 @@ fn bad_scans_give_one_clear_message() {
     assert!(err.contains("--point-weight"), "{err}");
     assert!(!out.exists(), "no output is left behind");
 }
+
+#[test]
+fn exact_renders_on_gpu_and_cpu_alike_and_checks_its_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let mut hits = Vec::new();
+    for (name, extra) in [("g.json", None), ("c.json", Some("--cpu"))] {
+        let stats = p(name);
+        let mut args = vec![
+            "render", "--scene", "torus", "--res", "16", "--size", "40x30", "--method", "exact", "-o",
+        ];
+        let png = p("e.png");
+        args.push(&png);
+        args.extend(["--stats", &stats]);
+        args.extend(extra);
+        let out = cellmarch_env(&args, &[]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(s["method"], "exact");
+        hits.push(s["hit_pixels"].as_u64().unwrap());
+    }
+    assert!(hits[0] > 50 && hits[0] == hits[1], "{hits:?}");
+    let err = fails(&[
+        "render",
+        "--scene",
+        "torus",
+        "--method",
+        "exact",
+        "--tolerance",
+        "0",
+        "-o",
+        &p("x.png"),
+    ]);
+    assert!(err.contains("--tolerance"), "{err}");
+}

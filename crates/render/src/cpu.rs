@@ -1,4 +1,4 @@
-//! The CPU renderer: the same two methods as the GPU, per pixel with rayon. It
+//! The CPU renderer: the same three methods as the GPU, per pixel with rayon. It
 //! is the oracle of the GPU tests and the fallback where no adapter exists.
 
 use cellmarch_field::{ActiveCells, BernsteinCell, Grid};
@@ -18,6 +18,39 @@ pub struct PixelHit {
     pub t: f64,
     /// World-space unit outward normal.
     pub normal: DVec3,
+}
+
+/// How the segment of a ray inside one active cell is searched for the first
+/// crossing from f < 0 to f >= 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SegmentSolver {
+    /// `proposed`: fixed steps of `step` (world units), then `bisection` halvings.
+    March {
+        /// The step dd.
+        step: f64,
+        /// Bisection iterations.
+        bisection: u32,
+    },
+    /// `exact`: Bernstein root isolation to `tolerance` cells ([`crate::exact`]).
+    Exact {
+        /// Tolerance in cell units.
+        tolerance: f64,
+    },
+}
+
+impl SegmentSolver {
+    /// The solver `settings` ask for on `grid` (the march for `proposed` and `conventional`).
+    pub fn of(settings: &RenderSettings, grid: &Grid) -> Self {
+        match settings.method {
+            Method::Exact => Self::Exact {
+                tolerance: settings.tolerance,
+            },
+            _ => Self::March {
+                step: grid.diagonal() / f64::from(settings.steps),
+                bisection: settings.bisection,
+            },
+        }
+    }
 }
 
 /// What the CPU renderer marches through.
@@ -55,6 +88,7 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
         [background[0], background[1], background[2], 255],
     );
     let dd = grid.diagonal() / f64::from(settings.steps);
+    let solver = SegmentSolver::of(settings, &grid);
     let w = camera.width as usize;
     let hits: Vec<Option<PixelHit>> = (0..out.depth.len())
         .into_par_iter()
@@ -62,14 +96,14 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
             let d = camera.ray((n % w) as u32, (n / w) as u32);
             let o = camera.eye - grid.min;
             match scene {
-                CpuScene::Active(active) => trace_active(active, o, d, dd, settings.bisection),
+                CpuScene::Active(active) => trace_active(active, o, d, solver),
                 CpuScene::Dense { cells, .. } => trace_dense(&grid, cells, o, d, dd, settings.bisection),
             }
         })
         .collect();
     debug_assert!(matches!(
         (settings.method, scene),
-        (Method::Proposed, CpuScene::Active(_)) | (Method::Conventional, CpuScene::Dense { .. })
+        (Method::Proposed | Method::Exact, CpuScene::Active(_)) | (Method::Conventional, CpuScene::Dense { .. })
     ));
     for (n, hit) in hits.into_iter().enumerate() {
         let Some(hit) = hit else { continue };
@@ -84,7 +118,7 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
 
 /// The first hit of the ray o + t d (o relative to the grid's min corner)
 /// among the active cells, visiting cells front to back.
-pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, dd: f64, bisection: u32) -> Option<PixelHit> {
+pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
     let grid = active.grid();
     let mut found = None;
     visit_cells(grid, o, d, |cell, t0, t1| {
@@ -92,7 +126,14 @@ pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, dd: f64, bisection
         let poly = &active.cells()[n];
         let lo = DVec3::new(f64::from(cell[0]), f64::from(cell[1]), f64::from(cell[2])) * grid.h;
         let local = |t: f64| (o + d * t - lo) / grid.h;
-        if let Some(t) = march_segment(|t| poly.eval(local(t)), t0, t1, dd, bisection) {
+        let hit = match solver {
+            SegmentSolver::March { step, bisection } => march_segment(|t| poly.eval(local(t)), t0, t1, step, bisection),
+            SegmentSolver::Exact { tolerance } => {
+                let start = t0 - crate::exact::ENTRY_OVERLAP_CELLS * grid.h.min_element();
+                exact_segment(poly, local(start), local(t1), tolerance).map(|s| start + s * (t1 - start))
+            }
+        };
+        if let Some(t) = hit {
             let g = poly.gradient_local(local(t)) / grid.h;
             found = Some(PixelHit {
                 t,
@@ -103,6 +144,17 @@ pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, dd: f64, bisection
         false
     });
     found
+}
+
+/// The first crossing along the segment from local point `p` to `q` of a cell,
+/// as a fraction of the segment, to `tolerance` cells.
+fn exact_segment(poly: &BernsteinCell, p: DVec3, q: DVec3, tolerance: f64) -> Option<f64> {
+    if !(p.is_finite() && q.is_finite()) {
+        return None;
+    }
+    let g = crate::exact::segment_bernstein(&poly.to_f64(), p.to_array(), q.to_array());
+    let length = (q - p).length().max(f64::MIN_POSITIVE);
+    crate::exact::first_crossing(&g, tolerance / length)
 }
 
 /// The first hit of the ray through the whole domain, marching every cell.
@@ -235,7 +287,7 @@ mod tests {
             let size = grid.h * grid.dims_f64();
             let o = size * 0.5 - d * size.length();
             let dd = grid.h.min_element() / 400.0;
-            let a = trace_active(&active, o, d, dd, 30);
+            let a = trace_active(&active, o, d, SegmentSolver::March { step: dd, bisection: 30 });
             let b = trace_dense(&grid, &cells, o, d, dd, 30);
             match (a, b) {
                 (Some(a), Some(b)) => prop_assert!((a.t - b.t).abs() < 2.0 * dd, "{} vs {}", a.t, b.t),
@@ -254,7 +306,16 @@ mod tests {
                 let grid = spline.grid();
                 let size = grid.h * grid.dims_f64();
                 let d = DVec3::new(0.3, 0.2, 1.0).normalize();
-                trace_active(&active, size * 0.5 - d * size.length(), d, 1e-3, 10).is_some()
+                trace_active(
+                    &active,
+                    size * 0.5 - d * size.length(),
+                    d,
+                    SegmentSolver::March {
+                        step: 1e-3,
+                        bisection: 10,
+                    },
+                )
+                .is_some()
             })
             .count();
         assert!(

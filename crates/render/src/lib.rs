@@ -1,15 +1,17 @@
 //! The renderers of cellmarch.
 //!
-//! Two methods, as the paper compares them: `proposed` (Ren & Nakata 2024)
-//! rasterizes the active cells' cubes and marches each fragment inside its one
-//! cell; `conventional` marches every ray through the whole domain. Both run on
-//! wgpu ([`GpuRenderer`]) and on the CPU ([`render_cpu`]), from the same
+//! Three methods: `proposed` (Ren & Nakata 2024) rasterizes the active cells'
+//! cubes and marches each fragment inside its one cell; `conventional` marches
+//! every ray through the whole domain; `exact` rasterizes like `proposed` but
+//! finds each cell's first root exactly ([`exact`]). All run on wgpu
+//! ([`GpuRenderer`]) and on the CPU ([`render_cpu`]), from the same
 //! description, so that each checks the other.
 
 mod camera;
 mod cpu;
 mod dense;
 mod error;
+pub mod exact;
 mod gpu;
 mod march;
 mod output;
@@ -17,7 +19,7 @@ mod settings;
 
 pub use camera::{Camera, Frame};
 pub use cellmarch_field as field;
-pub use cpu::{CpuScene, PixelHit, render_cpu, trace_active, trace_dense, visit_cells};
+pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{dense_cells, linear_index};
 pub use error::RenderError;
 pub use gpu::{BufferBytes, FrameTiming, GpuContext, GpuRenderer, TimingSource};

@@ -12,6 +12,9 @@ pub enum Method {
     Proposed,
     /// Nakata et al. 2012: march every ray through the whole domain.
     Conventional,
+    /// Rasterize the active cells (compact layout) and find the first root in
+    /// each cell exactly, by Bernstein sign variations: no step size.
+    Exact,
 }
 
 /// How `proposed` lays out its data on the device.
@@ -76,6 +79,8 @@ pub struct RenderSettings {
     pub bisection: u32,
     /// Draw order of the active cells.
     pub order: DrawOrder,
+    /// `exact`: the root's tolerance, in cell units.
+    pub tolerance: f64,
     /// Shading.
     pub shading: Shading,
 }
@@ -88,6 +93,7 @@ impl Default for RenderSettings {
             steps: 500,
             bisection: 10,
             order: DrawOrder::FrontToBack,
+            tolerance: crate::exact::DEFAULT_TOLERANCE,
             shading: Shading::default(),
         }
     }
@@ -111,6 +117,12 @@ impl RenderSettings {
             return Err(RenderError::BadSetting {
                 what: "--bisection",
                 message: format!("{}; expected 0 to {MAX_BISECTION}", self.bisection),
+            });
+        }
+        if !(self.tolerance >= 1e-7 && self.tolerance <= 0.5) {
+            return Err(RenderError::BadSetting {
+                what: "--tolerance",
+                message: format!("{}; expected 1e-7 to 0.5 (cell units)", self.tolerance),
             });
         }
         if let Some(l) = self.shading.light

@@ -122,3 +122,37 @@ fn reported_bytes_follow_the_layouts_formulas() {
     assert!(bytes(Method::Proposed, Layout::Compact) * 10 <= bytes(Method::Proposed, Layout::Paper));
     assert_eq!(bytes(Method::Conventional, Layout::Compact), 108 * 16 * 16 * 16);
 }
+
+#[test]
+fn gpu_exact_matches_the_cpu_exact_reference_on_every_scene() {
+    let Some(ctx) = gpu() else { return };
+    for (scene_kind, res) in [
+        (Scene::HoleySphere, 32),
+        (Scene::Sphere, 24),
+        (Scene::Torus, 24),
+        (Scene::Gyroid, 24),
+    ] {
+        let (spline, active) = scene(scene_kind, res);
+        let cam = camera(&spline, 80, 60);
+        let cell = spline.grid().h.x;
+        let s = RenderSettings {
+            method: Method::Exact,
+            ..Default::default()
+        };
+        let (g, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+            .unwrap()
+            .render(&cam, 1)
+            .unwrap();
+        let c = render_cpu(&CpuScene::Active(&active), &cam, &s);
+        let d = compare(&g, &c);
+        println!("exact {scene_kind:?}: {d:?}, cpu hits {}", c.hit_count());
+        assert!(c.hit_count() > 200, "{scene_kind:?} is visible");
+        assert_eq!(d.interior, 0, "{scene_kind:?}: masks differ away from silhouettes");
+        assert!(d.silhouette <= c.hit_count() / 100, "{scene_kind:?}: {d:?}");
+        assert!(
+            d.p99_depth < 0.01 * cell,
+            "{scene_kind:?}: depth p99 {} vs cell {cell}",
+            d.p99_depth
+        );
+    }
+}

@@ -148,10 +148,20 @@ impl GpuRenderer {
         let scope = ErrorScope::push(&ctx.device);
         let pass = match settings.method {
             Method::Conventional => Pass::Conventional(Conventional::new(ctx, &uniforms, spline)?),
+            Method::Exact => {
+                let order = draw_order(active, camera, settings.order);
+                Pass::Compact(ProposedCompact::new(ctx, &uniforms, active, &order, shaders::EXACT)?)
+            }
             Method::Proposed => {
                 let order = draw_order(active, camera, settings.order);
                 match settings.layout {
-                    Layout::Compact => Pass::Compact(ProposedCompact::new(ctx, &uniforms, active, &order)?),
+                    Layout::Compact => Pass::Compact(ProposedCompact::new(
+                        ctx,
+                        &uniforms,
+                        active,
+                        &order,
+                        shaders::PROPOSED_COMPACT,
+                    )?),
                     Layout::Paper => Pass::Paper(ProposedPaper::new(ctx, &uniforms, active, &order)?),
                 }
             }

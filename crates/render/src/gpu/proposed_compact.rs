@@ -1,12 +1,13 @@
 //! `proposed`, compact layout: per active cell 27 Bernstein values (108 bytes)
 //! and its cell index in 24 bits (32 bits on grids of more than 2^24 cells),
 //! so at most 111 bytes per cell (112 on the largest grids); the vertex shader
-//! makes each cube from the vertex and instance index.
+//! makes each cube from the vertex and instance index. The `exact` method is
+//! this pass with `shaders/exact.wgsl` as its fragment shader.
 
 use wgpu::util::DeviceExt;
 
 use super::pipeline::{Raster, bind_group, bind_group_layout, render_pipeline};
-use super::{BufferBytes, check_binding, shaders};
+use super::{BufferBytes, check_binding};
 use crate::dense::linear_index;
 use crate::{GpuContext, RenderError};
 use cellmarch_field::ActiveCells;
@@ -39,12 +40,14 @@ pub struct ProposedCompact {
 }
 
 impl ProposedCompact {
-    /// Uploads the active cells in draw order `order` (indices into `active`).
+    /// Uploads the active cells in draw order `order` (indices into `active`), to
+    /// be drawn with `shader` (`shaders::PROPOSED_COMPACT` or `shaders::EXACT`).
     pub fn new(
         ctx: &GpuContext,
         uniforms: &wgpu::Buffer,
         active: &ActiveCells,
         order: &[u32],
+        shader: &str,
     ) -> Result<Self, RenderError> {
         let dims = active.grid().dims;
         if active.grid().cell_count() > u64::from(u32::MAX) {
@@ -83,13 +86,7 @@ impl ProposedCompact {
             depth_write: true,
             vertex_buffers: &[],
         };
-        let pipeline = render_pipeline(
-            &ctx.device,
-            "proposed compact",
-            shaders::PROPOSED_COMPACT,
-            &layout,
-            raster,
-        );
+        let pipeline = render_pipeline(&ctx.device, "proposed compact", shader, &layout, raster);
         Ok(Self {
             bind_group: bind_group(&ctx.device, &layout, uniforms, &[&coefficients, &indices]),
             pipeline,

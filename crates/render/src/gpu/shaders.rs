@@ -1,9 +1,17 @@
-//! The WGSL of each pass: `shaders/common.wgsl` followed by the pass's own file.
+//! The WGSL of each pass: `shaders/common.wgsl` followed by the pass's own file
+//! (and, for the compact layout's two fragment shaders, `compact_cells.wgsl` between).
 
 /// `proposed`, compact layout.
 pub const PROPOSED_COMPACT: &str = concat!(
     include_str!("../../../../shaders/common.wgsl"),
+    include_str!("../../../../shaders/compact_cells.wgsl"),
     include_str!("../../../../shaders/proposed_compact.wgsl")
+);
+/// `exact` (on the compact layout's cells).
+pub const EXACT: &str = concat!(
+    include_str!("../../../../shaders/common.wgsl"),
+    include_str!("../../../../shaders/compact_cells.wgsl"),
+    include_str!("../../../../shaders/exact.wgsl")
 );
 /// `proposed`, the paper's layout.
 pub const PROPOSED_PAPER: &str = concat!(
@@ -18,8 +26,9 @@ pub const CONVENTIONAL: &str = concat!(
 
 /// Every shader, by name.
 #[cfg(test)]
-pub const ALL: [(&str, &str); 3] = [
+pub const ALL: [(&str, &str); 4] = [
     ("proposed_compact", PROPOSED_COMPACT),
+    ("exact", EXACT),
     ("proposed_paper", PROPOSED_PAPER),
     ("conventional", CONVENTIONAL),
 ];

@@ -20,7 +20,7 @@ pub struct FrameUniforms {
     pub light: [f32; 4],
     /// rgb: surface colour, linear.
     pub color: [f32; 4],
-    /// xyz: cell edges.
+    /// xyz: cell edges; w: the `exact` tolerance in cell units.
     pub h: [f32; 4],
     /// xyz: cells per axis; w: bisection iterations.
     pub dims: [u32; 4],
@@ -54,7 +54,7 @@ impl FrameUniforms {
             forward: v4(frame.forward, dd),
             light: v4(light, settings.shading.ambient),
             color: [c[0] as f32, c[1] as f32, c[2] as f32, 1.0],
-            h: v4(grid.h, 0.0),
+            h: v4(grid.h, settings.tolerance),
             dims: [grid.dims[0], grid.dims[1], grid.dims[2], settings.bisection],
             limits: [pass.cells_per_chunk.max(1), MAX_STEPS, pass.index_bits, 0],
         }

@@ -1,0 +1,176 @@
+//! The `exact` method where a fixed step fails: thin sheets, grazing rays, and
+//! roots exactly on cell faces (CPU, and lavapipe in CI).
+
+mod common;
+
+use cellmarch_field::{ActiveSearch, Closure, Grid, NoProgress, Spline, fit_closure};
+use cellmarch_render::{Camera, CpuScene, GpuRenderer, Method, RenderOutput, RenderSettings, render_cpu};
+use common::gpu;
+use glam::DVec3;
+
+/// A spherical shell of mid radius 0.7 and thickness `thickness`, positive inside the shell.
+struct Shell {
+    thickness: f64,
+}
+
+impl Closure for Shell {
+    fn eval(&self, x: DVec3) -> f64 {
+        0.5 * self.thickness - (x.length() - 0.7).abs()
+    }
+    fn lipschitz(&self) -> f64 {
+        1.0
+    }
+}
+
+/// The half-space x < x0, positive inside (a plane, exact in the spline).
+struct Plane {
+    x0: f64,
+}
+
+impl Closure for Plane {
+    fn eval(&self, x: DVec3) -> f64 {
+        self.x0 - x.x
+    }
+    fn lipschitz(&self) -> f64 {
+        1.0
+    }
+}
+
+fn settings(method: Method, steps: u32) -> RenderSettings {
+    RenderSettings {
+        method,
+        steps,
+        bisection: 20,
+        ..Default::default()
+    }
+}
+
+/// Pixels `reference` hits that `other` does not.
+fn missing(reference: &RenderOutput, other: &RenderOutput) -> usize {
+    (0..reference.depth.len())
+        .filter(|&n| reference.is_hit(n) && !other.is_hit(n))
+        .count()
+}
+
+#[test]
+fn a_thin_shell_has_no_missing_pixels_with_exact_where_proposed_at_m_50_misses() {
+    let grid = Grid::cubic(64, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap();
+    let shell = Shell {
+        thickness: 0.6 * grid.h.x,
+    };
+    let spline = fit_closure(&shell, grid, &NoProgress).unwrap();
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    let cam = Camera::framing(grid.min, grid.max(), 96, 96);
+    let scene = CpuScene::Active(&active);
+    // The reference: a march at steps of 1/500 of a cell.
+    let reference = render_cpu(&scene, &cam, &settings(Method::Proposed, 64 * 500 * 2));
+    assert!(
+        reference.hit_count() > 500,
+        "the shell is visible: {}",
+        reference.hit_count()
+    );
+    let exact = render_cpu(&scene, &cam, &settings(Method::Exact, 500));
+    assert_eq!(missing(&reference, &exact), 0, "exact (CPU) misses pixels");
+    let coarse = render_cpu(&scene, &cam, &settings(Method::Proposed, 50));
+    let coarse_missing = missing(&reference, &coarse);
+    println!(
+        "reference {} hits; exact misses 0; proposed at M = 50 misses {coarse_missing}",
+        reference.hit_count()
+    );
+    assert!(
+        coarse_missing > reference.hit_count() / 20,
+        "proposed at M = 50 misses only {coarse_missing}"
+    );
+    let Some(ctx) = gpu() else { return };
+    for (method, steps) in [(Method::Exact, 500), (Method::Proposed, 50)] {
+        let s = settings(method, steps);
+        let (g, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+            .unwrap()
+            .render(&cam, 1)
+            .unwrap();
+        let m = missing(&reference, &g);
+        println!("GPU {method:?}: {m} missing");
+        match method {
+            Method::Exact => assert_eq!(m, 0, "exact (GPU) misses pixels"),
+            _ => assert!(m > reference.hit_count() / 20, "GPU proposed at M = 50 misses only {m}"),
+        }
+    }
+}
+
+/// Renders the plane x = x0 with `exact` on the CPU and, where there is one, the
+/// GPU, and checks every ray that crosses the plane inside the domain hits it
+/// at the right depth.
+fn plane_is_whole(spline: &Spline, x0: f64, cam: &Camera) {
+    let grid = spline.grid();
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    let s = settings(Method::Exact, 500);
+    let mut outputs = vec![("cpu", render_cpu(&CpuScene::Active(&active), cam, &s))];
+    if let Some(ctx) = gpu() {
+        let (g, _) = GpuRenderer::new(&ctx, spline, &active, s, cam)
+            .unwrap()
+            .render(cam, 1)
+            .unwrap();
+        outputs.push(("gpu", g));
+    }
+    let frame = cam.frame();
+    let (lo, hi) = (grid.min, grid.max());
+    for (name, out) in outputs {
+        let (mut expected, mut holes, mut wrong_depth) = (0, 0, 0);
+        for y in 0..cam.height {
+            for x in 0..cam.width {
+                let d = cam.ray(x, y);
+                let t = (x0 - cam.eye.x) / d.x;
+                let p = cam.eye + d * t;
+                // Well inside the domain's face, so the ray certainly crosses inside it.
+                let margin = grid.h * 0.5;
+                let inside = t > 0.0 && (1..3).all(|k| p[k] > lo[k] + margin[k] && p[k] < hi[k] - margin[k]);
+                if !inside {
+                    continue;
+                }
+                expected += 1;
+                let n = (y * cam.width + x) as usize;
+                if !out.is_hit(n) {
+                    holes += 1;
+                } else if (f64::from(out.depth[n]) - t * d.dot(frame.forward)).abs() > 1e-3 * grid.h.x {
+                    wrong_depth += 1;
+                }
+            }
+        }
+        assert!(expected > 800, "{name}: the plane is in view ({expected})");
+        assert_eq!((holes, wrong_depth), (0, 0), "{name}: of {expected} rays");
+    }
+}
+
+#[test]
+fn a_plane_on_cell_faces_has_no_cracks_even_for_grazing_rays() {
+    let grid = Grid::cubic(16, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap();
+    // x0 on a cell face (-1 + 6 h); the plane's zero lies exactly on the face
+    // between cells 5 and 6 along x.
+    let x0 = -1.0 + 6.0 * grid.h.x;
+    let spline = fit_closure(&Plane { x0 }, grid, &NoProgress).unwrap();
+    let target = DVec3::new(x0, 0.0, 0.0);
+    // Looking at the plane from outside (x > x0) along the grid's axes and a
+    // diagonal, then from just off the plane almost along it (grazing rays: the
+    // image's middle rows meet the plane at well under a degree).
+    let views = [
+        (target + DVec3::X * 4.0, target, DVec3::Y, 35.0),
+        (target + DVec3::new(1.0, 1.0, 1.0) * 2.5, target, DVec3::X, 35.0),
+        (
+            DVec3::new(x0 + 0.03, 0.1, 1.9),
+            DVec3::new(x0 - 0.03, 0.0, -1.0),
+            DVec3::X,
+            4.0,
+        ),
+    ];
+    for (eye, target, up, fov_degrees) in views {
+        let cam = Camera {
+            eye,
+            target,
+            up,
+            fov_degrees,
+            width: 64,
+            height: 64,
+        };
+        plane_is_whole(&spline, x0, &cam);
+    }
+}
