@@ -18,7 +18,7 @@ struct Frame {
     // xyz: cells per axis; w: bisection iterations.
     dims: vec4<u32>,
     // x: cells per storage chunk (conventional); y: most steps of one ray;
-    // z: bits per stored cell index (compact).
+    // z: bits per stored cell index (compact); w: image width.
     limits: vec4<u32>,
 };
 

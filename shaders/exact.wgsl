@@ -6,8 +6,8 @@
 const MAX_DEPTH: u32 = 12u;
 const MAX_PIECES: u32 = 64u;  // as MAX_PIECES of exact.rs
 const MAX_REFINE: u32 = 40u;
-// ENTRY_OVERLAP_CELLS of exact.rs: segments start this far before the entry face.
-const ENTRY_OVERLAP: f32 = 1e-4;
+// FACE_OVERLAP_CELLS of exact.rs: segments start and end this far past the cell's faces.
+const FACE_OVERLAP: f32 = 1e-4;
 
 // Bernstein coefficients of g(t) = f(start + t (exit - start)), t in [0, 1].
 var<private> seg: array<f32, 7>;
@@ -299,31 +299,38 @@ fn first_crossing(tol: f32) -> f32 {
     return -1.0;
 }
 
-@fragment
-fn fs_main(in: VsOut) -> Shaded {
+// The distance along the fragment's ray to its cell's first crossing, or -1.
+fn exact_hit(in: VsOut) -> f32 {
     let length = begin_fragment(in);
     let h = min(frame.h.x, min(frame.h.y, frame.h.z));
-    setup_bernstein_segment(-ENTRY_OVERLAP * h, length);
+    setup_bernstein_segment(-FACE_OVERLAP * h, length + FACE_OVERLAP * h);
     // The common path: no root in the cell (all coefficients of one sign).
     let r = range7(seg);
     if r.y < 0.0 || r.x >= 0.0 {
-        discard;
+        return -1.0;
     }
     let tol = max(frame.h.w * h / seg_length, 1e-7);
     var t = -1.0;
     // The next most common: one sign change, from below (exactly one root).
-    let v = variations(seg);
-    if v == 1u {
+    if variations(seg) == 1u {
         if seg[0] >= 0.0 {
-            discard;
+            return -1.0;
         }
         t = refine(tol);
     } else {
         t = first_crossing(tol);
     }
     if t < 0.0 {
+        return -1.0;
+    }
+    return seg_start + t * seg_length;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> Shaded {
+    let s = exact_hit(in);
+    if s < 0.0 {
         discard;
     }
-    let s = seg_start + t * seg_length;
     return shaded_hit(s, gradient_at(s));
 }

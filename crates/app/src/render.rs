@@ -6,8 +6,8 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use cellmarch_field::{ActiveCells, Spline};
 use cellmarch_render::{
-    BufferBytes, Camera, CpuScene, DrawOrder, FrameTiming, GpuContext, GpuRenderer, Layout, Method, RenderOutput,
-    RenderSettings, Shading, TimingSource, dense_cells, render_cpu,
+    BufferBytes, Camera, CpuScene, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer, Layout, Method,
+    RenderOutput, RenderSettings, Shading, TimingSource, dense_cells, render_cpu,
 };
 use glam::DVec3;
 use serde::Serialize;
@@ -34,7 +34,15 @@ pub fn run(args: &RenderArgs, progress: &TerminalProgress) -> Result<()> {
         render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
     } else {
         match GpuContext::from_env() {
-            Ok(ctx) => render_on_gpu(&ctx, &spline, &active, &camera, &settings, args.frames)?,
+            Ok(ctx) => render_on_gpu(
+                &ctx,
+                &spline,
+                &active,
+                &camera,
+                &settings,
+                args.frames,
+                args.stats.is_some(),
+            )?,
             Err(e) => {
                 eprintln!("note: {e}; rendering on the CPU");
                 render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
@@ -67,6 +75,7 @@ pub struct Rendered {
     adapter: String,
     renderer: &'static str,
     buffers: Vec<BufferBytes>,
+    fragments: Option<FragmentCount>,
 }
 
 /// The settings of the command line, as the library takes them.
@@ -116,15 +125,23 @@ fn render_on_gpu(
     camera: &Camera,
     settings: &RenderSettings,
     frames: u32,
+    count_fragments: bool,
 ) -> Result<Rendered> {
     let mut renderer = GpuRenderer::new(ctx, spline, active, *settings, camera)?;
     let (output, timing) = renderer.render(camera, frames)?;
+    // One more pass, after the frame was read back (it overwrites the targets).
+    let fragments = if count_fragments {
+        renderer.count_fragments(camera)?
+    } else {
+        None
+    };
     Ok(Rendered {
         output,
         timing,
         adapter: format!("{} ({:?})", ctx.adapter.name, ctx.adapter.backend),
         renderer: "gpu",
         buffers: renderer.buffer_bytes(),
+        fragments,
     })
 }
 
@@ -178,6 +195,7 @@ fn render_on_cpu(
         adapter: format!("CPU ({} threads)", rayon::current_num_threads()),
         renderer: "cpu",
         buffers,
+        fragments: None,
     })
 }
 
@@ -245,6 +263,8 @@ struct Stats<'a> {
     frame_ms_median: f64,
     frames_ms: &'a [f64],
     timing: TimingSource,
+    /// `exact` on the GPU: fragments that ran the shader, per pixel hit.
+    fragments_per_hit_pixel: Option<f64>,
 }
 
 impl<'a> Stats<'a> {
@@ -267,6 +287,7 @@ impl<'a> Stats<'a> {
             device_bytes: f.buffers.iter().map(|b| b.bytes).sum(),
             frames: f.timing.frames_ms.len(),
             frame_ms_median: f.timing.median_ms,
+            fragments_per_hit_pixel: f.fragments.map(|c| c.per_hit_pixel()),
             frames_ms: &f.timing.frames_ms,
             timing: f.timing.source,
         }

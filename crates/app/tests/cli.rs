@@ -341,6 +341,12 @@ fn exact_renders_on_gpu_and_cpu_alike_and_checks_its_tolerance() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
         assert_eq!(s["method"], "exact");
+        let per_pixel = &s["fragments_per_hit_pixel"];
+        if s["renderer"] == "gpu" {
+            assert!(per_pixel.as_f64().unwrap() >= 1.0, "{s}");
+        } else {
+            assert!(per_pixel.is_null(), "{s}");
+        }
         hits.push(s["hit_pixels"].as_u64().unwrap());
     }
     assert!(hits[0] > 50 && hits[0] == hits[1], "{hits:?}");

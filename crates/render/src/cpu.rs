@@ -129,8 +129,9 @@ pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, solver: SegmentSol
         let hit = match solver {
             SegmentSolver::March { step, bisection } => march_segment(|t| poly.eval(local(t)), t0, t1, step, bisection),
             SegmentSolver::Exact { tolerance } => {
-                let start = t0 - crate::exact::ENTRY_OVERLAP_CELLS * grid.h.min_element();
-                exact_segment(poly, local(start), local(t1), tolerance).map(|s| start + s * (t1 - start))
+                let overlap = crate::exact::FACE_OVERLAP_CELLS * grid.h.min_element();
+                let (start, end) = (t0 - overlap, t1 + overlap);
+                exact_segment(poly, local(start), local(end), tolerance).map(|s| start + s * (end - start))
             }
         };
         if let Some(t) = hit {

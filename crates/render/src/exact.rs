@@ -29,11 +29,13 @@ pub const MAX_PIECES: u32 = 64;
 /// Refinement iterations at most for a piece holding one root.
 pub const MAX_REFINE: u32 = 40;
 
-/// Each segment starts this many cells before the cell's entry face (the cell's
-/// polynomial extends past its faces), so that a root on or within rounding of
-/// a face is found by the cell behind it even when the cell in front, rounding
-/// the other way, sees none: no cracks between neighbouring cells.
-pub const ENTRY_OVERLAP_CELLS: f64 = 1e-4;
+/// Each segment starts this many cells before the cell's entry face and ends
+/// this many after its exit face (the cell's polynomial extends past its faces),
+/// so that a root on or within rounding of a face is found by one of the two
+/// cells whichever way the rounding of the face point and of the coefficients
+/// goes (a cell whose coefficients all round to one sign is not even drawn):
+/// no cracks between neighbouring cells.
+pub const FACE_OVERLAP_CELLS: f64 = 1e-4;
 
 /// The default tolerance, in cell units.
 pub const DEFAULT_TOLERANCE: f64 = 1e-5;

@@ -144,33 +144,71 @@ fn plane_is_whole(spline: &Spline, x0: f64, cam: &Camera) {
 #[test]
 fn a_plane_on_cell_faces_has_no_cracks_even_for_grazing_rays() {
     let grid = Grid::cubic(16, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap();
-    // x0 on a cell face (-1 + 6 h); the plane's zero lies exactly on the face
-    // between cells 5 and 6 along x.
-    let x0 = -1.0 + 6.0 * grid.h.x;
-    let spline = fit_closure(&Plane { x0 }, grid, &NoProgress).unwrap();
-    let target = DVec3::new(x0, 0.0, 0.0);
-    // Looking at the plane from outside (x > x0) along the grid's axes and a
-    // diagonal, then from just off the plane almost along it (grazing rays: the
-    // image's middle rows meet the plane at well under a degree).
-    let views = [
-        (target + DVec3::X * 4.0, target, DVec3::Y, 35.0),
-        (target + DVec3::new(1.0, 1.0, 1.0) * 2.5, target, DVec3::X, 35.0),
-        (
-            DVec3::new(x0 + 0.03, 0.1, 1.9),
-            DVec3::new(x0 - 0.03, 0.0, -1.0),
-            DVec3::X,
-            4.0,
-        ),
-    ];
-    for (eye, target, up, fov_degrees) in views {
-        let cam = Camera {
-            eye,
-            target,
-            up,
-            fov_degrees,
-            width: 64,
-            height: 64,
-        };
-        plane_is_whole(&spline, x0, &cam);
+    // x0 on a cell face (-1 + k h): the plane's zero lies exactly on the face
+    // between cells k - 1 and k along x; several k, for the ways f32 rounds.
+    for k in [4.0, 6.0, 9.0, 11.0] {
+        let x0 = -1.0 + k * grid.h.x;
+        let spline = fit_closure(&Plane { x0 }, grid, &NoProgress).unwrap();
+        let target = DVec3::new(x0, 0.0, 0.0);
+        // Looking at the plane from outside (x > x0) along the grid's axes and a
+        // diagonal, then from just off the plane almost along it (grazing rays: the
+        // image's middle rows meet the plane at well under a degree).
+        let views = [
+            (target + DVec3::X * 4.0, target, DVec3::Y, 35.0),
+            (target + DVec3::new(1.0, 1.0, 1.0) * 2.5, target, DVec3::X, 35.0),
+            (
+                DVec3::new(x0 + 0.03, 0.1, 1.9),
+                DVec3::new(x0 - 0.03, 0.0, -1.0),
+                DVec3::X,
+                4.0,
+            ),
+        ];
+        for (eye, target, up, fov_degrees) in views {
+            let cam = Camera {
+                eye,
+                target,
+                up,
+                fov_degrees,
+                width: 64,
+                height: 64,
+            };
+            plane_is_whole(&spline, x0, &cam);
+        }
     }
+}
+
+#[test]
+fn fragments_per_hit_pixel_are_counted_and_front_to_back_needs_fewer() {
+    let Some(ctx) = gpu() else { return };
+    let (spline, active) = common::scene(cellmarch_field::Scene::HoleySphere, 32);
+    let cam = common::camera(&spline, 128, 128);
+    let mut per_order = Vec::new();
+    for order in [
+        cellmarch_render::DrawOrder::FrontToBack,
+        cellmarch_render::DrawOrder::Index,
+    ] {
+        let s = RenderSettings {
+            method: Method::Exact,
+            order,
+            ..Default::default()
+        };
+        let mut r = GpuRenderer::new(&ctx, &spline, &active, s, &cam).unwrap();
+        let (out, _) = r.render(&cam, 1).unwrap();
+        let count = r.count_fragments(&cam).unwrap().expect("exact counts");
+        println!("{order:?}: {count:?}, {:.2} per hit pixel", count.per_hit_pixel());
+        assert_eq!(
+            count.hit_pixels,
+            out.hit_count() as u64,
+            "the counting pass finds the same hits"
+        );
+        assert!(count.fragments >= count.hit_pixels);
+        per_order.push(count.per_hit_pixel());
+    }
+    assert!(
+        per_order[0] < per_order[1],
+        "front to back runs fewer fragments: {per_order:?}"
+    );
+    let proposed = RenderSettings::default();
+    let mut r = GpuRenderer::new(&ctx, &spline, &active, proposed, &cam).unwrap();
+    assert_eq!(r.count_fragments(&cam).unwrap(), None, "only exact counts");
 }

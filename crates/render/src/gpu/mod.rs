@@ -2,6 +2,7 @@
 
 mod context;
 mod conventional;
+mod exact_count;
 mod pipeline;
 mod proposed_compact;
 mod proposed_paper;
@@ -17,6 +18,7 @@ use wgpu::util::DeviceExt;
 
 pub use context::GpuContext;
 use conventional::Conventional;
+pub use exact_count::FragmentCount;
 use proposed_compact::ProposedCompact;
 use proposed_paper::ProposedPaper;
 use targets::Targets;
@@ -200,6 +202,34 @@ impl GpuRenderer {
     /// The adapter.
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
         &self.ctx.adapter
+    }
+
+    /// Counts the fragments that run the shader for one frame of `camera`, with
+    /// the pixels hit: `exact` only (`None` for the other methods). Overwrites the
+    /// frame targets, so read a frame with [`Self::render`] first.
+    pub fn count_fragments(&mut self, camera: &Camera) -> Result<Option<FragmentCount>, RenderError> {
+        let Pass::Compact(cells) = &self.pass else {
+            return Ok(None);
+        };
+        if self.settings.method != Method::Exact {
+            return Ok(None);
+        }
+        camera.validate()?;
+        let u = FrameUniforms::new(
+            &self.grid,
+            camera,
+            &self.settings,
+            PassWords {
+                cells_per_chunk: 1,
+                index_bits: cells.index_bits(),
+            },
+        );
+        self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        if self.targets.as_ref().map(Targets::size) != Some((camera.width, camera.height)) {
+            self.targets = Some(Targets::new(&self.ctx.device, camera.width, camera.height)?);
+        }
+        let targets = self.targets.as_ref().expect("made above");
+        exact_count::count_fragments(&self.ctx, &self.uniforms, cells, targets).map(Some)
     }
 
     /// Renders `frames` frames (at least one) of `camera` and reads the last back.

@@ -6,6 +6,16 @@ use super::targets::{DEPTH_FORMAT, color_targets};
 /// A bind group layout: the frame uniforms at binding 0, then `storage`
 /// read-only storage buffers at bindings 1, 2, ...
 pub fn bind_group_layout(device: &wgpu::Device, name: &str, storage: u32) -> wgpu::BindGroupLayout {
+    bind_group_layout_writable(device, name, storage, 0)
+}
+
+/// As [`bind_group_layout`], then `writable` read-write storage buffers (fragment stage).
+pub fn bind_group_layout_writable(
+    device: &wgpu::Device,
+    name: &str,
+    storage: u32,
+    writable: u32,
+) -> wgpu::BindGroupLayout {
     let visibility = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
     let mut entries = vec![wgpu::BindGroupLayoutEntry {
         binding: 0,
@@ -27,6 +37,18 @@ pub fn bind_group_layout(device: &wgpu::Device, name: &str, storage: u32) -> wgp
         },
         count: None,
     }));
+    entries.extend(
+        (storage + 1..=storage + writable).map(|binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
+    );
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some(name),
         entries: &entries,
@@ -65,6 +87,8 @@ pub struct Raster<'a> {
     pub depth_write: bool,
     /// Vertex buffers, if any.
     pub vertex_buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    /// The fragment shader's entry point (`fs_main` but for counting passes).
+    pub fragment_entry: &'a str,
 }
 
 /// The render pipeline of a pass whose WGSL is `source`.
@@ -106,7 +130,7 @@ pub fn render_pipeline(
         multisample: Default::default(),
         fragment: Some(wgpu::FragmentState {
             module: &module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(raster.fragment_entry),
             compilation_options: Default::default(),
             targets: &color_targets(),
         }),

@@ -37,6 +37,8 @@ pub struct ProposedCompact {
     count: u32,
     index_bits: u32,
     bytes: Vec<BufferBytes>,
+    coefficients: wgpu::Buffer,
+    indices: wgpu::Buffer,
 }
 
 impl ProposedCompact {
@@ -85,11 +87,14 @@ impl ProposedCompact {
             depth_compare: wgpu::CompareFunction::Less,
             depth_write: true,
             vertex_buffers: &[],
+            fragment_entry: "fs_main",
         };
         let pipeline = render_pipeline(&ctx.device, "proposed compact", shader, &layout, raster);
         Ok(Self {
             bind_group: bind_group(&ctx.device, &layout, uniforms, &[&coefficients, &indices]),
             pipeline,
+            coefficients,
+            indices,
             count: order.len() as u32,
             index_bits,
             bytes: vec![
@@ -110,14 +115,23 @@ impl ProposedCompact {
         self.index_bits
     }
 
+    /// The coefficient and cell-index buffers (bindings 1 and 2).
+    pub fn buffers(&self) -> [&wgpu::Buffer; 2] {
+        [&self.coefficients, &self.indices]
+    }
+
     /// Records the draw.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
-        if self.count == 0 {
-            return;
-        }
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.draw(0..36, 0..self.count);
+        self.draw_with(pass);
+    }
+
+    /// Records the draw of the cubes with the pipeline and bind group already set.
+    pub fn draw_with(&self, pass: &mut wgpu::RenderPass<'_>) {
+        if self.count > 0 {
+            pass.draw(0..36, 0..self.count);
+        }
     }
 
     /// Bytes on the device, per buffer.

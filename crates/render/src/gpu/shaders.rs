@@ -13,6 +13,13 @@ pub const EXACT: &str = concat!(
     include_str!("../../../../shaders/compact_cells.wgsl"),
     include_str!("../../../../shaders/exact.wgsl")
 );
+/// `exact` with the fragment-counting entry point `fs_count`.
+pub const EXACT_COUNT: &str = concat!(
+    include_str!("../../../../shaders/common.wgsl"),
+    include_str!("../../../../shaders/compact_cells.wgsl"),
+    include_str!("../../../../shaders/exact.wgsl"),
+    include_str!("../../../../shaders/exact_count.wgsl")
+);
 /// `proposed`, the paper's layout.
 pub const PROPOSED_PAPER: &str = concat!(
     include_str!("../../../../shaders/common.wgsl"),
@@ -26,9 +33,10 @@ pub const CONVENTIONAL: &str = concat!(
 
 /// Every shader, by name.
 #[cfg(test)]
-pub const ALL: [(&str, &str); 4] = [
+pub const ALL: [(&str, &str); 5] = [
     ("proposed_compact", PROPOSED_COMPACT),
     ("exact", EXACT),
+    ("exact_count", EXACT_COUNT),
     ("proposed_paper", PROPOSED_PAPER),
     ("conventional", CONVENTIONAL),
 ];

@@ -25,7 +25,7 @@ pub struct FrameUniforms {
     /// xyz: cells per axis; w: bisection iterations.
     pub dims: [u32; 4],
     /// x: cells per storage chunk (conventional); y: most steps of one ray;
-    /// z: bits per stored cell index (compact).
+    /// z: bits per stored cell index (compact); w: image width.
     pub limits: [u32; 4],
 }
 
@@ -56,7 +56,7 @@ impl FrameUniforms {
             color: [c[0] as f32, c[1] as f32, c[2] as f32, 1.0],
             h: v4(grid.h, settings.tolerance),
             dims: [grid.dims[0], grid.dims[1], grid.dims[2], settings.bisection],
-            limits: [pass.cells_per_chunk.max(1), MAX_STEPS, pass.index_bits, 0],
+            limits: [pass.cells_per_chunk.max(1), MAX_STEPS, pass.index_bits, camera.width],
         }
     }
 }
