@@ -242,25 +242,28 @@ impl From<FitArg> for FitMethod {
     }
 }
 
-fn tolerance(s: &str) -> Result<f64, String> {
+/// `s` as a number that `ok` accepts, else a message saying what was `expected`.
+fn number_in(s: &str, ok: impl Fn(f64) -> bool, expected: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if (1e-7..=0.5).contains(&v) => Ok(v),
-        _ => Err(format!("'{s}': expected a number from 1e-7 to 0.5 (cell units)")),
+        Ok(v) if v.is_finite() && ok(v) => Ok(v),
+        _ => Err(format!("'{s}': expected {expected}")),
     }
+}
+
+fn tolerance(s: &str) -> Result<f64, String> {
+    number_in(
+        s,
+        |v| (1e-7..=0.5).contains(&v),
+        "a number from 1e-7 to 0.5 (cell units)",
+    )
 }
 
 fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}': expected a positive number")),
-    }
+    number_in(s, |v| v > 0.0, "a positive number")
 }
 
 fn non_negative(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("'{s}': expected a number of 0 or more")),
-    }
+    number_in(s, |v| v >= 0.0, "a number of 0 or more")
 }
 
 fn parse_bounds(s: &str) -> Result<[f64; 6], String> {

@@ -208,32 +208,36 @@ impl GpuRenderer {
     /// the pixels hit: `exact` only (`None` for the other methods). Overwrites the
     /// frame targets, so read a frame with [`Self::render`] first.
     pub fn count_fragments(&mut self, camera: &Camera) -> Result<Option<FragmentCount>, RenderError> {
-        let Pass::Compact(cells) = &self.pass else {
-            return Ok(None);
-        };
         if self.settings.method != Method::Exact {
             return Ok(None);
         }
-        camera.validate()?;
-        let u = FrameUniforms::new(
-            &self.grid,
-            camera,
-            &self.settings,
-            PassWords {
-                cells_per_chunk: 1,
-                index_bits: cells.index_bits(),
-            },
-        );
-        self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
-        if self.targets.as_ref().map(Targets::size) != Some((camera.width, camera.height)) {
-            self.targets = Some(Targets::new(&self.ctx.device, camera.width, camera.height)?);
-        }
+        self.prepare_frame(camera)?;
+        let Pass::Compact(cells) = &self.pass else {
+            return Ok(None);
+        };
         let targets = self.targets.as_ref().expect("made above");
         exact_count::count_fragments(&self.ctx, &self.uniforms, cells, targets).map(Some)
     }
 
     /// Renders `frames` frames (at least one) of `camera` and reads the last back.
     pub fn render(&mut self, camera: &Camera, frames: u32) -> Result<(RenderOutput, FrameTiming), RenderError> {
+        self.prepare_frame(camera)?;
+        let mut times = Vec::new();
+        for _ in 0..frames.max(1) {
+            times.push(self.frame()?);
+        }
+        let source = if self.timestamps.is_some() {
+            TimingSource::GpuTimestamps
+        } else {
+            TimingSource::WallClock
+        };
+        let targets = self.targets.as_ref().expect("made above");
+        let out = targets.read(&self.ctx.device, &self.ctx.queue)?;
+        Ok((out, FrameTiming::of(times, source)))
+    }
+
+    /// Checks `camera`, writes its uniforms and sizes the targets to its image.
+    fn prepare_frame(&mut self, camera: &Camera) -> Result<(), RenderError> {
         camera.validate()?;
         let pass = match &self.pass {
             Pass::Conventional(p) => PassWords {
@@ -254,18 +258,7 @@ impl GpuRenderer {
         if self.targets.as_ref().map(Targets::size) != Some((camera.width, camera.height)) {
             self.targets = Some(Targets::new(&self.ctx.device, camera.width, camera.height)?);
         }
-        let mut times = Vec::new();
-        for _ in 0..frames.max(1) {
-            times.push(self.frame()?);
-        }
-        let source = if self.timestamps.is_some() {
-            TimingSource::GpuTimestamps
-        } else {
-            TimingSource::WallClock
-        };
-        let targets = self.targets.as_ref().expect("made above");
-        let out = targets.read(&self.ctx.device, &self.ctx.queue)?;
-        Ok((out, FrameTiming::of(times, source)))
+        Ok(())
     }
 
     /// One frame, waited for; its time in milliseconds.
