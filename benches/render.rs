@@ -1,18 +1,45 @@
-//! `cargo bench --bench render`: the paper's two methods in one run, on the
-//! adapter `WGPU_BACKEND` / `WGPU_ADAPTER_NAME` pick (lavapipe here).
+//! `cargo bench --bench render`: the methods in one run, on the adapter
+//! `WGPU_BACKEND` / `WGPU_ADAPTER_NAME` pick (lavapipe here).
 //!
-//! The holey sphere at `CELLMARCH_BENCH_RES` cells (default 32), an image of
-//! `CELLMARCH_BENCH_SIZE` pixels square (default 512), M = `CELLMARCH_BENCH_STEPS`
-//! (default 5000; `proposed` also at M / 10), 10 bisections, and `exact` (no M).
-//! Each method renders one warm-up frame, then
-//! `CELLMARCH_BENCH_FRAMES` frames (default 3); the
-//! table gives the median frame time from GPU timestamps where the adapter has them.
+//! The holey sphere at each of `CELLMARCH_BENCH_RES` cells (a comma-separated
+//! list, default `32,128`) and each image of `CELLMARCH_BENCH_SIZE` pixels
+//! square (default `256,512`); M = `CELLMARCH_BENCH_STEPS` (default 5000;
+//! `proposed` also at M / 10), 10 bisections, and `exact` (no M). Each method
+//! renders one warm-up frame, then `CELLMARCH_BENCH_FRAMES` frames (default 3);
+//! the tables give the median frame time from GPU timestamps where the adapter
+//! has them, the speed-up over the first row, and for `exact` the fragments
+//! that ran its shader per hit pixel (front to back and in index order) and the
+//! pixels `proposed` at M hits that it misses. The raster floors are the same
+//! draws with a fragment shader that only discards.
 
-use cellmarch::field::{ActiveSearch, NoProgress, Scene, fit_scene};
-use cellmarch::render::{Camera, DrawOrder, GpuContext, GpuRenderer, Layout, Method, RenderSettings};
+use cellmarch::field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_scene};
+use cellmarch::render::{
+    Camera, CellGeometry, DrawOrder, GpuContext, GpuRenderer, Layout, Method, RenderOutput, RenderSettings,
+};
 
 fn var(name: &str, default: u32) -> u32 {
     std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+fn list(name: &str, default: &str) -> Vec<u32> {
+    let text = std::env::var(name).unwrap_or_else(|_| default.to_string());
+    text.split(',')
+        .map(|v| {
+            v.trim().parse().unwrap_or_else(|_| {
+                eprintln!("bench render: {name}={text:?}: expected numbers separated by commas");
+                std::process::exit(2)
+            })
+        })
+        .collect()
+}
+
+/// One row of a table: a method at some settings.
+struct Run {
+    name: &'static str,
+    method: Method,
+    layout: Layout,
+    order: DrawOrder,
+    steps: u32,
 }
 
 fn main() {
@@ -21,12 +48,6 @@ fn main() {
         println!("render bench: run it with `cargo bench --bench render`");
         return;
     }
-    let (res, size, steps) = (
-        var("CELLMARCH_BENCH_RES", 32),
-        var("CELLMARCH_BENCH_SIZE", 512),
-        var("CELLMARCH_BENCH_STEPS", 5000),
-    );
-    let frames = var("CELLMARCH_BENCH_FRAMES", 3);
     let ctx = match GpuContext::from_env() {
         Ok(ctx) => ctx,
         Err(e) => {
@@ -34,75 +55,61 @@ fn main() {
             std::process::exit(1);
         }
     };
-    let spline = fit_scene(Scene::HoleySphere, res, &NoProgress).expect("the scene fits");
-    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    let steps = var("CELLMARCH_BENCH_STEPS", 5000);
+    let frames = var("CELLMARCH_BENCH_FRAMES", 3);
+    for res in list("CELLMARCH_BENCH_RES", "32,128") {
+        let spline = fit_scene(Scene::HoleySphere, res, &NoProgress).expect("the scene fits");
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        for size in list("CELLMARCH_BENCH_SIZE", "256,512") {
+            table(&ctx, &spline, &active, size, steps, frames);
+        }
+    }
+}
+
+/// The table of one grid and image size.
+fn table(ctx: &GpuContext, spline: &Spline, active: &ActiveCells, size: u32, steps: u32, frames: u32) {
     let g = spline.grid();
     let camera = Camera::framing(g.min, g.max(), size, size);
+    let res = g.dims[0];
     println!(
-        "holey sphere, {res}^3 cells ({} active), {size}x{size}, M = {steps}, adapter {} ({:?})\n",
+        "\nholey sphere, {res}^3 cells ({} active), {size}x{size}, M = {steps}, adapter {} ({:?})\n",
         active.len(),
         ctx.adapter.name,
         ctx.adapter.backend
     );
-    println!("| method | M | frame ms (median) | speed-up | device bytes | bytes per active cell | hit pixels |");
-    println!("|---|---|---|---|---|---|---|");
-    // (name, method, layout, order, M): M / 10 shows `proposed` at a coarser step.
+    println!(
+        "| method | M | frame ms (median) | speed-up | device bytes | bytes per active cell | hit pixels | fragments per hit pixel | missed |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
     let coarse = (steps / 10).max(1);
+    let run = |name, method, layout, order, steps| Run {
+        name,
+        method,
+        layout,
+        order,
+        steps,
+    };
+    use {DrawOrder::*, Layout::*, Method::*};
     let runs = [
-        (
-            "conventional",
-            Method::Conventional,
-            Layout::Compact,
-            DrawOrder::FrontToBack,
-            steps,
-        ),
-        (
-            "proposed, paper layout",
-            Method::Proposed,
-            Layout::Paper,
-            DrawOrder::FrontToBack,
-            steps,
-        ),
-        (
-            "proposed, compact layout",
-            Method::Proposed,
-            Layout::Compact,
-            DrawOrder::FrontToBack,
-            steps,
-        ),
-        (
-            "proposed, compact, index order",
-            Method::Proposed,
-            Layout::Compact,
-            DrawOrder::Index,
-            steps,
-        ),
-        (
-            "proposed, compact layout",
-            Method::Proposed,
-            Layout::Compact,
-            DrawOrder::FrontToBack,
-            coarse,
-        ),
-        (
-            "exact (no M)",
-            Method::Exact,
-            Layout::Compact,
-            DrawOrder::FrontToBack,
-            steps,
-        ),
+        run("conventional", Conventional, Compact, FrontToBack, steps),
+        run("proposed, paper layout", Proposed, Paper, FrontToBack, steps),
+        run("proposed, compact layout", Proposed, Compact, FrontToBack, steps),
+        run("proposed, compact, index order", Proposed, Compact, Index, steps),
+        run("proposed, compact layout", Proposed, Compact, FrontToBack, coarse),
+        run("exact (no M)", Exact, Compact, FrontToBack, steps),
     ];
     let mut baseline = None;
-    for (name, method, layout, order, steps) in runs {
+    let mut reference: Option<RenderOutput> = None;
+    for r in runs {
         let settings = RenderSettings {
-            method,
-            layout,
-            order,
-            steps,
+            method: r.method,
+            layout: r.layout,
+            order: r.order,
+            steps: r.steps,
             bisection: 10,
             ..Default::default()
         };
-        let mut renderer = GpuRenderer::new(&ctx, &spline, &active, settings, &camera).expect("upload");
+        let mut renderer = GpuRenderer::new(ctx, spline, active, settings, &camera).expect("upload");
         renderer.render(&camera, 1).expect("warm-up frame");
         let (out, timing) = renderer.render(&camera, frames).expect("frames");
         let bytes: u64 = renderer
@@ -113,18 +120,86 @@ fn main() {
             .sum();
         let ms = timing.median_ms;
         let base = *baseline.get_or_insert(ms);
+        let (fragments, missed) = if r.method == Exact {
+            (
+                exact_fragments(ctx, spline, active, &camera, &mut renderer),
+                missed(reference.as_ref(), &out),
+            )
+        } else {
+            ("-".to_string(), "-".to_string())
+        };
         println!(
-            "| {name} | {} | {ms:.1} ({:?}, {} frames) | {:.1}x | {bytes} | {:.0} | {} |",
-            if method == Method::Exact {
+            "| {} | {} | {ms:.1} ({:?}, {} frames) | {:.1}x | {bytes} | {:.0} | {} | {fragments} | {missed} |",
+            r.name,
+            if r.method == Exact {
                 "-".to_string()
             } else {
-                steps.to_string()
+                r.steps.to_string()
             },
             timing.source,
             timing.frames_ms.len(),
             base / ms,
             bytes as f64 / active.len() as f64,
             out.hit_count()
+        );
+        if (r.method, r.layout, r.order, r.steps) == (Proposed, Compact, FrontToBack, steps) {
+            reference = Some(out);
+        }
+        if r.method == Exact {
+            floors(&mut renderer, &camera, frames, base);
+        }
+    }
+}
+
+/// `exact`'s fragments per hit pixel, front to back (this renderer) / index order.
+fn exact_fragments(
+    ctx: &GpuContext,
+    spline: &Spline,
+    active: &ActiveCells,
+    camera: &Camera,
+    renderer: &mut GpuRenderer,
+) -> String {
+    let sorted = renderer.count_fragments(camera).expect("count").expect("exact counts");
+    let settings = RenderSettings {
+        order: DrawOrder::Index,
+        ..*renderer.settings()
+    };
+    let mut index = GpuRenderer::new(ctx, spline, active, settings, camera).expect("upload");
+    let unsorted = index.count_fragments(camera).expect("count").expect("exact counts");
+    format!("{:.2} / {:.2}", sorted.per_hit_pixel(), unsorted.per_hit_pixel())
+}
+
+/// Pixels `reference` hits that `out` does not.
+fn missed(reference: Option<&RenderOutput>, out: &RenderOutput) -> String {
+    match reference {
+        Some(r) => (0..out.color.len())
+            .filter(|&n| r.is_hit(n) && !out.is_hit(n))
+            .count()
+            .to_string(),
+        None => "-".to_string(),
+    }
+}
+
+/// Rows for the raster floors of `exact`'s draw and of the cube draws.
+fn floors(renderer: &mut GpuRenderer, camera: &Camera, frames: u32, base: f64) {
+    for (name, geometry) in [
+        (
+            "raster floor: surface boxes, indexed (exact's draw)",
+            CellGeometry::SurfaceBox,
+        ),
+        ("raster floor: cubes, indexed (proposed's draw)", CellGeometry::Cube),
+        ("raster floor: cubes, 36 vertices", CellGeometry::Cube36),
+    ] {
+        let timing = renderer
+            .raster_floor(camera, frames, geometry)
+            .expect("floor frames")
+            .expect("exact has every geometry");
+        let ms = timing.median_ms;
+        println!(
+            "| {name} | - | {ms:.1} ({:?}, {} frames) | {:.1}x | | | | | |",
+            timing.source,
+            timing.frames_ms.len(),
+            base / ms
         );
     }
 }

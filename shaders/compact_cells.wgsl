@@ -1,6 +1,6 @@
 // The compact layout's cells, shared by `proposed_compact.wgsl` and `exact.wgsl`:
-// the cube of each active cell is made from the vertex and instance index, and
-// the fragment loads its cell's 27 Bernstein values.
+// the cube of each active cell (or for `exact` its surface box) is made from the
+// vertex and instance index, and the fragment loads its cell's 27 Bernstein values.
 
 // Per active cell, in draw order: 27 Bernstein values, and the cell's linear
 // index packed in 24 bits (4 cells per 3 words; grids of up to 2^24 cells) or,
@@ -29,16 +29,36 @@ struct VsOut {
     @location(2) @interpolate(flat) id: u32,
 };
 
-@vertex
-fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VsOut {
+// Corner `corner` (bits x = 1, y = 2, z = 4) of the box lo..hi (cell-local) of
+// the cell of draw slot `instance`.
+fn cell_vertex(instance: u32, corner: u32, lo: vec3<f32>, hi: vec3<f32>) -> VsOut {
     let id = cell_id(instance);
-    let p = (vec3<f32>(cell_of_index(id)) + cube_corner(vertex)) * frame.h.xyz;
+    let bits = vec3<f32>(f32(corner & 1u), f32((corner >> 1u) & 1u), f32((corner >> 2u) & 1u));
+    let p = (vec3<f32>(cell_of_index(id)) + mix(lo, hi, bits)) * frame.h.xyz;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
     out.position = p;
     out.cell = instance;
     out.id = id;
     return out;
+}
+
+// The cell's cube, drawn indexed: the index is the corner (8 vertices shaded per cube).
+@vertex
+fn vs_main(@builtin(vertex_index) corner: u32, @builtin(instance_index) instance: u32) -> VsOut {
+    return cell_vertex(instance, corner, vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+// The cell's cube as 36 vertices without an index buffer (the raster floor's comparison).
+@vertex
+fn vs_cube36(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VsOut {
+    return cell_vertex(instance, CUBE[vertex % 36u], vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+// The raster floor: the same draw with a shader that does nothing but discard.
+@fragment
+fn fs_discard(in: VsOut) -> Shaded {
+    discard;
 }
 
 var<private> coef: array<f32, 27>;
@@ -81,13 +101,13 @@ fn gradient_at(s: f32) -> vec3<f32> {
 
 
 // Loads the fragment's cell and sets up its ray; returns the distance to the
-// cell's exit along the ray.
-fn begin_fragment(in: VsOut) -> f32 {
+// exit of the cell-local box lo..hi of the cell along the ray.
+fn begin_fragment(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
     for (var n = 0u; n < 27u; n++) {
         coef[n] = bernstein[in.cell * 27u + n];
     }
     cell_lo = vec3<f32>(cell_of_index(in.id)) * frame.h.xyz;
     ray_start = in.position;
     ray_dir = normalize(in.position - frame.eye.xyz);
-    return exit_distance(ray_start, ray_dir, cell_lo, cell_lo + frame.h.xyz);
+    return exit_distance(ray_start, ray_dir, cell_lo + lo * frame.h.xyz, cell_lo + hi * frame.h.xyz);
 }

@@ -6,8 +6,28 @@
 const MAX_DEPTH: u32 = 12u;
 const MAX_PIECES: u32 = 64u;  // as MAX_PIECES of exact.rs
 const MAX_REFINE: u32 = 40u;
-// FACE_OVERLAP_CELLS of exact.rs: segments start and end this far past the cell's faces.
+// FACE_OVERLAP_CELLS of exact.rs: segments start and end this far past the box's faces.
 const FACE_OVERLAP: f32 = 1e-4;
+
+// Per drawn cell, the box within it where its surface can lie (`SurfaceBox::pack`):
+// low corner x, y, z and high x in the bytes of the first word, high y, z in the second.
+@group(0) @binding(3) var<storage, read> boxes: array<u32>;
+
+// The surface box of draw slot n, cell-local: low corner, high corner.
+fn surface_box(n: u32) -> array<vec3<f32>, 2> {
+    let a = boxes[2u * n];
+    let b = boxes[2u * n + 1u];
+    let lo = vec3<f32>(f32(a & 255u), f32((a >> 8u) & 255u), f32((a >> 16u) & 255u));
+    let hi = vec3<f32>(f32(a >> 24u), f32(b & 255u), f32((b >> 8u) & 255u));
+    return array<vec3<f32>, 2>(lo / 255.0, hi / 255.0);
+}
+
+// The cell's surface box, drawn indexed as `vs_main` draws the cube.
+@vertex
+fn vs_box(@builtin(vertex_index) corner: u32, @builtin(instance_index) instance: u32) -> VsOut {
+    let b = surface_box(instance);
+    return cell_vertex(instance, corner, b[0], b[1]);
+}
 
 // Bernstein coefficients of g(t) = f(start + t (exit - start)), t in [0, 1].
 var<private> seg: array<f32, 7>;
@@ -301,7 +321,8 @@ fn first_crossing(tol: f32) -> f32 {
 
 // The distance along the fragment's ray to its cell's first crossing, or -1.
 fn exact_hit(in: VsOut) -> f32 {
-    let length = begin_fragment(in);
+    let b = surface_box(in.cell);
+    let length = begin_fragment(in, b[0], b[1]);
     let h = min(frame.h.x, min(frame.h.y, frame.h.z));
     setup_bernstein_segment(-FACE_OVERLAP * h, length + FACE_OVERLAP * h);
     // The common path: no root in the cell (all coefficients of one sign).

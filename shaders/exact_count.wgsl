@@ -5,8 +5,8 @@
 // it is rejected before it runs; one that runs is counted, and a hit moves
 // `nearest`. `frame.limits.w` is the image width.
 
-@group(0) @binding(3) var<storage, read_write> fragments: array<atomic<u32>>;
-@group(0) @binding(4) var<storage, read_write> nearest: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> fragments: array<atomic<u32>>;
+@group(0) @binding(5) var<storage, read_write> nearest: array<atomic<u32>>;
 
 @fragment
 fn fs_count(in: VsOut) -> Shaded {

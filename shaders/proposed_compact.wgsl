@@ -40,7 +40,7 @@ fn field_at(s: f32) -> f32 {
 
 @fragment
 fn fs_main(in: VsOut) -> Shaded {
-    let length = begin_fragment(in);
+    let length = begin_fragment(in, vec3<f32>(0.0), vec3<f32>(1.0));
     setup_segment(length);
     let s = march(length);
     if s < 0.0 {

@@ -210,7 +210,8 @@ fn render_writes_every_output() {
     if s["renderer"] == "gpu" {
         assert_eq!(
             s["device_bytes"].as_u64().unwrap(),
-            176 + 108 * active + 4 * (3 * active).div_ceil(4)
+            // Uniforms, coefficients, packed indices, the cube's 36 indices.
+            176 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
         );
     }
 }

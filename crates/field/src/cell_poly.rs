@@ -11,19 +11,24 @@ use crate::basis::{bernstein_to_monomial, bspline_to_bernstein};
 fn tensor_map(input: &[f64; 27], map: impl Fn([f64; 3]) -> [f64; 3]) -> [f64; 27] {
     let mut t = *input;
     for stride in [9, 3, 1] {
-        for base in 0..27 {
-            // `base` is the first element of a line along the axis with this stride.
-            if (base / stride) % 3 != 0 {
-                continue;
-            }
-            let line = [t[base], t[base + stride], t[base + 2 * stride]];
-            let mapped = map(line);
-            for (n, v) in mapped.into_iter().enumerate() {
-                t[base + n * stride] = v;
-            }
-        }
+        axis_map(&mut t, stride, &map);
     }
     t
+}
+
+/// Applies a linear map of three values to every line of a 3x3x3 tensor along
+/// the axis with index stride `stride` (9: x, 3: y, 1: z).
+pub(crate) fn axis_map(t: &mut [f64; 27], stride: usize, map: impl Fn([f64; 3]) -> [f64; 3]) {
+    for base in 0..27 {
+        // `base` is the first element of a line along the axis with this stride.
+        if !(base / stride).is_multiple_of(3) {
+            continue;
+        }
+        let line = [t[base], t[base + stride], t[base + 2 * stride]];
+        for (n, v) in map(line).into_iter().enumerate() {
+            t[base + n * stride] = v;
+        }
+    }
 }
 
 /// Quadratic Bernstein basis at u.

@@ -51,6 +51,7 @@ mod progress;
 mod scan;
 mod scene;
 mod spline;
+mod surface_box;
 #[cfg(test)]
 mod test_util;
 
@@ -71,3 +72,4 @@ pub use scan::{
 };
 pub use scene::{Closure, Scene};
 pub use spline::Spline;
+pub use surface_box::{SURFACE_BOX_SLACK, SURFACE_BOX_STEPS, SurfaceBox, clip_box};

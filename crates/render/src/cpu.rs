@@ -129,8 +129,15 @@ pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, solver: SegmentSol
         let hit = match solver {
             SegmentSolver::March { step, bisection } => march_segment(|t| poly.eval(local(t)), t0, t1, step, bisection),
             SegmentSolver::Exact { tolerance } => {
+                // As the GPU draws it: the part of the ray in the cell's surface box.
+                let Some(b) = poly.surface_box() else { return false };
+                let (b0, b1) = ray_box(o, d, lo + b.lo() * grid.h, lo + b.hi() * grid.h);
+                let (b0, b1) = (b0.max(t0), b1.min(t1));
+                if b0.is_nan() || b1.is_nan() || b0 > b1 {
+                    return false;
+                }
                 let overlap = crate::exact::FACE_OVERLAP_CELLS * grid.h.min_element();
-                let (start, end) = (t0 - overlap, t1 + overlap);
+                let (start, end) = (b0 - overlap, b1 + overlap);
                 exact_segment(poly, local(start), local(end), tolerance).map(|s| start + s * (end - start))
             }
         };

@@ -22,6 +22,6 @@ pub use cellmarch_field as field;
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{dense_cells, linear_index};
 pub use error::RenderError;
-pub use gpu::{BufferBytes, FragmentCount, FrameTiming, GpuContext, GpuRenderer, TimingSource};
+pub use gpu::{BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, TimingSource};
 pub use output::RenderOutput;
 pub use settings::{DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};

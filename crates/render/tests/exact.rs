@@ -208,7 +208,54 @@ fn fragments_per_hit_pixel_are_counted_and_front_to_back_needs_fewer() {
         per_order[0] < per_order[1],
         "front to back runs fewer fragments: {per_order:?}"
     );
+    // A perfect front-to-back order runs exactly the surface boxes each ray enters
+    // up to its hit: the sort by cell centre comes within a few percent of that.
+    let least = least_fragments(&active, &cam);
+    let sorted = per_order[0];
+    assert!(
+        sorted >= 0.98 * least && sorted <= 1.1 * least,
+        "front to back {sorted:.3} per hit pixel, the least possible {least:.3}"
+    );
+    assert!(
+        sorted < 2.5,
+        "surface boxes keep the fragments near one per hit pixel: {sorted:.3}"
+    );
     let proposed = RenderSettings::default();
     let mut r = GpuRenderer::new(&ctx, &spline, &active, proposed, &cam).unwrap();
     assert_eq!(r.count_fragments(&cam).unwrap(), None, "only exact counts");
+}
+
+/// Per hit pixel, the surface boxes that the pixel's ray enters before its hit
+/// (CPU, `exact`): the fragments that any draw order must run.
+fn least_fragments(active: &cellmarch_field::ActiveCells, cam: &Camera) -> f64 {
+    let g = active.grid();
+    let o = cam.eye - g.min;
+    let solver = cellmarch_render::SegmentSolver::Exact {
+        tolerance: cellmarch_render::exact::DEFAULT_TOLERANCE,
+    };
+    let (mut entered, mut hits) = (0usize, 0usize);
+    for py in 0..cam.height {
+        for px in 0..cam.width {
+            let d = cam.ray(px, py);
+            let hit = cellmarch_render::trace_active(active, o, d, solver).map(|h| h.t);
+            hits += usize::from(hit.is_some());
+            let t_hit = hit.unwrap_or(f64::INFINITY);
+            cellmarch_render::visit_cells(g, o, d, |cell, t0, _| {
+                if t0 > t_hit {
+                    return true;
+                }
+                let Some(b) = active.find(cell).and_then(|n| active.cells()[n].surface_box()) else {
+                    return false;
+                };
+                let lo = DVec3::from_array(cell.map(f64::from));
+                let (a, z) = ((lo + b.lo()) * g.h - o, (lo + b.hi()) * g.h - o);
+                let (near, far) = ((a / d).min(z / d), (a / d).max(z / d));
+                if near.max_element() <= far.min_element().min(t_hit) {
+                    entered += 1;
+                }
+                false
+            });
+        }
+    }
+    entered as f64 / hits.max(1) as f64
 }

@@ -114,11 +114,16 @@ fn reported_bytes_follow_the_layouts_formulas() {
             .sum::<u64>()
     };
     assert_eq!(bytes(Method::Proposed, Layout::Paper), 1116 * n);
-    // 24-bit cell indices: 4 per 3 words.
+    // 24-bit cell indices: 4 per 3 words; the cube's 36 indices once.
     assert_eq!(
         bytes(Method::Proposed, Layout::Compact),
-        108 * n + 4 * (3 * n).div_ceil(4)
+        108 * n + 4 * (3 * n).div_ceil(4) + 144
     );
+    // `exact`: 8 bytes of surface box more per drawn cell; cells that clipping
+    // shows to hold no zero are not uploaded.
+    let exact = bytes(Method::Exact, Layout::Compact);
+    assert!(exact <= 116 * n + 4 * (3 * n).div_ceil(4) + 144, "{exact}");
+    assert!(exact >= 116 * (n - n / 10) + 144, "{exact}");
     assert!(bytes(Method::Proposed, Layout::Compact) * 10 <= bytes(Method::Proposed, Layout::Paper));
     assert_eq!(bytes(Method::Conventional, Layout::Compact), 108 * 16 * 16 * 16);
 }

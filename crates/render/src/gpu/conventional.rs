@@ -73,6 +73,7 @@ impl Conventional {
             depth_compare: wgpu::CompareFunction::Always,
             depth_write: false,
             vertex_buffers: &[],
+            vertex_entry: "vs_main",
             fragment_entry: "fs_main",
         };
         let pipeline = render_pipeline(&ctx.device, "conventional", shaders::CONVENTIONAL, &layout, raster);

@@ -8,7 +8,7 @@
 use wgpu::util::DeviceExt;
 
 use super::pipeline::{Raster, bind_group_layout_writable, render_pipeline};
-use super::proposed_compact::ProposedCompact;
+use super::proposed_compact::{CellGeometry, ProposedCompact};
 use super::targets::{Targets, map_read};
 use super::{ErrorScope, shaders};
 use crate::{GpuContext, RenderError};
@@ -53,9 +53,12 @@ pub fn count_fragments(
     };
     let fragments = storage("fragment counts", vec![0; pixels]);
     let nearest = storage("nearest hit depth", vec![1.0f32.to_bits(); pixels]);
-    let layout = bind_group_layout_writable(device, "exact count", 2, 2);
-    let [coefficients, indices] = cells.buffers();
-    let entries: Vec<wgpu::BindGroupEntry> = [uniforms, coefficients, indices, &fragments, &nearest]
+    let layout = bind_group_layout_writable(device, "exact count", cells.buffers().len() as u32, 2);
+    let buffers: Vec<&wgpu::Buffer> = std::iter::once(uniforms)
+        .chain(cells.buffers())
+        .chain([&fragments, &nearest])
+        .collect();
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
         .iter()
         .enumerate()
         .map(|(n, b)| wgpu::BindGroupEntry {
@@ -73,6 +76,7 @@ pub fn count_fragments(
         depth_compare: wgpu::CompareFunction::Always,
         depth_write: false,
         vertex_buffers: &[],
+        vertex_entry: "vs_box",
         fragment_entry: "fs_count",
     };
     let pipeline = render_pipeline(device, "exact count", shaders::EXACT_COUNT, &layout, raster);
@@ -81,7 +85,7 @@ pub fn count_fragments(
         let mut pass = targets.begin(&mut encoder, [0.0; 3], None);
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind_group, &[]);
-        cells.draw_with(&mut pass);
+        cells.draw_with(&mut pass, CellGeometry::SurfaceBox);
     }
     let bytes = (pixels * 4) as u64;
     let readback = |label: &str| {

@@ -19,7 +19,8 @@ use wgpu::util::DeviceExt;
 pub use context::GpuContext;
 use conventional::Conventional;
 pub use exact_count::FragmentCount;
-use proposed_compact::ProposedCompact;
+pub use proposed_compact::CellGeometry;
+use proposed_compact::{CellShader, ProposedCompact};
 use proposed_paper::ProposedPaper;
 use targets::Targets;
 use timing::Timestamps;
@@ -152,7 +153,7 @@ impl GpuRenderer {
             Method::Conventional => Pass::Conventional(Conventional::new(ctx, &uniforms, spline)?),
             Method::Exact => {
                 let order = draw_order(active, camera, settings.order);
-                Pass::Compact(ProposedCompact::new(ctx, &uniforms, active, &order, shaders::EXACT)?)
+                Pass::Compact(ProposedCompact::new(ctx, &uniforms, active, &order, CellShader::Exact)?)
             }
             Method::Proposed => {
                 let order = draw_order(active, camera, settings.order);
@@ -162,7 +163,7 @@ impl GpuRenderer {
                         &uniforms,
                         active,
                         &order,
-                        shaders::PROPOSED_COMPACT,
+                        CellShader::Proposed,
                     )?),
                     Layout::Paper => Pass::Paper(ProposedPaper::new(ctx, &uniforms, active, &order)?),
                 }
@@ -224,16 +225,56 @@ impl GpuRenderer {
         self.prepare_frame(camera)?;
         let mut times = Vec::new();
         for _ in 0..frames.max(1) {
-            times.push(self.frame()?);
+            times.push(self.timed_pass(|pass| match &self.pass {
+                Pass::Compact(p) => p.draw(pass),
+                Pass::Paper(p) => p.draw(pass),
+                Pass::Conventional(p) => p.draw(pass),
+            })?);
         }
-        let source = if self.timestamps.is_some() {
+        let targets = self.targets.as_ref().expect("made above");
+        let out = targets.read(&self.ctx.device, &self.ctx.queue)?;
+        Ok((out, FrameTiming::of(times, self.timing_source())))
+    }
+
+    /// The raster floor of the active-cell methods: `frames` frames (at least one)
+    /// of the same draw of the same cells as `geometry`, with a fragment shader that
+    /// only discards (so no depth is written and every rasterized fragment runs).
+    /// `None` for `conventional` and the paper's layout, and for
+    /// [`CellGeometry::SurfaceBox`] but with `exact`. Overwrites the frame targets.
+    pub fn raster_floor(
+        &mut self,
+        camera: &Camera,
+        frames: u32,
+        geometry: CellGeometry,
+    ) -> Result<Option<FrameTiming>, RenderError> {
+        let Pass::Compact(cells) = &self.pass else {
+            return Ok(None);
+        };
+        if geometry == CellGeometry::SurfaceBox && cells.shader() != CellShader::Exact {
+            return Ok(None);
+        }
+        let pipeline = cells.pipeline_with(&self.ctx.device, geometry, "fs_discard");
+        self.prepare_frame(camera)?;
+        let Pass::Compact(cells) = &self.pass else {
+            return Ok(None);
+        };
+        let mut times = Vec::new();
+        for _ in 0..frames.max(1) {
+            times.push(self.timed_pass(|pass| {
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, cells.bind_group(), &[]);
+                cells.draw_with(pass, geometry);
+            })?);
+        }
+        Ok(Some(FrameTiming::of(times, self.timing_source())))
+    }
+
+    fn timing_source(&self) -> TimingSource {
+        if self.timestamps.is_some() {
             TimingSource::GpuTimestamps
         } else {
             TimingSource::WallClock
-        };
-        let targets = self.targets.as_ref().expect("made above");
-        let out = targets.read(&self.ctx.device, &self.ctx.queue)?;
-        Ok((out, FrameTiming::of(times, source)))
+        }
     }
 
     /// Checks `camera`, writes its uniforms and sizes the targets to its image.
@@ -261,8 +302,9 @@ impl GpuRenderer {
         Ok(())
     }
 
-    /// One frame, waited for; its time in milliseconds.
-    fn frame(&self) -> Result<f64, RenderError> {
+    /// One render pass over the frame targets, recorded by `draw`, waited for;
+    /// its time in milliseconds.
+    fn timed_pass(&self, draw: impl FnOnce(&mut wgpu::RenderPass<'_>)) -> Result<f64, RenderError> {
         let device = &self.ctx.device;
         let scope = ErrorScope::push(device);
         let started = Instant::now();
@@ -271,11 +313,7 @@ impl GpuRenderer {
             let targets = self.targets.as_ref().expect("made before a frame");
             let writes = self.timestamps.as_ref().map(Timestamps::writes);
             let mut pass = targets.begin(&mut encoder, self.settings.shading.background, writes);
-            match &self.pass {
-                Pass::Compact(p) => p.draw(&mut pass),
-                Pass::Paper(p) => p.draw(&mut pass),
-                Pass::Conventional(p) => p.draw(&mut pass),
-            }
+            draw(&mut pass);
         }
         if let Some(t) = &self.timestamps {
             t.resolve(&mut encoder);

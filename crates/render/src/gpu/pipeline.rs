@@ -87,6 +87,8 @@ pub struct Raster<'a> {
     pub depth_write: bool,
     /// Vertex buffers, if any.
     pub vertex_buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    /// The vertex shader's entry point (`vs_main` but for other geometry).
+    pub vertex_entry: &'a str,
     /// The fragment shader's entry point (`fs_main` but for counting passes).
     pub fragment_entry: &'a str,
 }
@@ -110,7 +112,7 @@ pub fn render_pipeline(
         layout: Some(&pipeline_layout),
         vertex: wgpu::VertexState {
             module: &module,
-            entry_point: Some("vs_main"),
+            entry_point: Some(raster.vertex_entry),
             compilation_options: Default::default(),
             buffers: raster.vertex_buffers,
         },

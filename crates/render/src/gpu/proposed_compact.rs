@@ -1,13 +1,16 @@
 //! `proposed`, compact layout: per active cell 27 Bernstein values (108 bytes)
 //! and its cell index in 24 bits (32 bits on grids of more than 2^24 cells),
 //! so at most 111 bytes per cell (112 on the largest grids); the vertex shader
-//! makes each cube from the vertex and instance index. The `exact` method is
-//! this pass with `shaders/exact.wgsl` as its fragment shader.
+//! makes each cube from the vertex and instance index (an indexed draw of 36
+//! indices, so that 8 vertices are shaded per cube). The `exact` method is this
+//! pass with `shaders/exact.wgsl`: it draws each cell's surface box (where its
+//! polynomial can vanish, 8 bytes more per cell) instead of the cube, and drops
+//! the cells that clipping shows to hold no zero.
 
 use wgpu::util::DeviceExt;
 
 use super::pipeline::{Raster, bind_group, bind_group_layout, render_pipeline};
-use super::{BufferBytes, check_binding};
+use super::{BufferBytes, CUBE, check_binding, shaders};
 use crate::dense::linear_index;
 use crate::{GpuContext, RenderError};
 use cellmarch_field::ActiveCells;
@@ -30,26 +33,59 @@ pub fn pack_24(ids: &[u32]) -> Vec<u32> {
     words
 }
 
+/// Which fragment shader draws the cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CellShader {
+    /// `shaders/proposed_compact.wgsl`: the march, on the cells' cubes.
+    Proposed,
+    /// `shaders/exact.wgsl`: root isolation, on the cells' surface boxes.
+    Exact,
+}
+
+/// How the cells are drawn: the vertex shader and whether it is indexed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CellGeometry {
+    /// Each cell's cube as 36 vertices, no index buffer (12 triangles, 36 vertices shaded).
+    Cube36,
+    /// Each cell's cube, indexed (12 triangles, 8 vertices shaded).
+    Cube,
+    /// Each cell's surface box, indexed (`exact` only).
+    SurfaceBox,
+}
+
+impl CellGeometry {
+    fn vertex_entry(self) -> &'static str {
+        match self {
+            Self::Cube36 => "vs_cube36",
+            Self::Cube => "vs_main",
+            Self::SurfaceBox => "vs_box",
+        }
+    }
+}
+
 /// The pass.
 pub struct ProposedCompact {
     pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
     bind_group: wgpu::BindGroup,
+    shader: CellShader,
     count: u32,
     index_bits: u32,
     bytes: Vec<BufferBytes>,
-    coefficients: wgpu::Buffer,
-    indices: wgpu::Buffer,
+    storage: Vec<wgpu::Buffer>,
+    cube: wgpu::Buffer,
 }
 
 impl ProposedCompact {
     /// Uploads the active cells in draw order `order` (indices into `active`), to
-    /// be drawn with `shader` (`shaders::PROPOSED_COMPACT` or `shaders::EXACT`).
+    /// be drawn with `shader`.
     pub fn new(
         ctx: &GpuContext,
         uniforms: &wgpu::Buffer,
         active: &ActiveCells,
         order: &[u32],
-        shader: &str,
+        shader: CellShader,
     ) -> Result<Self, RenderError> {
         let dims = active.grid().dims;
         if active.grid().cell_count() > u64::from(u32::MAX) {
@@ -58,6 +94,10 @@ impl ProposedCompact {
                 message: format!("grid {dims:?} has more than 2^32 cells; the compact layout indexes cells in 32 bits"),
             });
         }
+        let (order, boxes) = match shader {
+            CellShader::Proposed => (order.to_vec(), Vec::new()),
+            CellShader::Exact => surface_boxes(active, order),
+        };
         let bernstein: Vec<f32> = order.iter().flat_map(|&n| active.cells()[n as usize].0).collect();
         let ids: Vec<u32> = order
             .iter()
@@ -69,44 +109,77 @@ impl ProposedCompact {
             32
         };
         let ids = if index_bits == 24 { pack_24(&ids) } else { ids };
-        let coefficient_bytes = bernstein.len() as u64 * 4;
-        let index_bytes = ids.len() as u64 * 4;
-        check_binding(ctx, "the compact layout's coefficients", coefficient_bytes)?;
-        let storage = |label: &str, data: &[u8]| {
+        check_binding(ctx, "the compact layout's coefficients", bernstein.len() as u64 * 4)?;
+        let buffer = |label: &str, data: &[u8], usage: wgpu::BufferUsages| {
             ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
                 contents: nonempty(data),
-                usage: wgpu::BufferUsages::STORAGE,
+                usage,
             })
         };
-        let coefficients = storage("compact coefficients", bytemuck::cast_slice(&bernstein));
-        let indices = storage("compact cell indices", bytemuck::cast_slice(&ids));
-        let layout = bind_group_layout(&ctx.device, "proposed compact", 2);
+        let mut storage = vec![
+            buffer(
+                "compact coefficients",
+                bytemuck::cast_slice(&bernstein),
+                wgpu::BufferUsages::STORAGE,
+            ),
+            buffer(
+                "compact cell indices",
+                bytemuck::cast_slice(&ids),
+                wgpu::BufferUsages::STORAGE,
+            ),
+        ];
+        let mut bytes = vec![
+            BufferBytes {
+                name: "coefficients (27 f32 Bernstein per cell)",
+                bytes: bernstein.len() as u64 * 4,
+            },
+            BufferBytes {
+                name: "cell indices (24 or 32 bits per cell)",
+                bytes: ids.len() as u64 * 4,
+            },
+        ];
+        if shader == CellShader::Exact {
+            storage.push(buffer(
+                "surface boxes",
+                bytemuck::cast_slice(&boxes),
+                wgpu::BufferUsages::STORAGE,
+            ));
+            bytes.push(BufferBytes {
+                name: "surface boxes (6 bytes in 2 words per cell)",
+                bytes: boxes.len() as u64 * 4,
+            });
+        }
+        let cube = buffer("cube indices", bytemuck::cast_slice(&CUBE), wgpu::BufferUsages::INDEX);
+        bytes.push(BufferBytes {
+            name: "cube indices (36 u32)",
+            bytes: size_of_val(&CUBE) as u64,
+        });
+        let layout = bind_group_layout(&ctx.device, "proposed compact", storage.len() as u32);
+        let bind_group = bind_group(&ctx.device, &layout, uniforms, &storage.iter().collect::<Vec<_>>());
+        let geometry = match shader {
+            CellShader::Proposed => CellGeometry::Cube,
+            CellShader::Exact => CellGeometry::SurfaceBox,
+        };
         let raster = Raster {
             cull: wgpu::Face::Back,
             depth_compare: wgpu::CompareFunction::Less,
             depth_write: true,
             vertex_buffers: &[],
+            vertex_entry: geometry.vertex_entry(),
             fragment_entry: "fs_main",
         };
-        let pipeline = render_pipeline(&ctx.device, "proposed compact", shader, &layout, raster);
+        let pipeline = render_pipeline(&ctx.device, "proposed compact", shader.source(), &layout, raster);
         Ok(Self {
-            bind_group: bind_group(&ctx.device, &layout, uniforms, &[&coefficients, &indices]),
             pipeline,
-            coefficients,
-            indices,
+            layout,
+            bind_group,
+            shader,
             count: order.len() as u32,
             index_bits,
-            bytes: vec![
-                BufferBytes {
-                    name: "coefficients (27 f32 Bernstein per cell)",
-                    bytes: coefficient_bytes,
-                },
-                BufferBytes {
-                    name: "cell indices (24 or 32 bits per cell)",
-                    bytes: index_bytes,
-                },
-            ],
+            bytes,
+            storage,
+            cube,
         })
     }
 
@@ -115,22 +188,73 @@ impl ProposedCompact {
         self.index_bits
     }
 
-    /// The coefficient and cell-index buffers (bindings 1 and 2).
-    pub fn buffers(&self) -> [&wgpu::Buffer; 2] {
-        [&self.coefficients, &self.indices]
+    /// The storage buffers, in binding order from binding 1.
+    pub fn buffers(&self) -> &[wgpu::Buffer] {
+        &self.storage
+    }
+
+    /// The fragment shader.
+    pub fn shader(&self) -> CellShader {
+        self.shader
+    }
+
+    /// The geometry of the real draw.
+    pub fn geometry(&self) -> CellGeometry {
+        match self.shader {
+            CellShader::Proposed => CellGeometry::Cube,
+            CellShader::Exact => CellGeometry::SurfaceBox,
+        }
+    }
+
+    /// A pipeline over the same cells with the bind group layout of [`Self::bind_group`]:
+    /// `geometry`'s vertex shader, the fragment shader `fragment_entry`, no depth
+    /// writes (a discard-only raster floor, or the real shader without them).
+    pub fn pipeline_with(
+        &self,
+        device: &wgpu::Device,
+        geometry: CellGeometry,
+        fragment_entry: &str,
+    ) -> wgpu::RenderPipeline {
+        let raster = Raster {
+            cull: wgpu::Face::Back,
+            depth_compare: wgpu::CompareFunction::Less,
+            depth_write: false,
+            vertex_buffers: &[],
+            vertex_entry: geometry.vertex_entry(),
+            fragment_entry,
+        };
+        render_pipeline(
+            device,
+            "compact cells, variant",
+            self.shader.source(),
+            &self.layout,
+            raster,
+        )
+    }
+
+    /// The bind group of the uniforms and [`Self::buffers`].
+    pub fn bind_group(&self) -> &wgpu::BindGroup {
+        &self.bind_group
     }
 
     /// Records the draw.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
-        self.draw_with(pass);
+        self.draw_with(pass, self.geometry());
     }
 
-    /// Records the draw of the cubes with the pipeline and bind group already set.
-    pub fn draw_with(&self, pass: &mut wgpu::RenderPass<'_>) {
-        if self.count > 0 {
-            pass.draw(0..36, 0..self.count);
+    /// Records the draw of the cells as `geometry` with the pipeline and bind group already set.
+    pub fn draw_with(&self, pass: &mut wgpu::RenderPass<'_>, geometry: CellGeometry) {
+        if self.count == 0 {
+            return;
+        }
+        match geometry {
+            CellGeometry::Cube36 => pass.draw(0..36, 0..self.count),
+            CellGeometry::Cube | CellGeometry::SurfaceBox => {
+                pass.set_index_buffer(self.cube.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..36, 0, 0..self.count);
+            }
         }
     }
 
@@ -138,6 +262,33 @@ impl ProposedCompact {
     pub fn bytes(&self) -> &[BufferBytes] {
         &self.bytes
     }
+}
+
+impl CellShader {
+    /// The WGSL.
+    pub fn source(self) -> &'static str {
+        match self {
+            Self::Proposed => shaders::PROPOSED_COMPACT,
+            Self::Exact => shaders::EXACT,
+        }
+    }
+}
+
+/// The cells of `order` that may hold a zero after clipping, and their packed surface boxes.
+fn surface_boxes(active: &ActiveCells, order: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    use rayon::prelude::*;
+    let boxes: Vec<Option<[u32; 2]>> = order
+        .par_iter()
+        .map(|&n| active.cells()[n as usize].surface_box().map(|b| b.pack()))
+        .collect();
+    order.iter().zip(boxes).filter_map(|(&n, b)| b.map(|b| (n, b))).fold(
+        (Vec::new(), Vec::new()),
+        |(mut kept, mut words), (n, b)| {
+            kept.push(n);
+            words.extend(b);
+            (kept, words)
+        },
+    )
 }
 
 /// wgpu refuses empty buffers: an empty upload becomes one zeroed word.

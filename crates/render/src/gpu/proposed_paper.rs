@@ -83,6 +83,7 @@ impl ProposedPaper {
                 step_mode: wgpu::VertexStepMode::Vertex,
                 attributes: &attributes,
             })],
+            vertex_entry: "vs_main",
             fragment_entry: "fs_main",
         };
         let pipeline = render_pipeline(&ctx.device, "proposed paper", shaders::PROPOSED_PAPER, &layout, raster);
