@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use cellmarch_field::{ActiveCells, Spline};
 use cellmarch_render::{
     BufferBytes, Camera, CpuScene, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer, Layout, Method,
-    RenderOutput, RenderSettings, Shading, TimingSource, dense_cells, render_cpu,
+    RenderOutput, RenderSettings, Shading, SparseCells, TimingSource, dense_cells, render_cpu, render_sparse,
 };
 use glam::DVec3;
 use serde::Serialize;
@@ -152,39 +152,36 @@ fn render_on_cpu(
     settings: &RenderSettings,
     frames: u32,
 ) -> Result<Rendered> {
+    // `conventional` marches the dense cells; the active-cell methods run on
+    // the fast sparse traversal (the same hits as `render_cpu`'s per-cell oracle).
     let dense = match settings.method {
         Method::Conventional => dense_cells(spline),
         _ => Vec::new(),
     };
-    let scene = match settings.method {
-        Method::Conventional => CpuScene::Dense {
-            grid: *spline.grid(),
-            cells: &dense,
-        },
-        _ => CpuScene::Active(active),
+    let sparse = match settings.method {
+        Method::Conventional => None,
+        _ => Some(SparseCells::new(active)),
+    };
+    let scene = CpuScene::Dense {
+        grid: *spline.grid(),
+        cells: &dense,
     };
     let mut times = Vec::new();
     let mut output = None;
     for _ in 0..frames {
         let started = Instant::now();
-        output = Some(render_cpu(&scene, camera, settings));
+        output = Some(match &sparse {
+            Some(cells) => render_sparse(cells, camera, settings),
+            None => render_cpu(&scene, camera, settings),
+        });
         times.push(started.elapsed().as_secs_f64() * 1e3);
     }
-    let buffers = match settings.method {
-        Method::Proposed | Method::Exact => {
-            let m = active.memory();
-            vec![
-                BufferBytes {
-                    name: "keys",
-                    bytes: m.keys,
-                },
-                BufferBytes {
-                    name: "cells",
-                    bytes: m.coefficients,
-                },
-            ]
-        }
-        Method::Conventional => vec![BufferBytes {
+    let buffers = match &sparse {
+        Some(cells) => vec![BufferBytes {
+            name: "sparse cells (brick table, bricks, cells with surface boxes)",
+            bytes: cells.bytes(),
+        }],
+        None => vec![BufferBytes {
             name: "dense cells",
             bytes: dense.len() as u64 * 108,
         }],

@@ -38,6 +38,26 @@ pub struct Frame {
     pub up: DVec3,
 }
 
+/// The ray directions of a camera's pixels ([`Camera::pixel_rays`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelRays {
+    frame: Frame,
+    tan: f64,
+    width: f64,
+    height: f64,
+}
+
+impl PixelRays {
+    /// The unit direction of the ray through the centre of pixel (px, py), as
+    /// the module documentation defines it.
+    pub fn ray(&self, px: u32, py: u32) -> DVec3 {
+        let (w, h, t, f) = (self.width, self.height, self.tan, &self.frame);
+        let sx = (2.0 * (f64::from(px) + 0.5) / w - 1.0) * t * w / h;
+        let sy = (1.0 - 2.0 * (f64::from(py) + 0.5) / h) * t;
+        (f.forward + f.right * sx + f.up * sy).normalize()
+    }
+}
+
 impl Camera {
     /// The documented default view of a domain: from direction (0.6, 0.45, 0.85)
     /// of the box centre, at the distance where the box's bounding sphere just
@@ -103,12 +123,18 @@ impl Camera {
 
     /// The unit direction of the ray through the centre of pixel (px, py).
     pub fn ray(&self, px: u32, py: u32) -> DVec3 {
-        let f = self.frame();
-        let t = (self.fov_degrees.to_radians() * 0.5).tan();
-        let (w, h) = (f64::from(self.width), f64::from(self.height));
-        let sx = (2.0 * (f64::from(px) + 0.5) / w - 1.0) * t * w / h;
-        let sy = (1.0 - 2.0 * (f64::from(py) + 0.5) / h) * t;
-        (f.forward + f.right * sx + f.up * sy).normalize()
+        self.pixel_rays().ray(px, py)
+    }
+
+    /// The rays of every pixel, with the frame and the field of view's tangent
+    /// computed once (for renderers that trace every pixel).
+    pub fn pixel_rays(&self) -> PixelRays {
+        PixelRays {
+            frame: self.frame(),
+            tan: (self.fov_degrees.to_radians() * 0.5).tan(),
+            width: f64::from(self.width),
+            height: f64::from(self.height),
+        }
     }
 
     /// View-projection matrix (right-handed view, depth 0..1 between `near` and

@@ -78,7 +78,29 @@ impl CpuScene<'_> {
 /// Renders `scene` with `settings` (its method must match the scene's kind).
 pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettings) -> RenderOutput {
     let grid = *scene.grid();
+    let dd = grid.diagonal() / f64::from(settings.steps);
+    let solver = SegmentSolver::of(settings, &grid);
+    let o = camera.eye - grid.min;
+    debug_assert!(matches!(
+        (settings.method, scene),
+        (Method::Proposed | Method::Exact, CpuScene::Active(_)) | (Method::Conventional, CpuScene::Dense { .. })
+    ));
+    render_pixels(camera, settings, |d| match scene {
+        CpuScene::Active(active) => trace_active(active, o, d, solver),
+        CpuScene::Dense { cells, .. } => trace_dense(&grid, cells, o, d, dd, settings.bisection),
+    })
+}
+
+/// The image of `trace`'s hit (or none) along each pixel's ray direction, rows
+/// in parallel: colour, depth along the view axis and normals, as the GPU
+/// writes them.
+pub(crate) fn render_pixels(
+    camera: &Camera,
+    settings: &RenderSettings,
+    trace: impl Fn(DVec3) -> Option<PixelHit> + Sync,
+) -> RenderOutput {
     let frame = camera.frame();
+    let rays = camera.pixel_rays();
     let light = settings.light_direction(&frame);
     let sh = settings.shading;
     let background = [sh.background[0], sh.background[1], sh.background[2]].map(to_srgb8);
@@ -87,32 +109,22 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
         camera.height,
         [background[0], background[1], background[2], 255],
     );
-    let dd = grid.diagonal() / f64::from(settings.steps);
-    let solver = SegmentSolver::of(settings, &grid);
     let w = camera.width as usize;
-    let hits: Vec<Option<PixelHit>> = (0..out.depth.len())
-        .into_par_iter()
-        .map(|n| {
-            let d = camera.ray((n % w) as u32, (n / w) as u32);
-            let o = camera.eye - grid.min;
-            match scene {
-                CpuScene::Active(active) => trace_active(active, o, d, solver),
-                CpuScene::Dense { cells, .. } => trace_dense(&grid, cells, o, d, dd, settings.bisection),
+    out.color
+        .par_chunks_mut(w)
+        .zip(out.depth.par_chunks_mut(w))
+        .zip(out.normals.par_chunks_mut(w))
+        .enumerate()
+        .for_each(|(py, ((color, depth), normals))| {
+            for px in 0..w {
+                let d = rays.ray(px as u32, py as u32);
+                let Some(hit) = trace(d) else { continue };
+                depth[px] = (hit.t * d.dot(frame.forward)) as f32;
+                normals[px] = hit.normal.as_vec3().to_array();
+                let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
+                color[px] = [c[0], c[1], c[2], 255];
             }
-        })
-        .collect();
-    debug_assert!(matches!(
-        (settings.method, scene),
-        (Method::Proposed | Method::Exact, CpuScene::Active(_)) | (Method::Conventional, CpuScene::Dense { .. })
-    ));
-    for (n, hit) in hits.into_iter().enumerate() {
-        let Some(hit) = hit else { continue };
-        let d = camera.ray((n % w) as u32, (n / w) as u32);
-        out.depth[n] = (hit.t * d.dot(frame.forward)) as f32;
-        out.normals[n] = hit.normal.as_vec3().to_array();
-        let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
-        out.color[n] = [c[0], c[1], c[2], 255];
-    }
+        });
     out
 }
 
@@ -156,7 +168,7 @@ pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, solver: SegmentSol
 
 /// The first crossing along the segment from local point `p` to `q` of a cell,
 /// as a fraction of the segment, to `tolerance` cells.
-fn exact_segment(poly: &BernsteinCell, p: DVec3, q: DVec3, tolerance: f64) -> Option<f64> {
+pub(crate) fn exact_segment(poly: &BernsteinCell, p: DVec3, q: DVec3, tolerance: f64) -> Option<f64> {
     if !(p.is_finite() && q.is_finite()) {
         return None;
     }
@@ -200,7 +212,7 @@ pub fn trace_dense(
 }
 
 /// -grad f / |grad f|; a vanishing gradient gives the normal facing the ray.
-fn outward(grad: DVec3, d: DVec3) -> DVec3 {
+pub(crate) fn outward(grad: DVec3, d: DVec3) -> DVec3 {
     let n = -grad;
     if n.length() > 0.0 && n.is_finite() {
         n.normalize()

@@ -133,6 +133,16 @@ fn sign_variations(g: &[f64; 7]) -> u32 {
 /// `tol` (in t), or `None`.
 pub fn first_crossing(g: &[f64; 7], tol: f64) -> Option<f64> {
     let tol = tol.max(f64::EPSILON);
+    // The common cases first, without the stack: no sign change, or exactly one.
+    let (min, max) = g
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), &x| (a.min(x), c.max(x)));
+    if max < 0.0 || min >= 0.0 {
+        return None;
+    }
+    if sign_variations(g) == 1 {
+        return (g[0] < 0.0).then(|| refine(g, tol));
+    }
     // Pieces to search, nearest on top: (coefficients, start, width, depth).
     let mut stack: Vec<([f64; 7], f64, f64, u32)> = vec![(*g, 0.0, 1.0, 0)];
     let mut pieces = 0;
@@ -175,52 +185,46 @@ pub fn first_crossing(g: &[f64; 7], tol: f64) -> Option<f64> {
 /// Illinois regula falsi, bisecting whenever it fails to halve the bracket.
 fn refine(g: &[f64; 7], tol: f64) -> f64 {
     let (mut lo, mut hi) = (0.0, 1.0);
-    let (mut flo, mut fhi) = (g[0], g[6]);
+    let (flo, fhi) = (g[0], g[6]);
     if fhi == 0.0 {
         // The root sits at the end; it is the only one, and g < 0 before it.
         return 1.0;
     }
-    let mut side = 0;
+    // Newton's method kept inside the bracket (bisecting where a Newton step
+    // would leave it or fails to halve it), from the regula falsi point.
+    let mut t = (lo - flo * (hi - lo) / (fhi - flo)).clamp(0.0, 1.0);
+    let mut last_step = hi - lo;
     for _ in 0..MAX_REFINE {
-        if hi - lo <= tol {
-            break;
-        }
-        let width = hi - lo;
-        let mut t = lo - flo * (hi - lo) / (fhi - flo);
-        if !(t > lo && t < hi) {
-            t = 0.5 * (lo + hi);
-        }
-        let ft = bernstein_eval(g, t);
-        if ft < 0.0 {
+        let (f, df) = bernstein_eval_and_derivative(g, t);
+        if f < 0.0 {
             lo = t;
-            flo = ft;
-            if side == -1 {
-                fhi *= 0.5;
-            }
-            side = -1;
         } else {
             hi = t;
-            fhi = ft;
-            if side == 1 {
-                flo *= 0.5;
-            }
-            side = 1;
         }
-        if hi - lo > 0.5 * width {
-            // Regula falsi stalled: bisect once.
-            let mid = 0.5 * (lo + hi);
-            let fm = bernstein_eval(g, mid);
-            if fm < 0.0 {
-                lo = mid;
-                flo = fm;
-            } else {
-                hi = mid;
-                fhi = fm;
-            }
-            side = 0;
+        let newton = t - f / df;
+        let next = if newton > lo && newton < hi && (newton - t).abs() < 0.5 * last_step {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        last_step = (next - t).abs();
+        t = next;
+        if last_step <= 0.25 * tol || hi - lo <= tol {
+            break;
         }
     }
-    0.5 * (lo + hi)
+    t.clamp(lo, hi)
+}
+
+/// g(t) and g'(t) from the Bernstein coefficients (de Casteljau to degree 1).
+fn bernstein_eval_and_derivative(g: &[f64; 7], t: f64) -> (f64, f64) {
+    let mut b = *g;
+    for r in 1..6 {
+        for k in 0..7 - r {
+            b[k] += t * (b[k + 1] - b[k]);
+        }
+    }
+    (b[0] + t * (b[1] - b[0]), 6.0 * (b[1] - b[0]))
 }
 
 #[cfg(test)]

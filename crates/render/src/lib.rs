@@ -4,7 +4,8 @@
 //! cubes and marches each fragment inside its one cell; `conventional` marches
 //! every ray through the whole domain; `exact` rasterizes like `proposed` but
 //! finds each cell's first root exactly ([`exact`]). All run on wgpu
-//! ([`GpuRenderer`]) and on the CPU ([`render_cpu`]), from the same
+//! ([`GpuRenderer`]) and on the CPU ([`render_cpu`], the per-cell oracle, and
+//! [`render_sparse`], the fast traversal of [`SparseCells`]), from the same
 //! description, so that each checks the other.
 
 mod camera;
@@ -16,8 +17,9 @@ mod gpu;
 mod march;
 mod output;
 mod settings;
+mod sparse;
 
-pub use camera::{Camera, Frame};
+pub use camera::{Camera, Frame, PixelRays};
 pub use cellmarch_field as field;
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{dense_cells, linear_index};
@@ -25,3 +27,4 @@ pub use error::RenderError;
 pub use gpu::{BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, TimingSource};
 pub use output::RenderOutput;
 pub use settings::{DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
+pub use sparse::{BRICK, SparseCells, render_sparse};

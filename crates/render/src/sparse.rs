@@ -1,0 +1,398 @@
+//! The fast CPU renderer: each ray walks the active cells front to back through
+//! a two-level sparse grid, and the first cell with a root ends it.
+//!
+//! The grid is cut into bricks of [`BRICK`]^3 cells. A dense table holds, per
+//! brick, the index of its record or [`EMPTY`]; a record holds a 512-bit mask
+//! of its active cells and the position of its first cell in one array where
+//! the cells of a brick lie together, in mask order (so a cell's position is
+//! the record's plus the set bits below its own). A ray is clipped to the box
+//! around the active cells, then a 3D DDA steps from brick to brick (an empty
+//! brick costs one table lookup) and, inside an occupied one, from cell to cell
+//! (an empty cell costs one bit test), as NanoVDB's hierarchical DDA does.
+//! In each active cell the segment is solved as by [`crate::trace_active`], the
+//! simple per-cell oracle: `exact` inside the cell's surface box, or the
+//! `proposed` march over the whole cell. Rows of pixels run in parallel (rayon).
+
+use cellmarch_field::{ActiveCells, BernsteinCell, Grid, SurfaceBox};
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::camera::Camera;
+use crate::cpu::{PixelHit, SegmentSolver, exact_segment, outward, render_pixels};
+use crate::march::{march_segment, ray_box};
+use crate::output::RenderOutput;
+use crate::settings::RenderSettings;
+
+/// Cells per brick edge.
+pub const BRICK: u32 = 8;
+
+/// The table entry of a brick without active cells.
+pub const EMPTY: u32 = u32::MAX;
+
+/// One brick with active cells.
+#[derive(Debug, Clone, Copy)]
+struct Brick {
+    /// Bit x + 8 y + 64 z is set when that cell of the brick is active.
+    mask: [u64; 8],
+    /// Position in [`SparseCells::cells`] of the first cell of each mask word.
+    first: [u32; 8],
+    /// The box around its active cells, in cells from the brick's min corner.
+    lo: [u8; 3],
+    hi: [u8; 3],
+}
+
+impl Brick {
+    /// The position in [`SparseCells::cells`] of the brick's cell `bit`, if active.
+    fn cell(&self, bit: u32) -> Option<usize> {
+        let (word, within) = ((bit / 64) as usize, bit % 64);
+        let mask = self.mask[word];
+        if mask >> within & 1 == 0 {
+            return None;
+        }
+        Some((self.first[word] + (mask & ((1u64 << within) - 1)).count_ones()) as usize)
+    }
+}
+
+/// One active cell: its polynomial and its surface box (cell-local; `None`
+/// when clipping shows it holds no zero).
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    poly: BernsteinCell,
+    surface: Option<(DVec3, DVec3)>,
+}
+
+/// The active cells of a grid in bricks, ready for ray traversal.
+#[derive(Debug, Clone)]
+pub struct SparseCells {
+    grid: Grid,
+    brick_dims: [u32; 3],
+    table: Vec<u32>,
+    bricks: Vec<Brick>,
+    cells: Vec<Cell>,
+    /// The box around the active cells, relative to the grid's min corner.
+    bounds: (DVec3, DVec3),
+}
+
+impl SparseCells {
+    /// Sorts `active` into bricks and clips each cell's surface box.
+    pub fn new(active: &ActiveCells) -> Self {
+        let grid = *active.grid();
+        let brick_dims = grid.dims.map(|n| n.div_ceil(BRICK));
+        // (brick, bit, active index), in brick and mask order.
+        let mut order: Vec<(u32, u32, u32)> = (0..active.len())
+            .map(|n| {
+                let c = active.cell_index(n);
+                let b = c.map(|v| v / BRICK);
+                let brick = (b[2] * brick_dims[1] + b[1]) * brick_dims[0] + b[0];
+                let bit = c[0] % BRICK + BRICK * (c[1] % BRICK) + BRICK * BRICK * (c[2] % BRICK);
+                (brick, bit, n as u32)
+            })
+            .collect();
+        order.sort_unstable();
+        let cells: Vec<Cell> = order
+            .par_iter()
+            .map(|&(_, _, n)| {
+                let poly = active.cells()[n as usize];
+                let surface = poly.surface_box().map(|b: SurfaceBox| (b.lo(), b.hi()));
+                Cell { poly, surface }
+            })
+            .collect();
+        let mut table = vec![EMPTY; brick_dims.iter().map(|&n| n as usize).product()];
+        let mut bricks: Vec<Brick> = Vec::new();
+        for (position, &(brick, bit, _)) in order.iter().enumerate() {
+            if table[brick as usize] == EMPTY {
+                table[brick as usize] = bricks.len() as u32;
+                bricks.push(Brick {
+                    mask: [0; 8],
+                    first: [position as u32; 8],
+                    lo: [BRICK as u8; 3],
+                    hi: [0; 3],
+                });
+            }
+            let record = bricks.last_mut().expect("pushed above");
+            record.mask[(bit / 64) as usize] |= 1 << (bit % 64);
+            // Later words start after this cell.
+            for first in &mut record.first[(bit / 64) as usize + 1..] {
+                *first = position as u32 + 1;
+            }
+            let at = [bit % BRICK, bit / BRICK % BRICK, bit / (BRICK * BRICK)].map(|v| v as u8);
+            for (a, &v) in at.iter().enumerate() {
+                record.lo[a] = record.lo[a].min(v);
+                record.hi[a] = record.hi[a].max(v + 1);
+            }
+        }
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for n in 0..active.len() {
+            let c = DVec3::from_array(active.cell_index(n).map(f64::from));
+            lo = lo.min(c);
+            hi = hi.max(c + 1.0);
+        }
+        Self {
+            grid,
+            brick_dims,
+            table,
+            bricks,
+            cells,
+            bounds: (lo * grid.h, hi * grid.h),
+        }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Bytes held: the brick table, the brick records and the cells.
+    pub fn bytes(&self) -> u64 {
+        (self.table.len() * size_of::<u32>()
+            + self.bricks.len() * size_of::<Brick>()
+            + self.cells.len() * size_of::<Cell>()) as u64
+    }
+
+    /// Bricks with at least one active cell.
+    pub fn occupied_bricks(&self) -> usize {
+        self.bricks.len()
+    }
+
+    /// The active cell `cell` (grid indices), if any.
+    #[cfg(test)]
+    fn find(&self, cell: [u32; 3]) -> Option<&Cell> {
+        let b = cell.map(|v| v / BRICK);
+        let slot = self.table[((b[2] * self.brick_dims[1] + b[1]) * self.brick_dims[0] + b[0]) as usize];
+        let brick = self.bricks.get(slot as usize)?;
+        let bit = cell[0] % BRICK + BRICK * (cell[1] % BRICK) + BRICK * BRICK * (cell[2] % BRICK);
+        brick.cell(bit).map(|n| &self.cells[n])
+    }
+
+    /// The first hit of the ray o + t d (o relative to the grid's min corner).
+    pub fn trace(&self, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
+        let ray = Ray::new(o, d);
+        let (t0, t1) = ray.box_range(self.bounds.0, self.bounds.1);
+        let t0 = t0.max(0.0);
+        if t0.is_nan() || t1.is_nan() || t0 >= t1 {
+            return None;
+        }
+        let h = self.grid.h;
+        let brick_size = h * f64::from(BRICK);
+        let brick_dims = self.brick_dims.map(|n| n as i32);
+        let mut bricks = Dda::for_ray(&ray, t0, t1, DVec3::ZERO, brick_size, brick_dims);
+        while let Some((b, tb0, tb1)) = bricks.next() {
+            let slot = self.table[((b[2] * brick_dims[1] + b[1]) * brick_dims[0] + b[0]) as usize];
+            if slot == EMPTY {
+                continue;
+            }
+            let origin = DVec3::from_array(b.map(f64::from)) * brick_size;
+            let brick = &self.bricks[slot as usize];
+            // Only the part of the brick around its active cells.
+            let corner = |c: [u8; 3]| origin + DVec3::from_array(c.map(f64::from)) * h;
+            let (c0, c1) = ray.box_range(corner(brick.lo), corner(brick.hi));
+            let (c0, c1) = (c0.max(tb0), c1.min(tb1));
+            if c0.is_nan() || c1.is_nan() || c0 > c1 {
+                continue;
+            }
+            let inside = [0, 1, 2].map(|a| (self.grid.dims[a] as i32 - b[a] * BRICK as i32).min(BRICK as i32));
+            let mut cells = Dda::for_ray(&ray, c0, c1, origin, h, inside);
+            while let Some((c, tc0, tc1)) = cells.next() {
+                let Some(n) = brick.cell((c[0] + 8 * c[1] + 64 * c[2]) as u32) else {
+                    continue;
+                };
+                let cell = &self.cells[n];
+                let lo = origin + DVec3::from_array(c.map(f64::from)) * h;
+                if let Some(hit) = solve_cell(cell, lo, h, o, d, tc0, tc1, solver) {
+                    return Some(hit);
+                }
+            }
+        }
+        None
+    }
+}
+
+/// The first crossing in one cell whose min corner is `lo`, on [t0, t1].
+#[allow(clippy::too_many_arguments)]
+fn solve_cell(
+    cell: &Cell,
+    lo: DVec3,
+    h: DVec3,
+    o: DVec3,
+    d: DVec3,
+    t0: f64,
+    t1: f64,
+    solver: SegmentSolver,
+) -> Option<PixelHit> {
+    let poly = &cell.poly;
+    let local = |t: f64| (o + d * t - lo) / h;
+    let t = match solver {
+        SegmentSolver::March { step, bisection } => march_segment(|t| poly.eval(local(t)), t0, t1, step, bisection)?,
+        SegmentSolver::Exact { tolerance } => {
+            let (blo, bhi) = cell.surface?;
+            let (b0, b1) = ray_box(o, d, lo + blo * h, lo + bhi * h);
+            let (b0, b1) = (b0.max(t0), b1.min(t1));
+            if b0.is_nan() || b1.is_nan() || b0 > b1 {
+                return None;
+            }
+            let overlap = crate::exact::FACE_OVERLAP_CELLS * h.min_element();
+            let (start, end) = (b0 - overlap, b1 + overlap);
+            let s = exact_segment(poly, local(start), local(end), tolerance)?;
+            start + s * (end - start)
+        }
+    };
+    Some(PixelHit {
+        t,
+        normal: outward(poly.gradient_local(local(t)) / h, d),
+    })
+}
+
+/// A ray o + t d with its reciprocal directions and step signs.
+struct Ray {
+    o: DVec3,
+    d: DVec3,
+    inv: DVec3,
+    step: [i32; 3],
+}
+
+impl Ray {
+    fn new(o: DVec3, d: DVec3) -> Self {
+        Self {
+            o,
+            d,
+            inv: d.recip(),
+            step: [0, 1, 2].map(|a| if d[a] > 0.0 { 1 } else { -1 }),
+        }
+    }
+
+    /// The range of t inside the box lo..hi, as [`ray_box`] gives it.
+    fn box_range(&self, lo: DVec3, hi: DVec3) -> (f64, f64) {
+        let a = (lo - self.o) * self.inv;
+        let b = (hi - self.o) * self.inv;
+        let (near, far) = (a.min(b), a.max(b));
+        (near.x.max(near.y).max(near.z), far.x.min(far.y).min(far.z))
+    }
+}
+
+/// A 3D DDA (Amanatides & Woo) over voxels of size `size` from `origin`,
+/// `dims` voxels per axis, along o + t d for t in [t_start, t_end]. The first
+/// crossings are computed from the voxel index, later ones by adding the
+/// crossing interval (within a brick or across the brick grid, a few dozen
+/// steps at most, so the sum does not drift).
+struct Dda {
+    cell: [i32; 3],
+    step: [i32; 3],
+    t_next: [f64; 3],
+    t_delta: [f64; 3],
+    dims: [i32; 3],
+    t: f64,
+    t_end: f64,
+    done: bool,
+}
+
+impl Dda {
+    #[cfg(test)]
+    fn new(o: DVec3, d: DVec3, t_start: f64, t_end: f64, origin: DVec3, size: DVec3, dims: [i32; 3]) -> Self {
+        Self::for_ray(&Ray::new(o, d), t_start, t_end, origin, size, dims)
+    }
+
+    /// As [`Dda::new`] with the ray's reciprocals computed once.
+    fn for_ray(ray: &Ray, t_start: f64, t_end: f64, origin: DVec3, size: DVec3, dims: [i32; 3]) -> Self {
+        let p = (ray.o + ray.d * t_start - origin) / size;
+        let mut cell = [0; 3];
+        let mut t_next = [f64::INFINITY; 3];
+        let mut t_delta = [f64::INFINITY; 3];
+        for a in 0..3 {
+            cell[a] = (p[a].floor() as i32).clamp(0, dims[a] - 1);
+            if ray.d[a] != 0.0 {
+                let face = cell[a] + i32::from(ray.step[a] > 0);
+                t_next[a] = (origin[a] + f64::from(face) * size[a] - ray.o[a]) * ray.inv[a];
+                t_delta[a] = size[a] * ray.inv[a].abs();
+            }
+        }
+        Self {
+            cell,
+            step: ray.step,
+            t_next,
+            t_delta,
+            dims,
+            t: t_start,
+            t_end,
+            done: t_start.is_nan() || t_end.is_nan() || t_start > t_end,
+        }
+    }
+
+    /// The current voxel and its [enter, exit] range; then steps to the next.
+    fn next(&mut self) -> Option<([i32; 3], f64, f64)> {
+        if self.done {
+            return None;
+        }
+        let n = &self.t_next;
+        let a = if n[0] <= n[1] && n[0] <= n[2] {
+            0
+        } else if n[1] <= n[2] {
+            1
+        } else {
+            2
+        };
+        let exit = n[a];
+        let out = (self.cell, self.t, exit.min(self.t_end));
+        if exit >= self.t_end {
+            self.done = true;
+        } else {
+            self.t = exit.max(self.t);
+            self.cell[a] += self.step[a];
+            self.t_next[a] += self.t_delta[a];
+            self.done = self.cell[a] < 0 || self.cell[a] >= self.dims[a];
+        }
+        Some(out)
+    }
+}
+
+/// Renders `cells` with `settings` (`proposed` or `exact`; `conventional` is
+/// rendered as `proposed`, the same march restricted to the active cells).
+pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSettings) -> RenderOutput {
+    let grid = *cells.grid();
+    let solver = SegmentSolver::of(settings, &grid);
+    let o = camera.eye - grid.min;
+    render_pixels(camera, settings, |d| cells.trace(o, d, solver))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cellmarch_field::{ActiveSearch, NoProgress, Scene, fit_scene};
+
+    #[test]
+    fn every_active_cell_is_found_in_its_brick() {
+        let spline = fit_scene(Scene::Torus, 20, &NoProgress).unwrap();
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        let sparse = SparseCells::new(&active);
+        for n in 0..active.len() {
+            let cell = sparse.find(active.cell_index(n)).expect("active");
+            assert_eq!(cell.poly, active.cells()[n]);
+        }
+        let g = active.grid();
+        let inactive = (0..g.dims[0])
+            .flat_map(|i| (0..g.dims[1]).flat_map(move |j| (0..g.dims[2]).map(move |k| [i, j, k])))
+            .filter(|&c| active.find(c).is_none());
+        for c in inactive {
+            assert!(sparse.find(c).is_none(), "{c:?}");
+        }
+        assert!(sparse.occupied_bricks() > 0 && sparse.occupied_bricks() <= 27);
+    }
+
+    #[test]
+    fn the_dda_visits_voxels_in_order_without_gaps() {
+        let d = DVec3::new(0.3, -0.5, 0.81).normalize();
+        let o = DVec3::new(0.1, 7.9, 0.2);
+        let mut dda = Dda::new(o, d, 0.0, 20.0, DVec3::ZERO, DVec3::ONE, [8, 8, 8]);
+        let (mut last, mut t_last) = (None::<[i32; 3]>, 0.0);
+        while let Some((c, t0, t1)) = dda.next() {
+            assert!(t0 <= t1 && (t0 - t_last).abs() < 1e-12, "{t0} after {t_last}");
+            if let Some(p) = last {
+                let moved: i32 = (0..3).map(|a| (c[a] - p[a]).abs()).sum();
+                assert_eq!(moved, 1, "{p:?} -> {c:?}");
+            }
+            let mid = (o + d * (0.5 * (t0 + t1))).floor();
+            assert_eq!([mid.x as i32, mid.y as i32, mid.z as i32], c);
+            (last, t_last) = (Some(c), t1);
+        }
+        assert!(last.is_some());
+    }
+}

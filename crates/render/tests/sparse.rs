@@ -1,0 +1,87 @@
+//! The fast CPU renderer (`render_sparse`) against the per-cell oracle
+//! (`render_cpu`) and the GPU, on every built-in scene.
+
+mod common;
+
+use cellmarch_field::Scene;
+use cellmarch_render::{Camera, CpuScene, GpuRenderer, Method, RenderSettings, SparseCells, render_cpu, render_sparse};
+use common::{camera, compare, gpu, scene};
+use glam::DVec3;
+
+const SCENES: [(Scene, u32); 4] = [
+    (Scene::HoleySphere, 32),
+    (Scene::Sphere, 24),
+    (Scene::Torus, 24),
+    (Scene::Gyroid, 24),
+];
+
+fn settings(method: Method) -> RenderSettings {
+    RenderSettings {
+        method,
+        steps: 400,
+        bisection: 20,
+        ..Default::default()
+    }
+}
+
+/// Cameras: the default framing, one on an axis, and one inside the domain.
+fn cameras(spline: &cellmarch_field::Spline) -> Vec<Camera> {
+    let framing = camera(spline, 96, 80);
+    let g = spline.grid();
+    let centre = (g.min + g.max()) * 0.5;
+    let on_axis = Camera {
+        eye: centre + DVec3::new(0.0, 0.0, 3.0 * g.diagonal()),
+        up: DVec3::Y,
+        ..framing
+    };
+    let inside = Camera {
+        eye: g.min + (g.max() - g.min) * DVec3::new(0.93, 0.9, 0.95),
+        fov_degrees: 80.0,
+        ..framing
+    };
+    vec![framing, on_axis, inside]
+}
+
+#[test]
+fn sparse_traversal_matches_the_oracle_on_every_scene() {
+    for (kind, res) in SCENES {
+        let (spline, active) = scene(kind, res);
+        let sparse = SparseCells::new(&active);
+        for method in [Method::Exact, Method::Proposed] {
+            let s = settings(method);
+            for (n, cam) in cameras(&spline).iter().enumerate() {
+                let oracle = render_cpu(&CpuScene::Active(&active), cam, &s);
+                let fast = render_sparse(&sparse, cam, &s);
+                let d = compare(&oracle, &fast);
+                assert!(oracle.hit_count() > 50, "{kind:?} camera {n}: the surface is in view");
+                assert_eq!(d.interior + d.silhouette, 0, "{kind:?} {method:?} camera {n}: {d:?}");
+                let h = spline.grid().h.min_element();
+                assert!(
+                    d.max_depth < 1e-6 * h.max(1.0) + 1e-9,
+                    "{kind:?} {method:?} camera {n}: {d:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn sparse_exact_matches_the_gpu_exact() {
+    let Some(ctx) = gpu() else { return };
+    for (kind, res) in SCENES {
+        let (spline, active) = scene(kind, res);
+        let sparse = SparseCells::new(&active);
+        let s = settings(Method::Exact);
+        let cam = camera(&spline, 96, 80);
+        let fast = render_sparse(&sparse, &cam, &s);
+        let (gpu, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+            .unwrap()
+            .render(&cam, 1)
+            .unwrap();
+        let d = compare(&fast, &gpu);
+        assert_eq!(d.interior, 0, "{kind:?}: {d:?}");
+        assert!(d.silhouette <= 2, "{kind:?}: {d:?}");
+        let tolerance = 1e-4 * spline.grid().h.min_element();
+        assert!(d.p99_depth < tolerance, "{kind:?}: {d:?}");
+    }
+}
