@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use crate::camera::Camera;
 use crate::cpu::{PixelHit, SegmentSolver, exact_segment, outward, render_pixels};
-use crate::march::{march_segment, ray_box};
+use crate::march::march_segment;
 use crate::output::RenderOutput;
 use crate::settings::RenderSettings;
 
@@ -190,15 +190,14 @@ impl SparseCells {
             if c0.is_nan() || c1.is_nan() || c0 > c1 {
                 continue;
             }
-            let inside = [0, 1, 2].map(|a| (self.grid.dims[a] as i32 - b[a] * BRICK as i32).min(BRICK as i32));
-            let mut cells = Dda::for_ray(&ray, c0, c1, origin, h, inside);
+            let mut cells = Dda::for_ray(&ray, c0, c1, origin, h, [BRICK as i32; 3]);
             while let Some((c, tc0, tc1)) = cells.next() {
                 let Some(n) = brick.cell((c[0] + 8 * c[1] + 64 * c[2]) as u32) else {
                     continue;
                 };
                 let cell = &self.cells[n];
                 let lo = origin + DVec3::from_array(c.map(f64::from)) * h;
-                if let Some(hit) = solve_cell(cell, lo, h, o, d, tc0, tc1, solver) {
+                if let Some(hit) = solve_cell(cell, lo, h, &ray, tc0, tc1, solver) {
                     return Some(hit);
                 }
             }
@@ -208,24 +207,23 @@ impl SparseCells {
 }
 
 /// The first crossing in one cell whose min corner is `lo`, on [t0, t1].
-#[allow(clippy::too_many_arguments)]
 fn solve_cell(
     cell: &Cell,
     lo: DVec3,
     h: DVec3,
-    o: DVec3,
-    d: DVec3,
+    ray: &Ray,
     t0: f64,
     t1: f64,
     solver: SegmentSolver,
 ) -> Option<PixelHit> {
+    let (o, d) = (ray.o, ray.d);
     let poly = &cell.poly;
     let local = |t: f64| (o + d * t - lo) / h;
     let t = match solver {
         SegmentSolver::March { step, bisection } => march_segment(|t| poly.eval(local(t)), t0, t1, step, bisection)?,
         SegmentSolver::Exact { tolerance } => {
             let (blo, bhi) = cell.surface?;
-            let (b0, b1) = ray_box(o, d, lo + blo * h, lo + bhi * h);
+            let (b0, b1) = ray.box_range(lo + blo * h, lo + bhi * h);
             let (b0, b1) = (b0.max(t0), b1.min(t1));
             if b0.is_nan() || b1.is_nan() || b0 > b1 {
                 return None;
@@ -260,7 +258,7 @@ impl Ray {
         }
     }
 
-    /// The range of t inside the box lo..hi, as [`ray_box`] gives it.
+    /// The range of t inside the box lo..hi (as `march::ray_box` gives it).
     fn box_range(&self, lo: DVec3, hi: DVec3) -> (f64, f64) {
         let a = (lo - self.o) * self.inv;
         let b = (hi - self.o) * self.inv;
@@ -298,7 +296,8 @@ impl Dda {
         let mut t_next = [f64::INFINITY; 3];
         let mut t_delta = [f64::INFINITY; 3];
         for a in 0..3 {
-            cell[a] = (p[a].floor() as i32).clamp(0, dims[a] - 1);
+            // Truncation is the floor wherever the clamp does not decide.
+            cell[a] = (p[a] as i32).clamp(0, dims[a] - 1);
             if ray.d[a] != 0.0 {
                 let face = cell[a] + i32::from(ray.step[a] > 0);
                 t_next[a] = (origin[a] + f64::from(face) * size[a] - ray.o[a]) * ray.inv[a];
