@@ -23,15 +23,15 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Fit { input, output } => {
             let (spline, summary) = timed("fit", || input::load_with_summary(&input, &progress))?;
             if let Some(s) = summary {
-                print_scan_summary(&s);
+                print_scan_summary(&s)?;
             }
             io::save_cmf(&spline, &output)?;
-            println!(
+            say!(
                 "wrote {} ({} coefficient bricks, {} bytes of coefficients)",
                 output.display(),
                 spline.coefficients().brick_count(),
                 spline.coefficients().bytes()
-            );
+            )?;
             Ok(())
         }
         Command::Info { input, samples, json } => {
@@ -40,9 +40,9 @@ pub fn run(cli: Cli) -> Result<()> {
             let fit_ms = started.elapsed().as_secs_f64() * 1e3;
             let report = Info::measure(&spline, samples, fit_ms, &progress);
             if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
+                say!("{}", serde_json::to_string_pretty(&report)?)?;
             } else {
-                report.print();
+                report.print()?;
             }
             Ok(())
         }
@@ -60,12 +60,12 @@ pub fn run(cli: Cli) -> Result<()> {
             let spline = input::load(&input, &progress)?;
             if let Some(path) = coefficients {
                 io::write_coefficients_npy(&spline, &path)?;
-                println!("wrote {}", path.display());
+                say!("wrote {}", path.display())?;
             }
             if let Some(path) = active_cells {
                 let cells = spline.active_cells(search(active, samples), &progress);
                 io::write_active_cells_npy(&cells, &path)?;
-                println!("wrote {} ({} active cells)", path.display(), cells.len());
+                say!("wrote {} ({} active cells)", path.display(), cells.len())?;
             }
             Ok(())
         }
@@ -153,24 +153,29 @@ impl Info {
         }
     }
 
-    fn print(&self) {
+    fn print(&self) -> std::io::Result<()> {
         let v = |a: [f64; 3]| format!("{}, {}, {}", a[0], a[1], a[2]);
-        println!(
+        say!(
             "dims          {} x {} x {} ({} cells)",
-            self.dims[0], self.dims[1], self.dims[2], self.cells
-        );
-        println!("bounds        ({}) .. ({})", v(self.bounds_min), v(self.bounds_max));
-        println!("cell edges    {}", v(self.h));
-        println!(
+            self.dims[0],
+            self.dims[1],
+            self.dims[2],
+            self.cells
+        )?;
+        say!("bounds        ({}) .. ({})", v(self.bounds_min), v(self.bounds_max))?;
+        say!("cell edges    {}", v(self.h))?;
+        say!(
             "coefficients  {} stored, {} bytes (fitted or loaded in {:.0} ms)",
-            self.stored_coefficients, self.coefficient_bytes, self.fit_ms
-        );
+            self.stored_coefficients,
+            self.coefficient_bytes,
+            self.fit_ms
+        )?;
         for (name, r) in [("exact", &self.exact), ("sampled", &self.sampled)] {
             let label = match r.samples {
                 Some(s) => format!("{name} (s={s})"),
                 None => name.to_string(),
             };
-            println!(
+            say!(
                 "{label:13} {} active cells ({:.3}% of all), {} bytes (keys {}, coefficients {}), {:.0} ms",
                 r.active_cells,
                 r.ratio * 100.0,
@@ -178,15 +183,16 @@ impl Info {
                 r.key_bytes,
                 r.coefficient_bytes,
                 r.ms
-            );
+            )?;
         }
+        Ok(())
     }
 }
 
-fn print_scan_summary(s: &input::ScanSummary) {
-    println!("fit: {}", s.report.method.name());
+fn print_scan_summary(s: &input::ScanSummary) -> std::io::Result<()> {
+    say!("fit: {}", s.report.method.name())?;
     if let Some(c) = s.report.convergence {
-        println!(
+        say!(
             "  conjugate gradients: {} unknowns, {} points, {} iterations, residual {:.2e} of the first ({})",
             c.unknowns,
             c.points_used,
@@ -197,11 +203,15 @@ fn print_scan_summary(s: &input::ScanSummary) {
             } else {
                 "NOT converged: raise --iterations"
             }
-        );
+        )?;
     }
     let d = &s.distances;
-    println!(
+    say!(
         "  input vertices from the fitted surface: median {:.3} cells, 99th percentile {:.3}, max {:.3}; {} of {} with no surface within 4 cells",
-        d.median, d.p99, d.max, d.missed, d.points
-    );
+        d.median,
+        d.p99,
+        d.max,
+        d.missed,
+        d.points
+    )
 }

@@ -54,7 +54,7 @@ pub fn run(args: &RenderArgs, progress: &TerminalProgress) -> Result<()> {
         let stats = Stats::new(args, &spline, &active, &camera, &frame);
         write_json(path, &stats)?;
     }
-    println!(
+    say!(
         "{} {} on {}: {} of {} pixels hit, {:.2} ms per frame (median of {}, {})",
         method_name(settings.method),
         layout_name(&settings),
@@ -64,7 +64,7 @@ pub fn run(args: &RenderArgs, progress: &TerminalProgress) -> Result<()> {
         frame.timing.median_ms,
         frame.timing.frames_ms.len(),
         timing_name(frame.timing.source),
-    );
+    )?;
     Ok(())
 }
 
