@@ -376,6 +376,60 @@ mod tests {
         assert!(sparse.occupied_bricks() > 0 && sparse.occupied_bricks() <= 27);
     }
 
+    /// A random field on a grid of several partial bricks.
+    fn random_spline(seed: u64, offset: f32) -> cellmarch_field::Spline {
+        let dims = [13, 9, 19];
+        let grid = Grid::new(dims, DVec3::new(-1.0, -0.5, 0.0), DVec3::new(0.3, 0.4, 1.9)).unwrap();
+        let extent = dims.map(|n| n + 2);
+        let mut s = seed;
+        let dense: Vec<f32> = (0..extent.iter().product::<u32>())
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0 + offset
+            })
+            .collect();
+        cellmarch_field::Spline::new(grid, cellmarch_field::CoefficientBricks::from_dense(extent, &dense)).unwrap()
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+        /// From anywhere (inside the domain too), in any direction (along the
+        /// axes too), the sparse traversal finds the oracle's exact hit.
+        #[test]
+        fn sparse_traversal_finds_the_oracles_hit_on_random_fields(
+            seed in 0u64..10_000,
+            offset in -0.5f32..0.5,
+            from in proptest::array::uniform3(-0.3f64..1.3),
+            dir in proptest::array::uniform3(-1.0f64..1.0),
+            axis_aligned in proptest::array::uniform3(proptest::bool::weighted(0.3)),
+        ) {
+            let spline = random_spline(seed, offset);
+            let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+            let sparse = SparseCells::new(&active);
+            let g = spline.grid();
+            let mut d = DVec3::from_array(dir);
+            for a in 0..3 {
+                if axis_aligned[a] {
+                    d[a] = 0.0;
+                }
+            }
+            proptest::prop_assume!(d.length() > 0.1);
+            let d = d.normalize();
+            let o = DVec3::from_array(from) * g.h * g.dims_f64();
+            let solver = SegmentSolver::Exact { tolerance: 1e-6 };
+            let oracle = crate::trace_active(&active, o, d, solver);
+            let fast = sparse.trace(o, d, solver);
+            match (oracle, fast) {
+                (Some(a), Some(b)) => proptest::prop_assert!(
+                    (a.t - b.t).abs() < 1e-5 * g.h.min_element(),
+                    "t {} against {}", a.t, b.t
+                ),
+                (None, None) => {}
+                (a, b) => proptest::prop_assert!(false, "oracle {a:?}, sparse {b:?}"),
+            }
+        }
+    }
+
     #[test]
     fn the_dda_visits_voxels_in_order_without_gaps() {
         let d = DVec3::new(0.3, -0.5, 0.81).normalize();
