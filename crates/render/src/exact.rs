@@ -4,9 +4,9 @@
 //! (t = 1), the cell's tri-quadratic is g(t), a polynomial of degree at most 6.
 //! Its 7 Bernstein coefficients come from the 27 Bernstein control values by
 //! blossoming: per axis the quadratic Bernstein basis of the linear x(t) is a
-//! quadratic in t with Bernstein coefficients beta[i][a] (the blossom of B_i at
+//! quadratic in t with Bernstein coefficients `beta[i][a]` (the blossom of B_i at
 //! (x(0), x(0)), (x(0), x(1)), (x(1), x(1))); contracting the 27 values with
-//! beta per axis gives T[a][b][c], and the product rule
+//! beta per axis gives `T[a][b][c]`, and the product rule
 //! B_a^2 B_b^2 B_c^2 = C(2,a) C(2,b) C(2,c) / C(6,a+b+c) B_{a+b+c}^6 sums them
 //! into the 7 coefficients (243 + 27 multiplies).
 //!
