@@ -5,22 +5,8 @@ mod common;
 
 use cellmarch_field::{ActiveSearch, Closure, Grid, NoProgress, Spline, fit_closure};
 use cellmarch_render::{Camera, CpuScene, GpuRenderer, Method, RenderOutput, RenderSettings, render_cpu};
-use common::gpu;
+use common::{Shell, gpu};
 use glam::DVec3;
-
-/// A spherical shell of mid radius 0.7 and thickness `thickness`, positive inside the shell.
-struct Shell {
-    thickness: f64,
-}
-
-impl Closure for Shell {
-    fn eval(&self, x: DVec3) -> f64 {
-        0.5 * self.thickness - (x.length() - 0.7).abs()
-    }
-    fn lipschitz(&self) -> f64 {
-        1.0
-    }
-}
 
 /// The half-space x < x0, positive inside (a plane, exact in the spline).
 struct Plane {

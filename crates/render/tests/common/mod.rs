@@ -2,8 +2,9 @@
 
 #![allow(dead_code, reason = "each test file uses a different part")]
 
-use cellmarch_field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_scene};
+use cellmarch_field::{ActiveCells, ActiveSearch, Closure, NoProgress, Scene, Spline, fit_scene};
 use cellmarch_render::{Camera, GpuContext, RenderOutput};
+use glam::DVec3;
 
 /// The GPU (lavapipe in CI). Without one the test fails when
 /// `CELLMARCH_REQUIRE_GPU` is set (as `.ci/run` does), and is otherwise
@@ -19,6 +20,21 @@ pub fn gpu() -> Option<GpuContext> {
             eprintln!("note: no GPU adapter ({e}); install mesa-vulkan-drivers to run this test");
             None
         }
+    }
+}
+
+/// A spherical shell of mid radius 0.7 and thickness `thickness`, positive inside the shell.
+pub struct Shell {
+    /// Its thickness.
+    pub thickness: f64,
+}
+
+impl Closure for Shell {
+    fn eval(&self, x: DVec3) -> f64 {
+        0.5 * self.thickness - (x.length() - 0.7).abs()
+    }
+    fn lipschitz(&self) -> f64 {
+        1.0
     }
 }
 
