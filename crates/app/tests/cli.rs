@@ -117,7 +117,9 @@ fn bad_input_gives_one_clear_message() {
     std::fs::write(&junk, b"definitely not numpy").unwrap();
     let junk = junk.to_str().unwrap();
     assert!(fails(&["info", junk]).contains("junk.npy: not a .npy file"));
-    assert!(fails(&["info", "/no/such/file.cmf"]).contains("/no/such/file.cmf"));
+    let missing = fails(&["info", "/no/such/file.cmf"]);
+    assert!(missing.contains("/no/such/file.cmf"), "{missing}");
+    assert_eq!(missing.matches("No such file").count(), 1, "said once: {missing}");
     assert!(
         fails(&["info", "--scene", "holey-spere"]).contains("holey-sphere"),
         "suggests the closest name"
@@ -137,6 +139,8 @@ fn bad_input_gives_one_clear_message() {
         out.to_str().unwrap(),
     ]);
     assert!(err.contains("missing-dir/C.npy"), "{err}");
+    assert!(err.contains("the folder") && err.contains("does not exist"), "{err}");
+    assert!(!err.contains(".cellmarch-"), "no temporary file's name: {err}");
 }
 
 #[test]

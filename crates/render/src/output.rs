@@ -98,7 +98,7 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
     write_atomically(path, |w| w.write_all(bytes)).map_err(|e| RenderError::Write {
         path: path.to_path_buf(),
         message: match e {
-            cellmarch_field::FieldError::Io { source, .. } => source.to_string(),
+            cellmarch_field::FieldError::Io { cause, .. } => cause.to_string(),
             other => other.to_string(),
         },
     })

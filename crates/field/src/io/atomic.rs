@@ -19,7 +19,7 @@ pub fn write_atomically(
         .prefix(".cellmarch-")
         .suffix(".tmp")
         .tempfile_in(dir)
-        .map_err(|e| FieldError::io(path, e))?;
+        .map_err(|e| FieldError::io(path, unwritable_folder(dir, e)))?;
     let mut out = BufWriter::new(tmp);
     write(&mut out)
         .and_then(|()| out.flush())
@@ -28,6 +28,17 @@ pub fn write_atomically(
     tmp.as_file().sync_all().map_err(|e| FieldError::io(path, e))?;
     tmp.persist(path).map_err(|e| FieldError::io(path, e.error))?;
     Ok(())
+}
+
+/// The reason a file cannot be created in `dir`, naming the folder (the
+/// temporary file's own name would only confuse).
+fn unwritable_folder(dir: &Path, e: std::io::Error) -> std::io::Error {
+    let why = if !dir.is_dir() {
+        format!("the folder {} does not exist", dir.display())
+    } else {
+        format!("cannot create a file in the folder {} ({})", dir.display(), e.kind())
+    };
+    std::io::Error::new(e.kind(), why)
 }
 
 #[cfg(test)]
