@@ -85,3 +85,52 @@ fn sparse_exact_matches_the_gpu_exact() {
         assert!(d.p99_depth < tolerance, "{kind:?}: {d:?}");
     }
 }
+
+/// A ball far from the eye in a grid of several groups of bricks (more than 64
+/// cells a side), seen from inside the domain and from outside: the traversal
+/// crosses empty groups, empty bricks and empty cells before it.
+#[test]
+fn sparse_traversal_crosses_empty_groups_as_the_oracle_does() {
+    use cellmarch_field::{ActiveSearch, Closure, Grid, NoProgress, fit_closure};
+    struct Ball(DVec3, f64);
+    impl Closure for Ball {
+        fn eval(&self, x: DVec3) -> f64 {
+            self.1 - (x - self.0).length()
+        }
+        fn lipschitz(&self) -> f64 {
+            1.0
+        }
+    }
+    let grid = Grid::new([150, 70, 140], DVec3::ZERO, DVec3::new(150.0, 70.0, 140.0)).unwrap();
+    let centre = DVec3::new(120.0, 50.0, 115.0);
+    let spline = fit_closure(&Ball(centre, 9.5), grid, &NoProgress).unwrap();
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    let sparse = SparseCells::new(&active);
+    let inside = Camera {
+        eye: DVec3::new(4.5, 3.0, 6.0),
+        target: centre,
+        up: DVec3::Y,
+        fov_degrees: 12.0,
+        width: 48,
+        height: 40,
+    };
+    let outside = Camera {
+        eye: DVec3::new(-60.0, -20.0, -50.0),
+        ..inside
+    };
+    for (name, cam) in [("inside", inside), ("outside", outside)] {
+        for method in [Method::Exact, Method::Proposed] {
+            let s = settings(method);
+            let oracle = render_cpu(&CpuScene::Active(&active), &cam, &s);
+            let fast = render_sparse(&sparse, &cam, &s);
+            assert!(
+                oracle.hit_count() > 100,
+                "{name}: the ball is in view ({})",
+                oracle.hit_count()
+            );
+            let d = compare(&oracle, &fast);
+            assert_eq!(d.interior + d.silhouette, 0, "{name} {method:?}: {d:?}");
+            assert!(d.max_depth < 1e-6 * 150.0, "{name} {method:?}: {d:?}");
+        }
+    }
+}
