@@ -217,34 +217,14 @@ fn range7(b: array<f32, 7>) -> vec2<f32> {
     return vec2<f32>(lo, hi);
 }
 
-// The coefficients of the polynomial with coefficients c on [0, t], rescaled to [0, 1] (de Casteljau, unrolled).
-fn left_part(c: array<f32, 7>, t: f32) -> array<f32, 7> {
-    let l1_0 = mix(c[0], c[1], t);
-    let l1_1 = mix(c[1], c[2], t);
-    let l1_2 = mix(c[2], c[3], t);
-    let l1_3 = mix(c[3], c[4], t);
-    let l1_4 = mix(c[4], c[5], t);
-    let l1_5 = mix(c[5], c[6], t);
-    let l2_0 = mix(l1_0, l1_1, t);
-    let l2_1 = mix(l1_1, l1_2, t);
-    let l2_2 = mix(l1_2, l1_3, t);
-    let l2_3 = mix(l1_3, l1_4, t);
-    let l2_4 = mix(l1_4, l1_5, t);
-    let l3_0 = mix(l2_0, l2_1, t);
-    let l3_1 = mix(l2_1, l2_2, t);
-    let l3_2 = mix(l2_2, l2_3, t);
-    let l3_3 = mix(l2_3, l2_4, t);
-    let l4_0 = mix(l3_0, l3_1, t);
-    let l4_1 = mix(l3_1, l3_2, t);
-    let l4_2 = mix(l3_2, l3_3, t);
-    let l5_0 = mix(l4_0, l4_1, t);
-    let l5_1 = mix(l4_1, l4_2, t);
-    let l6_0 = mix(l5_0, l5_1, t);
-    return array<f32, 7>(c[0], l1_0, l2_0, l3_0, l4_0, l5_0, l6_0);
-}
+// The polynomial with coefficients c split at t: its coefficients on [0, t]
+// and on [t, 1], each rescaled to [0, 1] (one de Casteljau triangle, unrolled).
+struct Halves {
+    left: array<f32, 7>,
+    right: array<f32, 7>,
+};
 
-// The coefficients of the polynomial with coefficients c on [t, 1], rescaled to [0, 1] (de Casteljau, unrolled).
-fn right_part(c: array<f32, 7>, t: f32) -> array<f32, 7> {
+fn split_at(c: array<f32, 7>, t: f32) -> Halves {
     let l1_0 = mix(c[0], c[1], t);
     let l1_1 = mix(c[1], c[2], t);
     let l1_2 = mix(c[2], c[3], t);
@@ -266,13 +246,16 @@ fn right_part(c: array<f32, 7>, t: f32) -> array<f32, 7> {
     let l5_0 = mix(l4_0, l4_1, t);
     let l5_1 = mix(l4_1, l4_2, t);
     let l6_0 = mix(l5_0, l5_1, t);
-    return array<f32, 7>(l6_0, l5_1, l4_2, l3_3, l2_4, l1_5, c[6]);
+    return Halves(
+        array<f32, 7>(c[0], l1_0, l2_0, l3_0, l4_0, l5_0, l6_0),
+        array<f32, 7>(l6_0, l5_1, l4_2, l3_3, l2_4, l1_5, c[6]),
+    );
 }
 
 // The coefficients of the segment's g on [a, b], from the whole segment's.
 fn piece_of(whole: array<f32, 7>, a: f32, b: f32) -> array<f32, 7> {
-    let right = right_part(whole, a);
-    return left_part(right, (b - a) / max(1.0 - a, 1e-30));
+    let right = split_at(whole, a).right;
+    return split_at(right, (b - a) / max(1.0 - a, 1e-30)).left;
 }
 
 // The first t in [0, 1] where the segment crosses from below zero, or -1: the

@@ -271,21 +271,13 @@ pub fn visit_cells(grid: &Grid, o: DVec3, d: DVec3, mut visit: impl FnMut([u32; 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use cellmarch_field::{ActiveSearch, CoefficientBricks, NoProgress, Spline};
+    use cellmarch_field::{ActiveSearch, NoProgress, Spline};
     use proptest::prelude::*;
 
+    /// A random field on a grid of 6 x 5 x 7 cells that are not cubes.
     fn random_spline(seed: u64, offset: f32) -> Spline {
-        let dims = [6, 5, 7];
-        let grid = Grid::new(dims, DVec3::new(-1.0, -0.5, 0.0), DVec3::new(0.2, 0.5, 1.4)).unwrap();
-        let extent = dims.map(|n| n + 2);
-        let mut s = seed;
-        let dense: Vec<f32> = (0..extent.iter().product::<u32>())
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0 + offset
-            })
-            .collect();
-        Spline::new(grid, CoefficientBricks::from_dense(extent, &dense)).unwrap()
+        let (min, max) = (DVec3::new(-1.0, -0.5, 0.0), DVec3::new(0.2, 0.5, 1.4));
+        crate::test_fields::random_spline(seed, offset, [6, 5, 7], min, max)
     }
 
     proptest! {

@@ -18,6 +18,8 @@ mod march;
 mod output;
 mod settings;
 mod sparse;
+#[cfg(test)]
+mod test_fields;
 
 pub use camera::{Camera, Frame, PixelRays};
 pub use cellmarch_field as field;

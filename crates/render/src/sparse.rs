@@ -378,17 +378,8 @@ mod tests {
 
     /// A random field on a grid of several partial bricks.
     fn random_spline(seed: u64, offset: f32) -> cellmarch_field::Spline {
-        let dims = [13, 9, 19];
-        let grid = Grid::new(dims, DVec3::new(-1.0, -0.5, 0.0), DVec3::new(0.3, 0.4, 1.9)).unwrap();
-        let extent = dims.map(|n| n + 2);
-        let mut s = seed;
-        let dense: Vec<f32> = (0..extent.iter().product::<u32>())
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0 + offset
-            })
-            .collect();
-        cellmarch_field::Spline::new(grid, cellmarch_field::CoefficientBricks::from_dense(extent, &dense)).unwrap()
+        let (min, max) = (DVec3::new(-1.0, -0.5, 0.0), DVec3::new(0.3, 0.4, 1.9));
+        crate::test_fields::random_spline(seed, offset, [13, 9, 19], min, max)
     }
 
     proptest::proptest! {

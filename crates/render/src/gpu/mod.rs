@@ -247,6 +247,7 @@ impl GpuRenderer {
         frames: u32,
         geometry: CellGeometry,
     ) -> Result<Option<FrameTiming>, RenderError> {
+        self.prepare_frame(camera)?;
         let Pass::Compact(cells) = &self.pass else {
             return Ok(None);
         };
@@ -254,10 +255,6 @@ impl GpuRenderer {
             return Ok(None);
         }
         let pipeline = cells.pipeline_with(&self.ctx.device, geometry, "fs_discard");
-        self.prepare_frame(camera)?;
-        let Pass::Compact(cells) = &self.pass else {
-            return Ok(None);
-        };
         let mut times = Vec::new();
         for _ in 0..frames.max(1) {
             times.push(self.timed_pass(|pass| {

@@ -157,10 +157,7 @@ impl ProposedCompact {
         });
         let layout = bind_group_layout(&ctx.device, "proposed compact", storage.len() as u32);
         let bind_group = bind_group(&ctx.device, &layout, uniforms, &storage.iter().collect::<Vec<_>>());
-        let geometry = match shader {
-            CellShader::Proposed => CellGeometry::Cube,
-            CellShader::Exact => CellGeometry::SurfaceBox,
-        };
+        let geometry = shader.geometry();
         let raster = Raster {
             cull: wgpu::Face::Back,
             depth_compare: wgpu::CompareFunction::Less,
@@ -200,10 +197,7 @@ impl ProposedCompact {
 
     /// The geometry of the real draw.
     pub fn geometry(&self) -> CellGeometry {
-        match self.shader {
-            CellShader::Proposed => CellGeometry::Cube,
-            CellShader::Exact => CellGeometry::SurfaceBox,
-        }
+        self.shader.geometry()
     }
 
     /// A pipeline over the same cells with the bind group layout of [`Self::bind_group`]:
@@ -265,6 +259,14 @@ impl ProposedCompact {
 }
 
 impl CellShader {
+    /// The geometry this shader's real draw uses.
+    pub fn geometry(self) -> CellGeometry {
+        match self {
+            Self::Proposed => CellGeometry::Cube,
+            Self::Exact => CellGeometry::SurfaceBox,
+        }
+    }
+
     /// The WGSL.
     pub fn source(self) -> &'static str {
         match self {
