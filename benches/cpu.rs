@@ -63,11 +63,5 @@ fn bench_cpu(c: &mut Criterion) {
 criterion_group!(benches, bench_cpu);
 
 fn main() {
-    // `cargo test --all-targets` runs bench targets without `--bench`: build-check only.
-    if !std::env::args().any(|a| a == "--bench") {
-        println!("cpu bench: run it with `cargo bench --bench cpu`");
-        return;
-    }
-    benches();
-    Criterion::default().configure_from_args().final_summary();
+    cellmarch_testkit::criterion_main("cpu", benches);
 }

@@ -84,11 +84,5 @@ fn bench_fit(c: &mut Criterion) {
 criterion_group!(benches, bench_fit);
 
 fn main() {
-    // `cargo test --all-targets` runs bench targets without `--bench`: build-check only.
-    if !std::env::args().any(|a| a == "--bench") {
-        println!("fit bench: run it with `cargo bench --bench fit`");
-        return;
-    }
-    benches();
-    Criterion::default().configure_from_args().final_summary();
+    cellmarch_testkit::criterion_main("fit", benches);
 }

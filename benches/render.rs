@@ -43,9 +43,7 @@ struct Run {
 }
 
 fn main() {
-    // `cargo test --all-targets` runs bench targets without `--bench`: build-check only.
-    if !std::env::args().any(|a| a == "--bench") {
-        println!("render bench: run it with `cargo bench --bench render`");
+    if !cellmarch_testkit::bench_requested("render") {
         return;
     }
     let ctx = match GpuContext::from_env() {

@@ -8,6 +8,7 @@
 //! [`render_sparse`], the fast traversal of [`SparseCells`]), from the same
 //! description, so that each checks the other.
 
+mod accuracy;
 mod camera;
 mod cpu;
 mod dense;
@@ -21,12 +22,14 @@ mod sparse;
 #[cfg(test)]
 mod test_fields;
 
+pub use accuracy::{Accuracy, MISMATCH_CELLS};
 pub use camera::{Camera, Frame, PixelRays};
 pub use cellmarch_field as field;
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{dense_cells, linear_index};
 pub use error::RenderError;
 pub use gpu::{BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, TimingSource};
+pub use march::march_segment;
 pub use output::RenderOutput;
 pub use settings::{DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
 pub use sparse::{BRICK, SparseCells, render_sparse};

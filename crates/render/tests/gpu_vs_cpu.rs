@@ -100,6 +100,37 @@ fn draw_order_does_not_change_the_picture() {
 }
 
 #[test]
+fn changed_per_frame_settings_render_as_a_new_renderer_would() {
+    let Some(ctx) = gpu() else { return };
+    let (spline, active) = scene(Scene::HoleySphere, 24);
+    let cam = camera(&spline, 64, 64);
+    for method in [Method::Proposed, Method::Conventional, Method::Exact] {
+        let first = settings(method, Layout::Compact, 40);
+        let mut reused = GpuRenderer::new(&ctx, &spline, &active, first, &cam).unwrap();
+        let (coarse, _) = reused.render(&cam, 1).unwrap();
+        let mut second = settings(method, Layout::Compact, 3000);
+        second.bisection = 20;
+        second.tolerance = 1e-3;
+        second.shading.color = [0.2, 0.9, 0.4];
+        reused.set_settings(second).unwrap();
+        let (changed, _) = reused.render(&cam, 1).unwrap();
+        let (fresh, _) = GpuRenderer::new(&ctx, &spline, &active, second, &cam)
+            .unwrap()
+            .render(&cam, 1)
+            .unwrap();
+        assert_eq!(changed, fresh, "{method:?}");
+        assert_ne!(coarse.color, changed.color, "{method:?}: the change is visible");
+        let mut other = second;
+        other.order = DrawOrder::Index;
+        assert!(
+            reused.set_settings(other).is_err(),
+            "{method:?}: a new draw order needs a new renderer"
+        );
+        assert_eq!(reused.settings(), &second);
+    }
+}
+
+#[test]
 fn reported_bytes_follow_the_layouts_formulas() {
     let Some(ctx) = gpu() else { return };
     let (spline, active) = scene(Scene::Sphere, 16);

@@ -8,13 +8,14 @@
 //! | M = 1, 10, 100, 1000, 10000 and the largest M | `step_counts_from_one_to_the_largest_render_and_converge` | a 0.6-cell shell: pixels missed never grow with M, none at M = 10000, some at M = 10; the largest M renders (bounded per fragment) with exactly the exact method's hits |
 //! | grids of 1^3, 2^3 and 1 x 64 x 3 cells | `grids_of_one_two_and_flat_cells_render_alike_everywhere` | exact, proposed and conventional, GPU against CPU |
 //! | a camera inside the domain on two cell faces, looking along an axis | `a_camera_on_a_cell_face_looking_along_an_axis_sees_the_same_everywhere` | exact on the GPU, the CPU oracle and the sparse CPU renderer agree |
+//! | `conventional` on a grid over the device's storage (172^3 cells on lavapipe: more than four 128 MiB bindings) | `a_field_over_the_device_limits_is_a_typed_error_and_the_device_still_works` | `TooLarge` with the bytes needed and offered, no wgpu panic; the same context renders next |
 
 mod common;
 
 use cellmarch_field::{ActiveCells, ActiveSearch, Closure, Grid, NoProgress, Spline, fit_closure};
 use cellmarch_render::{
-    Camera, CpuScene, GpuContext, GpuRenderer, MAX_STEPS, Method, RenderOutput, RenderSettings, SparseCells,
-    dense_cells, render_cpu, render_sparse,
+    Camera, CpuScene, GpuContext, GpuRenderer, MAX_STEPS, Method, RenderError, RenderOutput, RenderSettings,
+    SparseCells, dense_cells, render_cpu, render_sparse,
 };
 use common::{Shell, compare, gpu};
 use glam::DVec3;
@@ -253,4 +254,39 @@ fn a_camera_on_a_cell_face_looking_along_an_axis_sees_the_same_everywhere() {
         assert_eq!(d.interior, 0, "{d:?}");
         assert!(d.max_depth < 1e-3 * grid.h.x, "{d:?}");
     }
+}
+
+#[test]
+fn a_field_over_the_device_limits_is_a_typed_error_and_the_device_still_works() {
+    let Some(ctx) = gpu() else { return };
+    // 27 f32 per cell in at most four storage bindings: more cells than that hold.
+    let limit = ctx.max_binding().min(ctx.max_buffer()) / 108 * 4;
+    let res = ((limit as f64).cbrt().ceil() as u32 + 1).max(8);
+    let grid = Grid::cubic(res, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap();
+    let (spline, active) = fitted(
+        &Ball {
+            centre: DVec3::ZERO,
+            radius: 0.5,
+        },
+        grid,
+    );
+    let cam = Camera::framing(grid.min, grid.max(), 16, 16);
+    let conventional = RenderSettings {
+        method: Method::Conventional,
+        ..Default::default()
+    };
+    match GpuRenderer::new(&ctx, &spline, &active, conventional, &cam) {
+        Err(RenderError::TooLarge { needed, available, .. }) => {
+            assert_eq!(needed, grid.cell_count() * 108);
+            assert!(needed > available, "{needed} > {available}");
+        }
+        Err(e) => panic!("{res}^3: expected TooLarge, got {e}"),
+        Ok(_) => panic!("{res}^3 cells fit the device's {limit}"),
+    }
+    // The failed upload left the device usable.
+    let (out, _) = GpuRenderer::new(&ctx, &spline, &active, exact(), &cam)
+        .unwrap()
+        .render(&cam, 1)
+        .unwrap();
+    assert!(out.hit_count() > 0);
 }

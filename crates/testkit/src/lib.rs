@@ -98,3 +98,24 @@ pub fn contract() -> Option<Contract> {
         camera,
     })
 }
+
+/// Whether a bench target runs as a bench (`cargo bench` passes `--bench`).
+/// `cargo test --all-targets` runs bench targets too, without it: then this
+/// says how to run bench `name` and returns false, so that the target is only
+/// build-checked there.
+pub fn bench_requested(name: &str) -> bool {
+    let requested = std::env::args().any(|a| a == "--bench");
+    if !requested {
+        println!("{name} bench: run it with `cargo bench --bench {name}`");
+    }
+    requested
+}
+
+/// The `main` of a criterion bench: `benches` (a `criterion_group!`) when run
+/// as a bench, then criterion's summary.
+pub fn criterion_main(name: &str, benches: fn()) {
+    if bench_requested(name) {
+        benches();
+        criterion::Criterion::default().configure_from_args().final_summary();
+    }
+}

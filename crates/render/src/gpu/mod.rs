@@ -200,6 +200,26 @@ impl GpuRenderer {
         &self.settings
     }
 
+    /// Changes the settings that take effect per frame (M, bisection,
+    /// tolerance, shading) without uploading the field again. The method, the
+    /// layout and the draw order decide what is on the device: changing them
+    /// needs a new renderer, and is refused here.
+    pub fn set_settings(&mut self, settings: RenderSettings) -> Result<(), RenderError> {
+        settings.validate()?;
+        let current = &self.settings;
+        if (settings.method, settings.layout, settings.order) != (current.method, current.layout, current.order) {
+            return Err(RenderError::BadSetting {
+                what: "settings",
+                message: format!(
+                    "{:?} / {:?} / {:?} needs a new renderer (this one holds {:?} / {:?} / {:?})",
+                    settings.method, settings.layout, settings.order, current.method, current.layout, current.order
+                ),
+            });
+        }
+        self.settings = settings;
+        Ok(())
+    }
+
     /// The adapter.
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
         &self.ctx.adapter
@@ -330,9 +350,13 @@ impl GpuRenderer {
 
 /// Validation and out-of-memory errors of a stretch of work, as a typed error
 /// instead of wgpu's default panic.
+///
+/// wgpu pops scopes in reverse order of their pushes, also when a guard is
+/// dropped on an early return: the fields are declared in that order (a struct
+/// drops its fields first to last).
 struct ErrorScope {
-    memory: wgpu::ErrorScopeGuard,
     validation: wgpu::ErrorScopeGuard,
+    memory: wgpu::ErrorScopeGuard,
 }
 
 impl ErrorScope {
