@@ -20,7 +20,18 @@ struct Frame {
     // x: cells per storage chunk (conventional); y: most steps of one ray;
     // z: bits per stored cell index (compact); w: image width.
     limits: vec4<u32>,
+    // The unit ray of the pixel at framebuffer position (x, y) (its centre at
+    // px + 0.5) is normalize(ray_base + x ray_x + y ray_y), as `Camera::ray`.
+    ray_base: vec4<f32>,
+    ray_x: vec4<f32>,
+    ray_y: vec4<f32>,
 };
+
+// The direction of the ray through framebuffer position `pixel`: the same for
+// every fragment of a pixel, whatever it was rasterized from.
+fn pixel_ray(pixel: vec2<f32>) -> vec3<f32> {
+    return normalize(frame.ray_base.xyz + pixel.x * frame.ray_x.xyz + pixel.y * frame.ray_y.xyz);
+}
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
@@ -57,7 +68,14 @@ fn bern_d(u: f32) -> vec3<f32> {
     return vec3<f32>(-2.0 * (1.0 - u), 2.0 - 4.0 * u, 2.0 * u);
 }
 
-// Distance along the ray to the exit of the box lo..hi, from a point inside it.
+// The distance from p along d to where the ray enters the box lo..hi (0 where p is inside).
+fn entry_distance(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
+    let inv = 1.0 / d;
+    let near = min((lo - p) * inv, (hi - p) * inv);
+    return max(max(near.x, max(near.y, near.z)), 0.0);
+}
+
+// The distance from p along d to where the ray leaves the box lo..hi (0 where it has left).
 fn exit_distance(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
     let inv = 1.0 / d;
     let far = max((lo - p) * inv, (hi - p) * inv);

@@ -29,12 +29,29 @@ struct VsOut {
     @location(2) @interpolate(flat) id: u32,
 };
 
+// The box is drawn this many pixels larger on each side than it is, so that the
+// rasterizer's snapping of vertices to its sub-pixel grid (at least 1/16 pixel)
+// cannot drop a pixel whose ray passes just inside the box's silhouette; the
+// fragment then clips its ray to the true box (`begin_fragment`).
+const DILATION_PIXELS: f32 = 0.0625;
+
+// The world length of `pixels` pixels at the view depth of the point p.
+fn pixel_length(p: vec3<f32>, pixels: f32) -> f32 {
+    let clip = frame.view_proj * vec4<f32>(p, 1.0);
+    // Row 0 of view_proj is the projection's x scale times the view's unit right axis.
+    let vp = frame.view_proj;
+    let x_scale = length(vec3<f32>(vp[0].x, vp[1].x, vp[2].x));
+    return pixels * 2.0 * max(clip.w, 0.0) / (x_scale * f32(frame.limits.w));
+}
+
 // Corner `corner` (bits x = 1, y = 2, z = 4) of the box lo..hi (cell-local) of
-// the cell of draw slot `instance`.
+// the cell of draw slot `instance`, moved out by `DILATION_PIXELS`.
 fn cell_vertex(instance: u32, corner: u32, lo: vec3<f32>, hi: vec3<f32>) -> VsOut {
     let id = cell_id(instance);
     let bits = vec3<f32>(f32(corner & 1u), f32((corner >> 1u) & 1u), f32((corner >> 2u) & 1u));
-    let p = (vec3<f32>(cell_of_index(id)) + mix(lo, hi, bits)) * frame.h.xyz;
+    let cell = vec3<f32>(cell_of_index(id));
+    let margin = pixel_length((cell + 0.5 * (lo + hi)) * frame.h.xyz, DILATION_PIXELS);
+    let p = (cell + mix(lo, hi, bits)) * frame.h.xyz + (2.0 * bits - 1.0) * margin;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
     out.position = p;
@@ -100,14 +117,33 @@ fn gradient_at(s: f32) -> vec3<f32> {
 }
 
 
-// Loads the fragment's cell and sets up its ray; returns the distance to the
-// exit of the cell-local box lo..hi of the cell along the ray.
+// Where the pixel's ray of fragment `in` enters (x) and leaves (y) the cell-local
+// box lo..hi of its cell, as distances from the eye; it misses where y <= x. The
+// ray comes from the pixel and the eye, not from the interpolated position (whose
+// rounding moves it by a thousandth of a cell far from the origin): every cell of
+// a pixel then marches the same ray, so that no crack opens between two. Sets
+// `cell_lo` and `ray_dir`.
+fn pixel_span(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
+    cell_lo = vec3<f32>(cell_of_index(in.id)) * frame.h.xyz;
+    ray_dir = pixel_ray(in.clip.xy);
+    let eye = frame.eye.xyz - cell_lo;
+    return vec2<f32>(
+        entry_distance(eye, ray_dir, lo * frame.h.xyz, hi * frame.h.xyz),
+        exit_distance(eye, ray_dir, lo * frame.h.xyz, hi * frame.h.xyz),
+    );
+}
+
+// Sets up the fragment's ray from where it enters the cell-local box lo..hi of
+// its cell (the drawn box is dilated) and loads the cell; returns the distance
+// from there to the box's exit, or -1 where the ray misses the box.
 fn begin_fragment(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
+    let span = pixel_span(in, lo, hi);
+    if span.y <= span.x {
+        return -1.0;
+    }
     for (var n = 0u; n < 27u; n++) {
         coef[n] = bernstein[in.cell * 27u + n];
     }
-    cell_lo = vec3<f32>(cell_of_index(in.id)) * frame.h.xyz;
-    ray_start = in.position;
-    ray_dir = normalize(in.position - frame.eye.xyz);
-    return exit_distance(ray_start, ray_dir, cell_lo + lo * frame.h.xyz, cell_lo + hi * frame.h.xyz);
+    ray_start = frame.eye.xyz + ray_dir * span.x;
+    return span.y - span.x;
 }

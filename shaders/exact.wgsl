@@ -306,6 +306,9 @@ fn first_crossing(tol: f32) -> f32 {
 fn exact_hit(in: VsOut) -> f32 {
     let b = surface_box(in.cell);
     let length = begin_fragment(in, b[0], b[1]);
+    if length < 0.0 {
+        return -1.0;
+    }
     let h = min(frame.h.x, min(frame.h.y, frame.h.z));
     setup_bernstein_segment(-FACE_OVERLAP * h, length + FACE_OVERLAP * h);
     // The common path: no root in the cell (all coefficients of one sign).

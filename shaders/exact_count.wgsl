@@ -2,8 +2,8 @@
 // The early depth test is done here in software, in draw order, against the
 // cube-face depth of the nearest hit so far (`nearest`, f32 bits, 1.0 = far), as
 // the real pass's early test does with its depth buffer: a fragment at or behind
-// it is rejected before it runs; one that runs is counted, and a hit moves
-// `nearest`. `frame.limits.w` is the image width.
+// it is rejected before it runs; one that runs and whose ray meets its cell's
+// box is counted, and a hit moves `nearest`. `frame.limits.w` is the image width.
 
 @group(0) @binding(4) var<storage, read_write> fragments: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> nearest: array<atomic<u32>>;
@@ -12,7 +12,10 @@
 fn fs_count(in: VsOut) -> Shaded {
     let pixel = u32(in.clip.y) * frame.limits.w + u32(in.clip.x);
     let depth = bitcast<u32>(in.clip.z);
-    if depth < atomicLoad(&nearest[pixel]) {
+    let b = surface_box(in.cell);
+    let span = pixel_span(in, b[0], b[1]);
+    // Fragments of the boxes' dilation that the ray misses stop before any work.
+    if depth < atomicLoad(&nearest[pixel]) && span.y > span.x {
         atomicAdd(&fragments[pixel], 1u);
         if exact_hit(in) >= 0.0 {
             atomicMin(&nearest[pixel], depth);

@@ -41,6 +41,9 @@ fn field_at(s: f32) -> f32 {
 @fragment
 fn fs_main(in: VsOut) -> Shaded {
     let length = begin_fragment(in, vec3<f32>(0.0), vec3<f32>(1.0));
+    if length < 0.0 {
+        discard;
+    }
     setup_segment(length);
     let s = march(length);
     if s < 0.0 {

@@ -215,7 +215,7 @@ fn render_writes_every_output() {
         assert_eq!(
             s["device_bytes"].as_u64().unwrap(),
             // Uniforms, coefficients, packed indices, the cube's 36 indices.
-            176 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
+            224 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
         );
     }
 }

@@ -56,6 +56,29 @@ impl PixelRays {
         let sy = (1.0 - 2.0 * (f64::from(py) + 0.5) / h) * t;
         (f.forward + f.right * sx + f.up * sy).normalize()
     }
+
+    /// The same rays as a linear function of the framebuffer position (x, y)
+    /// (pixel (px, py) has its centre at px + 0.5, py + 0.5): the ray is
+    /// normalize(base + x X + y Y), for shaders.
+    pub fn linear(&self) -> LinearRays {
+        let (w, h, t, f) = (self.width, self.height, self.tan, &self.frame);
+        LinearRays {
+            base: f.forward - f.right * (t * w / h) + f.up * t,
+            x: f.right * (2.0 * t / h),
+            y: -f.up * (2.0 * t / h),
+        }
+    }
+}
+
+/// Pixel rays as base + x X + y Y ([`PixelRays::linear`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearRays {
+    /// The (unnormalized) ray at framebuffer position (0, 0).
+    pub base: DVec3,
+    /// Its change per pixel to the right.
+    pub x: DVec3,
+    /// Its change per pixel down.
+    pub y: DVec3,
 }
 
 impl Camera {
@@ -184,6 +207,17 @@ mod tests {
             fov_degrees: 40.0,
             width: 96,
             height: 64,
+        }
+    }
+
+    #[test]
+    fn linear_rays_are_the_pixel_rays_at_pixel_centres() {
+        let rays = camera().pixel_rays();
+        let l = rays.linear();
+        for (px, py) in [(0, 0), (95, 63), (40, 17), (95, 0)] {
+            let (x, y) = (f64::from(px) + 0.5, f64::from(py) + 0.5);
+            let d = (l.base + l.x * x + l.y * y).normalize();
+            assert!((d - rays.ray(px, py)).length() < 1e-12, "{px},{py}");
         }
     }
 

@@ -4,8 +4,10 @@
 mod common;
 
 use cellmarch_field::{ActiveSearch, Closure, Grid, NoProgress, Spline, fit_closure};
-use cellmarch_render::{Camera, CpuScene, GpuRenderer, Method, RenderOutput, RenderSettings, render_cpu};
-use common::{Shell, gpu};
+use cellmarch_render::{
+    Camera, CpuScene, GpuRenderer, Method, RenderOutput, RenderSettings, SparseCells, render_cpu, render_sparse,
+};
+use common::{Shell, camera, gpu, scene};
 use glam::DVec3;
 
 /// The half-space x < x0, positive inside (a plane, exact in the spline).
@@ -244,4 +246,35 @@ fn least_fragments(active: &cellmarch_field::ActiveCells, cam: &Camera) -> f64 {
         }
     }
     entered as f64 / hits.max(1) as f64
+}
+
+/// Cells smaller than a pixel (512^3 at 64 and 128 pixels): a ray that passes a
+/// thousandth of a cell inside a cell's edge, with its root there, is still
+/// found. Before the boxes were dilated by a sixteenth of a pixel the
+/// rasterizer's sub-pixel snapping dropped such pixels (2 of 640 on the sphere,
+/// 3 of 1690 on the torus), and before each fragment took its pixel's ray from
+/// the eye (not from the interpolated face position) rounding far from the
+/// origin moved the ray across such an edge.
+#[test]
+fn cells_smaller_than_a_pixel_leave_no_pixel_out() {
+    let Some(ctx) = gpu() else { return };
+    for (which, size) in [
+        (cellmarch_field::Scene::Sphere, 64),
+        (cellmarch_field::Scene::Torus, 128),
+    ] {
+        let (spline, active) = scene(which, 512);
+        let cam = camera(&spline, size, size);
+        let sparse = SparseCells::new(&active);
+        for method in [Method::Exact, Method::Proposed] {
+            let s = settings(method, 20000);
+            let (g, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+                .unwrap()
+                .render(&cam, 1)
+                .unwrap();
+            let c = render_sparse(&sparse, &cam, &s);
+            assert!(c.hit_count() > 300, "{which:?}: the surface is in view");
+            assert_eq!(missing(&c, &g), 0, "{which:?} {method:?}: pixels the CPU hits");
+            assert_eq!(missing(&g, &c), 0, "{which:?} {method:?}: pixels only the GPU hits");
+        }
+    }
 }

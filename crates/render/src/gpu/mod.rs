@@ -412,6 +412,9 @@ mod tests {
             offset_of!(FrameUniforms, h),
             offset_of!(FrameUniforms, dims),
             offset_of!(FrameUniforms, limits),
+            offset_of!(FrameUniforms, ray_base),
+            offset_of!(FrameUniforms, ray_x),
+            offset_of!(FrameUniforms, ray_y),
         ]
         .map(|o| o as u32);
         assert_eq!(offsets, rust);

@@ -27,6 +27,13 @@ pub struct FrameUniforms {
     /// x: cells per storage chunk (conventional); y: most steps of one ray;
     /// z: bits per stored cell index (compact); w: image width.
     pub limits: [u32; 4],
+    /// The ray through framebuffer position (x, y) is
+    /// normalize(ray_base + x ray_x + y ray_y) (xyz; w unused).
+    pub ray_base: [f32; 4],
+    /// See `ray_base`.
+    pub ray_x: [f32; 4],
+    /// See `ray_base`.
+    pub ray_y: [f32; 4],
 }
 
 /// The words of the uniforms that belong to one pass.
@@ -45,6 +52,7 @@ impl FrameUniforms {
         let (near, far) = camera.depth_range(grid.min, grid.max());
         let vp = camera.view_projection(grid.min, near, far).as_mat4().to_cols_array_2d();
         let light = settings.light_direction(&frame);
+        let rays = camera.pixel_rays().linear();
         let dd = grid.diagonal() / f64::from(settings.steps);
         let v4 = |v: DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
         let c = settings.shading.color;
@@ -57,6 +65,9 @@ impl FrameUniforms {
             h: v4(grid.h, settings.tolerance),
             dims: [grid.dims[0], grid.dims[1], grid.dims[2], settings.bisection],
             limits: [pass.cells_per_chunk.max(1), MAX_STEPS, pass.index_bits, camera.width],
+            ray_base: v4(rays.base, 0.0),
+            ray_x: v4(rays.x, 0.0),
+            ray_y: v4(rays.y, 0.0),
         }
     }
 }
