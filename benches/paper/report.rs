@@ -20,6 +20,19 @@ pub struct Machine {
     pub total_s: f64,
 }
 
+/// A Markdown table's header row and its separator.
+fn header(out: &mut String, columns: &[String]) {
+    let _ = writeln!(out, "| {} |", columns.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(columns.len()));
+}
+
+/// The columns of `fixed`, then one per method named by `per_method`, then `tail`.
+fn columns(fixed: &[&str], per_method: impl Fn(&str) -> String, tail: &[&str]) -> Vec<String> {
+    let fixed = fixed.iter().map(|c| c.to_string());
+    let methods = METHODS.iter().map(|m| per_method(m.label));
+    fixed.chain(methods).chain(tail.iter().map(|c| c.to_string())).collect()
+}
+
 fn mb(bytes: u64) -> String {
     format!("{:.1} MB", bytes as f64 / 1e6)
 }
@@ -57,12 +70,12 @@ fn conventional_ms(case: &Case, steps: u32) -> Option<f64> {
 
 /// Table 1 of one scene: rows grid x M, a column per method, and the paper's FPS.
 fn table_1(out: &mut String, cases: &[&Case]) {
-    let _ = writeln!(
-        out,
-        "| grid | M | {} | paper: conventional | paper: proposed |",
-        METHODS.map(|m| m.label).join(" | ")
+    let cols = columns(
+        &["grid", "M"],
+        str::to_string,
+        &["paper: conventional", "paper: proposed"],
     );
-    let _ = writeln!(out, "|---|---|{}---|---|", "---|".repeat(METHODS.len()));
+    header(out, &cols);
     for case in cases {
         for steps in TABLE_STEPS {
             let base = conventional_ms(case, steps);
@@ -96,12 +109,8 @@ fn table_1(out: &mut String, cases: &[&Case]) {
 
 /// Table 2: active cells and device memory per method.
 fn table_2(out: &mut String, cases: &[Case]) {
-    let _ = writeln!(
-        out,
-        "| scene | grid | active cells (share) | paper's active cells (share) | {} |",
-        METHODS.map(|m| format!("{} bytes (saved)", m.label)).join(" | ")
-    );
-    let _ = writeln!(out, "|---|---|---|---|{}", "---|".repeat(METHODS.len()));
+    let fixed = ["scene", "grid", "active cells (share)", "paper's active cells (share)"];
+    header(out, &columns(&fixed, |m| format!("{m} bytes (saved)"), &[]));
     for case in cases {
         let conventional = case.run("conventional").and_then(|r| r.bytes.or(r.needed));
         let share = |n: u64| percent(n as f64 / case.cells as f64);
@@ -143,11 +152,21 @@ pub fn pareto_flags(case: &Case) -> Vec<bool> {
 
 /// Every point with its accuracy.
 fn detail(out: &mut String, cases: &[Case]) {
-    let _ = writeln!(
-        out,
-        "| scene | grid | method | M | frame ms: median [min–max] (frames) | FPS | speed-up | missed | extra | depth error median / p99 (cells) | p99 pixel error (cells) | Pareto |"
-    );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let cols = [
+        "scene",
+        "grid",
+        "method",
+        "M",
+        "frame ms: median [min–max] (frames)",
+        "FPS",
+        "speed-up",
+        "missed",
+        "extra",
+        "depth error median / p99 (cells)",
+        "p99 pixel error (cells)",
+        "Pareto",
+    ];
+    header(out, &cols.map(String::from));
     for case in cases {
         for (p, front) in case.points().zip(pareto_flags(case)) {
             let ms = p.median_ms();
@@ -189,11 +208,20 @@ fn detail(out: &mut String, cases: &[Case]) {
 }
 
 fn reference_checks(out: &mut String, cases: &[Case]) {
-    let _ = writeln!(
-        out,
-        "| scene | grid | fit s | search s | reference hit pixels | reference ms (CPU) | fine march M | its missed / extra pixels | its depth error p99 / max (cells) | f32 depth step (cells) | confirmed |"
-    );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let cols = [
+        "scene",
+        "grid",
+        "fit s",
+        "search s",
+        "reference hit pixels",
+        "reference ms (CPU)",
+        "fine march M",
+        "its missed / extra pixels",
+        "its depth error p99 / max (cells)",
+        "f32 depth step (cells)",
+        "confirmed",
+    ];
+    header(out, &cols.map(String::from));
     for c in cases {
         let r = &c.reference;
         let _ = writeln!(
