@@ -11,7 +11,7 @@ struct Frame {
     forward: vec4<f32>,
     // xyz: unit direction towards the light; w: ambient share.
     light: vec4<f32>,
-    // rgb: surface colour, linear.
+    // rgb: surface colour, linear; w: 1 to shade, 0 to colour by work.
     color: vec4<f32>,
     // xyz: cell edges; w: the `exact` tolerance in cell units.
     h: vec4<f32>,
@@ -54,6 +54,10 @@ fn cell_of_index(index: u32) -> vec3<u32> {
     return vec3<u32>(index % nx, (index / nx) % ny, index / (nx * ny));
 }
 
+// The work this fragment has done: field samples (march), bisection and
+// refinement steps, and subdivided pieces (exact). Shown by the work view.
+var<private> work: f32 = 0.0;
+
 // The fragment's ray: start point (relative to the grid's min corner) and unit direction.
 var<private> ray_start: vec3<f32>;
 var<private> ray_dir: vec3<f32>;
@@ -85,6 +89,7 @@ fn exit_distance(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f3
 fn bisect(lo_start: f32, hi_start: f32) -> f32 {
     var lo = lo_start;
     var hi = hi_start;
+    work += f32(frame.dims.w);
     for (var i = 0u; i < frame.dims.w; i++) {
         let mid = 0.5 * (lo + hi);
         if field_at(mid) < 0.0 {
@@ -125,6 +130,7 @@ fn march(length: f32) -> f32 {
         a = s0 + 7.0 * dd;
         fa = f8;
         k += 8u;
+        work += 8.0;
     }
     for (; k <= steps; k++) {
         var b = f32(k) * dd;
@@ -132,6 +138,7 @@ fn march(length: f32) -> f32 {
             b = length;
         }
         let fb = field_at(b);
+        work += 1.0;
         if fa < 0.0 && fb >= 0.0 {
             return bisect(a, b);
         }
@@ -157,7 +164,29 @@ fn shaded_hit(s: f32, gradient: vec3<f32>) -> Shaded {
     let k = frame.light.w + (1.0 - frame.light.w) * max(dot(n, frame.light.xyz), 0.0);
     var out: Shaded;
     out.color = vec4<f32>(frame.color.rgb * k, 1.0);
+    if frame.color.w < 0.5 {
+        out.color = work_color();
+    }
     out.depth = dot(frame.forward.xyz, ray_start + ray_dir * s - frame.eye.xyz);
     out.normal = vec4<f32>(n, 0.0);
+    return out;
+}
+
+// The work view's colour: log2(1 + work) from 0 (dark blue) through green and
+// yellow to 16 and more (white), 65536 samples.
+fn work_color() -> vec4<f32> {
+    let t = clamp(log2(1.0 + work) / 16.0, 0.0, 1.0);
+    let c = clamp(vec3<f32>(4.0 * t - 1.5, 2.0 * t - 0.25, 1.0 - 2.0 * abs(t - 0.3)), vec3<f32>(0.0), vec3<f32>(1.0));
+    let white = max(8.0 * t - 7.0, 0.0);
+    return vec4<f32>(mix(c * c, vec3<f32>(1.0), white), 1.0);
+}
+
+// The work view of a ray that hit nothing (`conventional`, whose misses are
+// the costly rays): the work colour, no depth, no normal.
+fn work_miss() -> Shaded {
+    var out: Shaded;
+    out.color = work_color();
+    out.depth = bitcast<f32>(0x7f800000u);
+    out.normal = vec4<f32>(0.0);
     return out;
 }

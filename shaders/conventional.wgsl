@@ -92,6 +92,9 @@ fn fs_main(in: VsOut) -> Shaded {
     let length = exit_distance(ray_start, d, vec3<f32>(0.0), size);
     let s = march(length);
     if s < 0.0 {
+        if frame.color.w < 0.5 {
+            return work_miss();
+        }
         discard;
     }
     return shaded_hit(s, gradient_at(s));

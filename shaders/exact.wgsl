@@ -180,6 +180,7 @@ fn refine(tol: f32) -> f32 {
             t = 0.5 * (lo + hi);
         }
         let ft = seg_eval(t);
+        work += 1.0;
         if ft < 0.0 {
             lo = t;
             flo = ft;
@@ -267,6 +268,7 @@ fn first_crossing(tol: f32) -> f32 {
     var depth = 0u;
     var k = 0u;
     for (var pieces = 0u; pieces < MAX_PIECES; pieces++) {
+        work += 1.0;
         let width = 1.0 / f32(1u << depth);
         let lo = f32(k) * width;
         let b = piece_of(whole, lo, lo + width);
@@ -312,6 +314,7 @@ fn exact_hit(in: VsOut) -> f32 {
     let h = min(frame.h.x, min(frame.h.y, frame.h.z));
     setup_bernstein_segment(-FACE_OVERLAP * h, length + FACE_OVERLAP * h);
     // The common path: no root in the cell (all coefficients of one sign).
+    work = 1.0;
     let r = range7(seg);
     if r.y < 0.0 || r.x >= 0.0 {
         return -1.0;

@@ -44,6 +44,9 @@ pub enum Command {
     },
     /// Render an image (and depth, normals, statistics) of an input.
     Render(Box<RenderArgs>),
+    /// Open the viewer: a live viewport and a panel of the render settings
+    /// (the holey sphere when no INPUT is given).
+    View(Box<ViewArgs>),
     /// Export the coefficients and the active cells as `.npy` arrays.
     Export {
         /// The input.
@@ -64,8 +67,23 @@ pub enum Command {
     },
 }
 
-/// What `cellmarch render` takes.
+/// What `cellmarch view` takes: the settings of `render`, which the viewer
+/// edits and copies back out as a `cellmarch render` command line.
 #[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The first view's settings (the image size is the viewport's).
+    #[command(flatten)]
+    pub render: RenderArgs,
+    /// Save a screenshot of the whole window once the first frame is on screen, then quit.
+    #[arg(long, value_name = "WINDOW.png")]
+    pub screenshot: Option<PathBuf>,
+    /// The window's inner size in points, WxH.
+    #[arg(long, value_parser = parse_size, default_value = "1280x800")]
+    pub window: (u32, u32),
+}
+
+/// What `cellmarch render` takes; the viewer's state is one of these.
+#[derive(Debug, Clone, PartialEq, Args)]
 pub struct RenderArgs {
     /// The input.
     #[command(flatten)]
@@ -112,6 +130,18 @@ pub struct RenderArgs {
     /// Direction towards the light, world space (default: over the camera's right shoulder).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub light: Option<[f64; 3]>,
+    /// Surface colour, linear RGB from 0 to 1.
+    #[arg(long, value_parser = parse_rgb, default_value = "0.8,0.55,0.3")]
+    pub color: [f64; 3],
+    /// Background colour, linear RGB from 0 to 1.
+    #[arg(long, value_parser = parse_rgb, default_value = "0.02,0.02,0.03")]
+    pub background: [f64; 3],
+    /// What the colour shows (`work`: the cost of each pixel, GPU only).
+    #[arg(long, value_enum, default_value_t = ColorByArg::Surface)]
+    pub color_by: ColorByArg,
+    /// Draw the active cells' outlines over the image (GPU only).
+    #[arg(long)]
+    pub outlines: bool,
     /// The shaded image (8-bit sRGB PNG).
     #[arg(short = 'o', long = "output", value_name = "IMAGE.png")]
     pub output: Option<PathBuf>,
@@ -130,6 +160,15 @@ pub struct RenderArgs {
     /// Render on the CPU instead of the GPU.
     #[arg(long)]
     pub cpu: bool,
+}
+
+/// `--color-by`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ColorByArg {
+    /// The lit surface.
+    Surface,
+    /// The work each pixel cost, log scale: dark blue (none) to white (2^16 steps).
+    Work,
 }
 
 /// The rendering methods.
@@ -171,11 +210,11 @@ pub enum SearchKind {
 }
 
 /// Where the field comes from: a file or a built-in scene.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, PartialEq, Args)]
 pub struct InputArgs {
     /// A `.npy` volume (f32/f64, C order, shape (nx, ny, nz), cell-centred), a `.cmf` field,
     /// or a scan: `.obj` or `.ply` mesh, or `.ply` point cloud with normals.
-    #[arg(value_name = "INPUT", required_unless_present = "scene", conflicts_with = "scene")]
+    #[arg(value_name = "INPUT", conflicts_with = "scene")]
     pub path: Option<PathBuf>,
     /// A built-in scene instead of a file.
     #[arg(long, value_parser = PossibleValuesParser::new(cellmarch_field::Scene::ALL.map(|s| s.name())))]
@@ -290,6 +329,14 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
         .map_err(|v: Vec<f64>| format!("{} numbers; expected three: x,y,z", v.len()))?;
     if v.iter().any(|x| !x.is_finite()) {
         return Err("expected finite numbers".into());
+    }
+    Ok(v)
+}
+
+fn parse_rgb(s: &str) -> Result<[f64; 3], String> {
+    let v = parse_vec3(s)?;
+    if v.iter().any(|c| !(0.0..=1.0).contains(c)) {
+        return Err(format!("'{s}'; expected three numbers from 0 to 1: r,g,b"));
     }
     Ok(v)
 }

@@ -47,6 +47,7 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Render(args) => crate::render::run(&args, &progress),
+        Command::View(args) => crate::view::run(*args),
         Command::Export {
             input,
             coefficients,

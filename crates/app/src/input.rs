@@ -4,13 +4,12 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use cellmarch_field::{
-    FitReport, Grid, Scan, ScanFitOptions, Scene, Spline, SurfaceDistances, fit_scan, fit_scene, fit_volume, io,
-    surface_distances,
+    FitReport, Grid, Progress, Scan, ScanFitOptions, Scene, Spline, SurfaceDistances, fit_scan, fit_scene, fit_volume,
+    io, surface_distances,
 };
 use glam::DVec3;
 
 use crate::cli::InputArgs;
-use crate::progress::TerminalProgress;
 
 /// What fitting a scan did: the method, the solver, and how far the scan's
 /// vertices lie from the fitted surface.
@@ -22,19 +21,19 @@ pub struct ScanSummary {
 }
 
 /// The spline of `args`, fitted or loaded.
-pub fn load(args: &InputArgs, progress: &TerminalProgress) -> Result<Spline> {
+pub fn load(args: &InputArgs, progress: &dyn Progress) -> Result<Spline> {
     Ok(load_with_summary(args, progress)?.0)
 }
 
 /// The spline of `args`, and for a scan what its fit did.
-pub fn load_with_summary(args: &InputArgs, progress: &TerminalProgress) -> Result<(Spline, Option<ScanSummary>)> {
+pub fn load_with_summary(args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, Option<ScanSummary>)> {
     if let Some(name) = &args.scene {
         return Ok((load_scene(name, args, progress)?, None));
     }
     let path = args
         .path
         .as_deref()
-        .context("no INPUT given: pass a .npy or .cmf file, or --scene NAME")?;
+        .context("no INPUT given: pass a .npy volume, a .cmf field, an .obj or .ply scan, or --scene NAME")?;
     match path
         .extension()
         .and_then(|e| e.to_str())
@@ -59,7 +58,7 @@ pub fn load_with_summary(args: &InputArgs, progress: &TerminalProgress) -> Resul
     }
 }
 
-fn load_scene(name: &str, args: &InputArgs, progress: &TerminalProgress) -> Result<Spline> {
+fn load_scene(name: &str, args: &InputArgs, progress: &dyn Progress) -> Result<Spline> {
     let scene = Scene::from_name(name).with_context(|| format!("--scene {name}: no such scene"))?;
     if args.inside_negative {
         bail!("--inside-negative applies to .npy volumes, not to --scene {name}");
@@ -73,7 +72,7 @@ fn load_scene(name: &str, args: &InputArgs, progress: &TerminalProgress) -> Resu
     }
 }
 
-fn load_scan(path: &Path, args: &InputArgs, progress: &TerminalProgress) -> Result<(Spline, ScanSummary)> {
+fn load_scan(path: &Path, args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, ScanSummary)> {
     if args.inside_negative {
         bail!(
             "{}: --inside-negative applies to .npy volumes, not to a scan",

@@ -10,10 +10,12 @@ macro_rules! say {
 }
 
 mod cli;
+mod command_line;
 mod commands;
 mod input;
 mod progress;
 mod render;
+mod view;
 
 use clap::Parser;
 

@@ -6,19 +6,18 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use cellmarch_field::{ActiveCells, Spline};
 use cellmarch_render::{
-    BufferBytes, Camera, CpuScene, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer, Layout, Method,
-    RenderOutput, RenderSettings, Shading, SparseCells, TimingSource, dense_cells, render_cpu, render_sparse,
+    BufferBytes, Camera, ColorBy, CpuScene, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer, Layout,
+    Method, RenderOutput, RenderSettings, Shading, SparseCells, TimingSource, dense_cells, render_cpu, render_sparse,
 };
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::cli::{LayoutArg, MethodArg, OrderArg, RenderArgs};
+use crate::cli::{ColorByArg, LayoutArg, MethodArg, OrderArg, RenderArgs};
 use crate::commands::search;
 use crate::input;
-use crate::progress::TerminalProgress;
 
 /// Runs `cellmarch render`.
-pub fn run(args: &RenderArgs, progress: &TerminalProgress) -> Result<()> {
+pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Result<()> {
     if args.output.is_none() && args.depth.is_none() && args.normals.is_none() && args.stats.is_none() {
         bail!(
             "render needs at least one of -o IMAGE.png, --depth DEPTH.exr, --normals NORMALS.exr, --stats STATS.json"
@@ -26,6 +25,9 @@ pub fn run(args: &RenderArgs, progress: &TerminalProgress) -> Result<()> {
     }
     let settings = settings(args);
     settings.validate()?;
+    if args.cpu && (args.outlines || args.color_by == ColorByArg::Work) {
+        bail!("--outlines and --color-by work are drawn on the GPU only, not with --cpu");
+    }
     let spline = input::load(&args.input, progress)?;
     let camera = camera(args, &spline);
     camera.validate()?;
@@ -34,15 +36,7 @@ pub fn run(args: &RenderArgs, progress: &TerminalProgress) -> Result<()> {
         render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
     } else {
         match GpuContext::from_env() {
-            Ok(ctx) => render_on_gpu(
-                &ctx,
-                &spline,
-                &active,
-                &camera,
-                &settings,
-                args.frames,
-                args.stats.is_some(),
-            )?,
+            Ok(ctx) => render_on_gpu(&ctx, &spline, &active, &camera, args)?,
             Err(e) => {
                 eprintln!("note: {e}; rendering on the CPU");
                 render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
@@ -99,12 +93,20 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
         },
         shading: Shading {
             light: args.light.map(DVec3::from_array),
+            color: args.color,
+            background: args.background,
+            color_by: match args.color_by {
+                ColorByArg::Surface => ColorBy::Surface,
+                ColorByArg::Work => ColorBy::Work,
+            },
             ..Shading::default()
         },
     }
 }
 
-fn camera(args: &RenderArgs, spline: &Spline) -> Camera {
+/// The camera of the command line: `--eye`, `--target`, `--up`, `--fov` and
+/// `--size`, the documented framing of the domain where not given.
+pub fn camera(args: &RenderArgs, spline: &Spline) -> Camera {
     let g = spline.grid();
     let mut c = Camera::framing(g.min, g.max(), args.size.0, args.size.1);
     if let Some(eye) = args.eye {
@@ -118,19 +120,32 @@ fn camera(args: &RenderArgs, spline: &Spline) -> Camera {
     c
 }
 
+/// A renderer of `args` on `ctx`, uploaded for `camera`, with the outlines where asked.
+pub fn gpu_renderer(
+    ctx: &GpuContext,
+    spline: &Spline,
+    active: &ActiveCells,
+    camera: &Camera,
+    args: &RenderArgs,
+) -> Result<GpuRenderer, cellmarch_render::RenderError> {
+    let mut renderer = GpuRenderer::new(ctx, spline, active, settings(args), camera)?;
+    if args.outlines {
+        renderer.set_outlines(Some(active))?;
+    }
+    Ok(renderer)
+}
+
 fn render_on_gpu(
     ctx: &GpuContext,
     spline: &Spline,
     active: &ActiveCells,
     camera: &Camera,
-    settings: &RenderSettings,
-    frames: u32,
-    count_fragments: bool,
+    args: &RenderArgs,
 ) -> Result<Rendered> {
-    let mut renderer = GpuRenderer::new(ctx, spline, active, *settings, camera)?;
-    let (output, timing) = renderer.render(camera, frames)?;
+    let mut renderer = gpu_renderer(ctx, spline, active, camera, args)?;
+    let (output, timing) = renderer.render(camera, args.frames)?;
     // One more pass, after the frame was read back (it overwrites the targets).
-    let fragments = if count_fragments {
+    let fragments = if args.stats.is_some() {
         renderer.count_fragments(camera)?
     } else {
         None

@@ -128,6 +128,24 @@ fn bad_input_gives_one_clear_message() {
     assert!(fails(&["info", junk, "--bounds", "1,2,3"]).contains("six"));
     assert!(fails(&["info", "thing.stl"]).contains("expected a .npy volume, a .cmf field, or an .obj or .ply scan"));
     assert!(fails(&["export", "--scene", "sphere", "--res", "8"]).contains("--coefficients"));
+    assert!(fails(&["info"]).contains("no INPUT given"));
+    let png = dir.path().join("x.png");
+    let png = png.to_str().unwrap();
+    let color = fails(&["render", "--scene", "sphere", "--color", "1,2,0", "-o", png]);
+    assert!(color.contains("--color") && color.contains("from 0 to 1"), "{color}");
+    let cpu_work = fails(&[
+        "render",
+        "--scene",
+        "sphere",
+        "--res",
+        "8",
+        "--cpu",
+        "--color-by",
+        "work",
+        "-o",
+        png,
+    ]);
+    assert!(cpu_work.contains("GPU only"), "{cpu_work}");
     let out = dir.path().join("missing-dir/C.npy");
     let err = fails(&[
         "export",

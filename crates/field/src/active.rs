@@ -115,6 +115,9 @@ impl Spline {
         let chunks: Vec<Vec<(u64, BernsteinCell)>> = bricks
             .par_iter()
             .map(|&b| {
+                if progress.cancelled() {
+                    return Vec::new();
+                }
                 let found = self.active_in_block(b, sampler.as_ref());
                 progress.advance(1);
                 found

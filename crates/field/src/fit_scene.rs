@@ -55,6 +55,9 @@ pub(crate) fn fit_blocks(
     let values: Vec<Vec<f32>> = bricks
         .par_iter()
         .map(|&b| {
+            if progress.cancelled() {
+                return vec![f32::NAN; BRICK.pow(3)];
+            }
             let v = quasi_interpolate_brick(f, &grid, b);
             progress.advance(1);
             v

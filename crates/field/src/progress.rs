@@ -8,6 +8,12 @@ pub trait Progress: Sync {
     fn advance(&self, units: u64);
     /// The current phase is over.
     fn finish(&self);
+    /// Whether the caller no longer wants the result: a long step then skips
+    /// its remaining work and returns early with an incomplete result, which
+    /// the caller must discard (the viewer cancels a superseded refit so).
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// Progress that goes nowhere.

@@ -31,5 +31,5 @@ pub use error::RenderError;
 pub use gpu::{BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, TimingSource};
 pub use march::march_segment;
 pub use output::RenderOutput;
-pub use settings::{DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
+pub use settings::{ColorBy, DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
 pub use sparse::{BRICK, SparseCells, render_sparse};

@@ -41,6 +41,21 @@ pub enum DrawOrder {
     Index,
 }
 
+/// What a pixel's colour shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorBy {
+    /// The lit surface.
+    #[default]
+    Surface,
+    /// The work the pixel's drawn fragment cost, on a log scale from dark blue
+    /// (none) through green and yellow to white (2^16): field samples, bisection
+    /// and refinement steps, and `exact`'s subdivided pieces. `conventional`
+    /// also colours the rays that hit nothing (its costly ones); the active-cell
+    /// methods show the fragment that hit. GPU only: the CPU renderers shade.
+    Work,
+}
+
 /// Lambert plus ambient shading.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shading {
@@ -53,6 +68,8 @@ pub struct Shading {
     pub color: [f64; 3],
     /// Linear RGB where no surface is hit (alpha 1).
     pub background: [f64; 3],
+    /// What the colour shows.
+    pub color_by: ColorBy,
 }
 
 impl Default for Shading {
@@ -62,6 +79,7 @@ impl Default for Shading {
             ambient: 0.15,
             color: [0.8, 0.55, 0.3],
             background: [0.02, 0.02, 0.03],
+            color_by: ColorBy::Surface,
         }
     }
 }

@@ -314,7 +314,7 @@ impl System {
             "solving the points fit (conjugate gradients)",
             u64::from(o.max_iterations),
         );
-        while iterations < o.max_iterations && relative > o.tolerance {
+        while iterations < o.max_iterations && relative > o.tolerance && !progress.cancelled() {
             let ap = self.apply(&p);
             let pap = dot(&p, &ap);
             if pap <= 0.0 || !pap.is_finite() {

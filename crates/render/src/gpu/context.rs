@@ -26,34 +26,44 @@ impl GpuContext {
 
     async fn from_env_async() -> Result<Self, RenderError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pick_adapter(&instance).await?;
-        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        let adapter = Self::choose_adapter(&adapters)?;
+        let (device, queue) = adapter.request_device(&Self::device_descriptor(&adapter)).await?;
+        Ok(Self::from_device(device, queue, adapter.get_info()))
+    }
+
+    /// What cellmarch asks of a device on `adapter`: timestamp queries where
+    /// offered, and the storage limits raised to what the adapter offers. A host
+    /// that makes its own device (eframe's `device_descriptor`, for one) passes
+    /// this, then wraps the device with [`Self::from_device`].
+    pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
         let offered = adapter.limits();
-        let limits = wgpu::Limits {
+        let required_limits = wgpu::Limits {
             max_storage_buffer_binding_size: offered.max_storage_buffer_binding_size,
             max_buffer_size: offered.max_buffer_size,
             max_storage_buffers_per_shader_stage: offered.max_storage_buffers_per_shader_stage.min(8),
-            ..wgpu::Limits::downlevel_defaults().using_resolution(offered.clone())
+            ..wgpu::Limits::downlevel_defaults().using_resolution(offered)
         };
-        let features = if timestamps {
-            wgpu::Features::TIMESTAMP_QUERY
-        } else {
-            wgpu::Features::empty()
-        };
-        let (device, queue) = adapter
-            .request_device(&wgpu::DeviceDescriptor {
-                label: Some("cellmarch"),
-                required_features: features,
-                required_limits: limits,
-                ..Default::default()
-            })
-            .await?;
-        Ok(Self {
+        let required_features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        wgpu::DeviceDescriptor {
+            label: Some("cellmarch"),
+            required_features,
+            required_limits,
+            ..Default::default()
+        }
+    }
+
+    /// Wraps a device that the host made (see [`Self::device_descriptor`]):
+    /// cellmarch uses what it has, and refuses a field beyond its limits with
+    /// [`RenderError::TooLarge`].
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: wgpu::AdapterInfo) -> Self {
+        let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        Self {
             device,
             queue,
-            adapter: adapter.get_info(),
+            adapter,
             timestamps,
-        })
+        }
     }
 
     /// The largest storage binding, in bytes.
@@ -67,45 +77,51 @@ impl GpuContext {
     }
 }
 
-async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter, RenderError> {
-    let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
-    let listed = || {
-        let names: Vec<String> = adapters
-            .iter()
-            .map(|a| format!("{} ({:?})", a.get_info().name, a.get_info().backend))
-            .collect();
-        if names.is_empty() {
-            "none".to_string()
-        } else {
-            names.join(", ")
-        }
-    };
-    if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
-        let wanted = wanted.to_lowercase();
-        return adapters
-            .iter()
-            .find(|a| a.get_info().name.to_lowercase().contains(&wanted))
-            .cloned()
-            .ok_or_else(|| {
-                RenderError::NoAdapter(format!(
-                    "WGPU_ADAPTER_NAME={wanted} matches none of the adapters: {}",
-                    listed()
-                ))
-            });
-    }
-    let rank = |a: &wgpu::Adapter| {
-        let info = a.get_info();
-        let kind = match info.device_type {
-            wgpu::DeviceType::DiscreteGpu => 0,
-            wgpu::DeviceType::IntegratedGpu => 1,
-            wgpu::DeviceType::VirtualGpu => 2,
-            wgpu::DeviceType::Cpu => 3,
-            wgpu::DeviceType::Other => 4,
+impl GpuContext {
+    /// The adapter [`Self::from_env`] takes among `adapters`: the one whose
+    /// name contains `WGPU_ADAPTER_NAME` where that is set, else the most
+    /// capable kind (discrete, integrated, virtual, CPU), Vulkan first. A host
+    /// that enumerates adapters itself (eframe's `native_adapter_selector`)
+    /// calls this to render on the adapter the command line would.
+    pub fn choose_adapter(adapters: &[wgpu::Adapter]) -> Result<wgpu::Adapter, RenderError> {
+        let listed = || {
+            let names: Vec<String> = adapters
+                .iter()
+                .map(|a| format!("{} ({:?})", a.get_info().name, a.get_info().backend))
+                .collect();
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
         };
-        (kind, u8::from(info.backend != wgpu::Backend::Vulkan))
-    };
-    adapters.iter().min_by_key(|a| rank(a)).cloned().ok_or_else(|| {
-        let backends = std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "all".into());
-        RenderError::NoAdapter(format!("no adapter for WGPU_BACKEND={backends}"))
-    })
+        if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
+            let wanted = wanted.to_lowercase();
+            return adapters
+                .iter()
+                .find(|a| a.get_info().name.to_lowercase().contains(&wanted))
+                .cloned()
+                .ok_or_else(|| {
+                    RenderError::NoAdapter(format!(
+                        "WGPU_ADAPTER_NAME={wanted} matches none of the adapters: {}",
+                        listed()
+                    ))
+                });
+        }
+        let rank = |a: &wgpu::Adapter| {
+            let info = a.get_info();
+            let kind = match info.device_type {
+                wgpu::DeviceType::DiscreteGpu => 0,
+                wgpu::DeviceType::IntegratedGpu => 1,
+                wgpu::DeviceType::VirtualGpu => 2,
+                wgpu::DeviceType::Cpu => 3,
+                wgpu::DeviceType::Other => 4,
+            };
+            (kind, u8::from(info.backend != wgpu::Backend::Vulkan))
+        };
+        adapters.iter().min_by_key(|a| rank(a)).cloned().ok_or_else(|| {
+            let backends = std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "all".into());
+            RenderError::NoAdapter(format!("no adapter for WGPU_BACKEND={backends}"))
+        })
+    }
 }

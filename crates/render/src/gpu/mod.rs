@@ -1,5 +1,6 @@
 //! The renderers on wgpu: one pass per method and layout.
 
+mod cell_outlines;
 mod context;
 mod conventional;
 mod exact_count;
@@ -16,6 +17,7 @@ use std::time::Instant;
 use cellmarch_field::{ActiveCells, Grid, Spline};
 use wgpu::util::DeviceExt;
 
+use cell_outlines::CellOutlines;
 pub use context::GpuContext;
 use conventional::Conventional;
 pub use exact_count::FragmentCount;
@@ -96,6 +98,7 @@ pub struct GpuRenderer {
     pass: Pass,
     targets: Option<Targets>,
     timestamps: Option<Timestamps>,
+    outlines: Option<CellOutlines>,
 }
 
 /// Fails when `bytes` exceed one storage binding of the device.
@@ -178,6 +181,7 @@ impl GpuRenderer {
             pass,
             targets: None,
             timestamps: Timestamps::new(&ctx.device, &ctx.queue, ctx.timestamps),
+            outlines: None,
         })
     }
 
@@ -192,7 +196,23 @@ impl GpuRenderer {
             Pass::Paper(p) => p.bytes(),
             Pass::Conventional(p) => p.bytes(),
         });
+        out.extend(self.outlines.as_ref().map(CellOutlines::bytes));
         out
+    }
+
+    /// Draws the outlines of `active`'s cells over every later frame (a debug
+    /// overlay, not timed); `None` removes them. Any method can show them.
+    pub fn set_outlines(&mut self, active: Option<&ActiveCells>) -> Result<(), RenderError> {
+        self.outlines = match active {
+            Some(cells) => {
+                let scope = ErrorScope::push(&self.ctx.device);
+                let outlines = CellOutlines::new(&self.ctx, cells)?;
+                scope.pop()?;
+                Some(outlines)
+            }
+            None => None,
+        };
+        Ok(())
     }
 
     /// The settings.
@@ -242,18 +262,56 @@ impl GpuRenderer {
 
     /// Renders `frames` frames (at least one) of `camera` and reads the last back.
     pub fn render(&mut self, camera: &Camera, frames: u32) -> Result<(RenderOutput, FrameTiming), RenderError> {
-        self.prepare_frame(camera)?;
         let mut times = Vec::new();
         for _ in 0..frames.max(1) {
-            times.push(self.timed_pass(|pass| match &self.pass {
-                Pass::Compact(p) => p.draw(pass),
-                Pass::Paper(p) => p.draw(pass),
-                Pass::Conventional(p) => p.draw(pass),
-            })?);
+            times.push(self.draw(camera)?);
         }
-        let targets = self.targets.as_ref().expect("made above");
-        let out = targets.read(&self.ctx.device, &self.ctx.queue)?;
-        Ok((out, FrameTiming::of(times, self.timing_source())))
+        Ok((self.read_frame()?, FrameTiming::of(times, self.timing_source())))
+    }
+
+    /// Renders one frame of `camera` into the renderer's own targets, without
+    /// reading it back; its time in milliseconds (from [`Self::timing_source`]).
+    /// The colour is then [`Self::color_texture`], for a host to show.
+    pub fn draw(&mut self, camera: &Camera) -> Result<f64, RenderError> {
+        self.prepare_frame(camera)?;
+        let ms = self.timed_pass(|pass| match &self.pass {
+            Pass::Compact(p) => p.draw(pass),
+            Pass::Paper(p) => p.draw(pass),
+            Pass::Conventional(p) => p.draw(pass),
+        })?;
+        if let (Some(outlines), Some(targets)) = (&self.outlines, &self.targets) {
+            let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+            outlines.draw(
+                &self.ctx.device,
+                &mut encoder,
+                &self.uniforms,
+                targets.color(),
+                targets.z(),
+            );
+            self.ctx.queue.submit([encoder.finish()]);
+        }
+        Ok(ms)
+    }
+
+    /// Reads the last frame back (colour, depth, normals).
+    pub fn read_frame(&self) -> Result<RenderOutput, RenderError> {
+        let targets = self.targets.as_ref().ok_or_else(|| RenderError::BadSetting {
+            what: "frame",
+            message: "no frame drawn yet".into(),
+        })?;
+        targets.read(&self.ctx.device, &self.ctx.queue)
+    }
+
+    /// The colour of the last frame (`Rgba8UnormSrgb`, sampleable), `None`
+    /// before the first. Its size follows the camera's image size.
+    pub fn color_texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.as_ref().map(Targets::color)
+    }
+
+    /// A view of the last frame's colour as `Rgba8Unorm`: its sRGB-encoded
+    /// bytes undecoded, as egui (`register_native_texture`) samples an image.
+    pub fn display_view(&self) -> Option<wgpu::TextureView> {
+        self.targets.as_ref().map(Targets::display_view)
     }
 
     /// The raster floor of the active-cell methods: `frames` frames (at least one)
@@ -286,7 +344,8 @@ impl GpuRenderer {
         Ok(Some(FrameTiming::of(times, self.timing_source())))
     }
 
-    fn timing_source(&self) -> TimingSource {
+    /// Where [`Self::draw`]'s times come from.
+    pub fn timing_source(&self) -> TimingSource {
         if self.timestamps.is_some() {
             TimingSource::GpuTimestamps
         } else {

@@ -16,6 +16,28 @@ pub fn bind_group_layout_writable(
     storage: u32,
     writable: u32,
 ) -> wgpu::BindGroupLayout {
+    let mut entries = bind_group_layout_entries(storage);
+    entries.extend(
+        (storage + 1..=storage + writable).map(|binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
+    );
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(name),
+        entries: &entries,
+    })
+}
+
+/// The entries of the frame uniforms at binding 0, then `storage` read-only
+/// storage buffers at bindings 1, 2, ...
+pub fn bind_group_layout_entries(storage: u32) -> Vec<wgpu::BindGroupLayoutEntry> {
     let visibility = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
     let mut entries = vec![wgpu::BindGroupLayoutEntry {
         binding: 0,
@@ -37,22 +59,7 @@ pub fn bind_group_layout_writable(
         },
         count: None,
     }));
-    entries.extend(
-        (storage + 1..=storage + writable).map(|binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: false },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }),
-    );
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(name),
-        entries: &entries,
-    })
+    entries
 }
 
 /// A bind group of the uniforms and `storage` buffers, in binding order.

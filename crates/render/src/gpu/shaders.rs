@@ -31,9 +31,16 @@ pub const CONVENTIONAL: &str = concat!(
     include_str!("../../../../shaders/conventional.wgsl")
 );
 
+/// The active cells' outlines.
+pub const CELL_OUTLINES: &str = concat!(
+    include_str!("../../../../shaders/common.wgsl"),
+    include_str!("../../../../shaders/cell_outlines.wgsl")
+);
+
 /// Every shader, by name.
 #[cfg(test)]
-pub const ALL: [(&str, &str); 5] = [
+pub const ALL: [(&str, &str); 6] = [
+    ("cell_outlines", CELL_OUTLINES),
     ("proposed_compact", PROPOSED_COMPACT),
     ("exact", EXACT),
     ("exact_count", EXACT_COUNT),

@@ -5,6 +5,8 @@ use crate::{RenderError, RenderOutput};
 
 /// Colour: 8-bit sRGB, written linear by the shaders.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The colour's bytes seen without sRGB decoding, as UI toolkits (egui) sample them.
+pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// View-axis depth of the hit.
 pub const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// World-space normal.
@@ -28,6 +30,13 @@ pub struct Targets {
 }
 
 fn texture(device: &wgpu::Device, w: u32, h: u32, format: wgpu::TextureFormat, name: &str) -> wgpu::Texture {
+    // The colour can also be sampled: a host shows it (as an egui image, say);
+    // the outlines' pass reads Z.
+    let sampled = if format == COLOR_FORMAT || format == Z_FORMAT {
+        wgpu::TextureUsages::TEXTURE_BINDING
+    } else {
+        wgpu::TextureUsages::empty()
+    };
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(name),
         size: wgpu::Extent3d {
@@ -39,8 +48,8 @@ fn texture(device: &wgpu::Device, w: u32, h: u32, format: wgpu::TextureFormat, n
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | sampled,
+        view_formats: if format == COLOR_FORMAT { &[DISPLAY_FORMAT] } else { &[] },
     })
 }
 
@@ -61,6 +70,24 @@ impl Targets {
             z: texture(device, width, height, Z_FORMAT, "Z"),
             normal: texture(device, width, height, NORMAL_FORMAT, "normals"),
             depth: texture(device, width, height, DEPTH_FORMAT, "depth buffer"),
+        })
+    }
+
+    /// The colour texture.
+    pub fn color(&self) -> &wgpu::Texture {
+        &self.color
+    }
+
+    /// The view-axis depth texture.
+    pub fn z(&self) -> &wgpu::Texture {
+        &self.z
+    }
+
+    /// A view of the colour's sRGB-encoded bytes as [`DISPLAY_FORMAT`].
+    pub fn display_view(&self) -> wgpu::TextureView {
+        self.color.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(DISPLAY_FORMAT),
+            ..Default::default()
         })
     }
 

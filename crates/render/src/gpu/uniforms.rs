@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use crate::settings::MAX_STEPS;
+use crate::settings::{ColorBy, MAX_STEPS};
 use crate::{Camera, RenderSettings};
 use cellmarch_field::Grid;
 
@@ -18,7 +18,7 @@ pub struct FrameUniforms {
     pub forward: [f32; 4],
     /// xyz: unit direction towards the light; w: ambient share.
     pub light: [f32; 4],
-    /// rgb: surface colour, linear.
+    /// rgb: surface colour, linear; w: 1 to shade, 0 to colour by work.
     pub color: [f32; 4],
     /// xyz: cell edges; w: the `exact` tolerance in cell units.
     pub h: [f32; 4],
@@ -61,7 +61,12 @@ impl FrameUniforms {
             eye: v4(camera.eye - grid.min, 1.0),
             forward: v4(frame.forward, dd),
             light: v4(light, settings.shading.ambient),
-            color: [c[0] as f32, c[1] as f32, c[2] as f32, 1.0],
+            color: [
+                c[0] as f32,
+                c[1] as f32,
+                c[2] as f32,
+                shade_word(settings.shading.color_by),
+            ],
             h: v4(grid.h, settings.tolerance),
             dims: [grid.dims[0], grid.dims[1], grid.dims[2], settings.bisection],
             limits: [pass.cells_per_chunk.max(1), MAX_STEPS, pass.index_bits, camera.width],
@@ -69,5 +74,12 @@ impl FrameUniforms {
             ray_x: v4(rays.x, 0.0),
             ray_y: v4(rays.y, 0.0),
         }
+    }
+}
+
+fn shade_word(by: ColorBy) -> f32 {
+    match by {
+        ColorBy::Surface => 1.0,
+        ColorBy::Work => 0.0,
     }
 }

@@ -1,0 +1,349 @@
+//! The viewer's state and its frame: the panel edits one [`RenderArgs`], the
+//! viewport renders it with the renderer of `cellmarch render`, on eframe's device.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use cellmarch_render::{BufferBytes, Camera, GpuContext, GpuRenderer, RenderError, TimingSource};
+use glam::DVec3;
+
+use super::loader::{Loader, Scene, SceneRequest};
+use super::orbit::Pose;
+use crate::cli::{MethodArg, OrderArg, RenderArgs};
+use crate::render::{camera, gpu_renderer, settings};
+
+/// What the uploaded renderer was made for: a change of any of these uploads again.
+#[derive(Debug, Clone, PartialEq)]
+struct Upload {
+    scene: u64,
+    method: MethodArg,
+    layout: crate::cli::LayoutArg,
+    order: OrderArg,
+    outlines: bool,
+    /// The eye the cells were sorted for (front-to-back order only).
+    sorted_for: Option<[f64; 3]>,
+}
+
+/// The last frame's figures.
+#[derive(Debug, Clone, Default)]
+pub struct FrameFigures {
+    /// Milliseconds of the last frame.
+    pub ms: f64,
+    /// Where the time came from.
+    pub source: Option<TimingSource>,
+    /// Bytes per device buffer.
+    pub buffers: Vec<BufferBytes>,
+    /// Pixels of the last frame.
+    pub size: (u32, u32),
+}
+
+/// The viewer.
+pub struct Viewer {
+    /// The settings of the view on screen, as `cellmarch render` takes them.
+    pub args: RenderArgs,
+    /// The scene the panel asks for (applied once loaded).
+    pub wanted: SceneRequest,
+    /// The scene on screen.
+    pub scene: Option<Scene>,
+    /// Background fitting.
+    pub loader: Loader,
+    /// The path field of the panel.
+    pub path_text: String,
+    /// The last error (a load or an upload that failed), shown in the panel.
+    pub error: Option<String>,
+    /// Why the method cannot run on this device, with the numbers.
+    pub does_not_fit: Option<String>,
+    /// A line about the last action (saved files, copied command).
+    pub status: Option<String>,
+    /// The last frame's figures.
+    pub figures: FrameFigures,
+    /// The help window is open.
+    pub help_open: bool,
+    /// Light azimuth and elevation in degrees, where the light is set by hand.
+    pub light_angles: (f64, f64),
+    /// The viewport changed since the last frame.
+    pub dirty: bool,
+    /// A pointer button is down over the viewport (the camera is moving).
+    pub dragging: bool,
+    /// Save a screenshot of the window, then quit.
+    pub screenshot: Option<PathBuf>,
+    /// The screenshot was asked for.
+    pub screenshot_asked: bool,
+    /// Why saving the screenshot failed.
+    pub screenshot_failure: Arc<Mutex<Option<String>>>,
+    gpu: Option<GpuContext>,
+    render_state: Option<egui_wgpu::RenderState>,
+    renderer: Option<(GpuRenderer, Upload)>,
+    texture: Option<egui::TextureId>,
+}
+
+impl Viewer {
+    /// A viewer of `args`, rendering on eframe's wgpu device (`render_state`);
+    /// the first scene starts loading at once.
+    pub fn new(args: RenderArgs, render_state: Option<egui_wgpu::RenderState>, ctx: &egui::Context) -> Self {
+        let gpu = render_state
+            .as_ref()
+            .map(|rs| GpuContext::from_device(rs.device.clone(), rs.queue.clone(), rs.adapter.get_info()));
+        let repaint_ctx = ctx.clone();
+        let mut args = args;
+        if args.input.path.is_none() && args.input.scene.is_none() {
+            args.input.scene = Some(cellmarch_field::Scene::HoleySphere.name().into());
+        }
+        let wanted = SceneRequest {
+            input: args.input.clone(),
+            active: args.active,
+            samples: args.samples,
+        };
+        let mut loader = Loader::new(move || repaint_ctx.request_repaint());
+        loader.start(wanted.clone(), None);
+        let path_text = args
+            .input
+            .path
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        let light_angles = args.light.map(angles_of).unwrap_or((30.0, 40.0));
+        Self {
+            args,
+            wanted,
+            scene: None,
+            loader,
+            path_text,
+            error: if gpu.is_none() {
+                Some("no wgpu device: the viewer needs eframe's wgpu renderer".into())
+            } else {
+                None
+            },
+            does_not_fit: None,
+            status: None,
+            figures: FrameFigures::default(),
+            help_open: false,
+            light_angles,
+            dirty: true,
+            dragging: false,
+            screenshot: None,
+            screenshot_asked: false,
+            screenshot_failure: Arc::default(),
+            gpu,
+            render_state,
+            renderer: None,
+            texture: None,
+        }
+    }
+
+    /// The adapter's name and backend.
+    pub fn adapter(&self) -> String {
+        match &self.gpu {
+            Some(g) => format!("{} ({:?})", g.adapter.name, g.adapter.backend),
+            None => "none".into(),
+        }
+    }
+
+    /// Whether nothing is loading.
+    pub fn is_idle(&self) -> bool {
+        self.loader.pending().is_none()
+    }
+
+    /// The camera of the view on screen (the framing of the domain before the first scene).
+    pub fn camera(&self) -> Option<Camera> {
+        self.scene.as_ref().map(|s| camera(&self.args, &s.spline))
+    }
+
+    /// The camera pose, the defaults filled in.
+    pub fn pose(&self) -> Option<Pose> {
+        self.camera().map(|c| Pose {
+            eye: c.eye,
+            target: c.target,
+            up: c.up,
+        })
+    }
+
+    /// Sets eye and target (up stays).
+    pub fn set_pose(&mut self, pose: Pose) {
+        self.args.eye = Some(pose.eye.to_array());
+        self.args.target = Some(pose.target.to_array());
+        self.dirty = true;
+    }
+
+    /// Back to the documented framing of the domain.
+    pub fn reset_camera(&mut self) {
+        let d = crate::command_line::default_render_args();
+        self.args.eye = None;
+        self.args.target = None;
+        self.args.up = d.up;
+        self.args.fov = d.fov;
+        self.dirty = true;
+    }
+
+    /// Takes a finished job and starts one where the panel asks for another scene.
+    pub fn update_scene(&mut self) {
+        if let Some((request, outcome)) = self.loader.poll() {
+            match outcome {
+                Ok(scene) => {
+                    let new_domain = self.scene.as_ref().map(|s| s.spline.grid()) != Some(scene.spline.grid());
+                    self.args.input = request.input;
+                    self.args.active = request.active;
+                    self.args.samples = request.samples;
+                    self.scene = Some(scene);
+                    self.error = None;
+                    if new_domain && self.screenshot.is_none() {
+                        self.args.eye = None;
+                        self.args.target = None;
+                    }
+                    self.dirty = true;
+                }
+                Err(e) => {
+                    self.error = Some(e);
+                    // The panel goes back to what is on screen.
+                    self.wanted = SceneRequest {
+                        input: self.args.input.clone(),
+                        active: self.args.active,
+                        samples: self.args.samples,
+                    };
+                }
+            }
+        }
+        let on_screen = self.scene.as_ref().map(|s| &s.request);
+        if Some(&self.wanted) != on_screen && Some(&self.wanted) != self.loader.pending() {
+            self.loader.start(self.wanted.clone(), self.scene.as_ref());
+        }
+    }
+
+    /// Renders the view into the renderer's colour texture and registers it
+    /// with egui, where something changed; the texture to show.
+    pub fn render(&mut self, size: (u32, u32)) -> Option<egui::TextureId> {
+        if size.0 == 0 || size.1 == 0 {
+            return self.texture;
+        }
+        if self.args.size != size {
+            self.args.size = size;
+            self.dirty = true;
+        }
+        if !self.dirty {
+            return self.texture;
+        }
+        self.dirty = false;
+        if let Err(e) = self.draw() {
+            match e {
+                RenderError::TooLarge { .. } => {
+                    self.does_not_fit = Some(format!(
+                        "{} does not fit this device: {e}",
+                        method_label(self.args.method)
+                    ));
+                }
+                e => self.error = Some(e.to_string()),
+            }
+            self.renderer = None;
+            return None;
+        }
+        self.does_not_fit = None;
+        self.texture
+    }
+
+    fn draw(&mut self) -> Result<(), RenderError> {
+        let (Some(gpu), Some(scene)) = (&self.gpu, &self.scene) else {
+            return Ok(());
+        };
+        let camera = camera(&self.args, &scene.spline);
+        let wanted = Upload {
+            scene: scene.id,
+            method: self.args.method,
+            layout: self.args.layout,
+            order: self.args.order,
+            outlines: self.args.outlines,
+            sorted_for: sorted_for(&self.args, &camera),
+        };
+        let stale = match &self.renderer {
+            None => true,
+            Some((_, made)) => {
+                let moved_only = Upload {
+                    sorted_for: made.sorted_for,
+                    ..wanted.clone()
+                } == *made;
+                // While the camera moves, the cells keep the order of the last upload.
+                !(moved_only && (self.dragging || made.sorted_for == wanted.sorted_for))
+            }
+        };
+        if stale {
+            self.renderer = None;
+            let renderer = gpu_renderer(gpu, &scene.spline, &scene.active, &camera, &self.args)?;
+            self.renderer = Some((renderer, wanted));
+        }
+        let (renderer, _) = self.renderer.as_mut().expect("made above");
+        renderer.set_settings(settings(&self.args))?;
+        let ms = renderer.draw(&camera)?;
+        self.figures = FrameFigures {
+            ms,
+            source: Some(renderer.timing_source()),
+            buffers: renderer.buffer_bytes(),
+            size: (camera.width, camera.height),
+        };
+        if let (Some(rs), Some(view)) = (&self.render_state, renderer.display_view()) {
+            let mut egui_renderer = rs.renderer.write();
+            let filter = wgpu::FilterMode::Nearest;
+            match self.texture {
+                Some(id) => egui_renderer.update_egui_texture_from_wgpu_texture(&rs.device, &view, filter, id),
+                None => self.texture = Some(egui_renderer.register_native_texture(&rs.device, &view, filter)),
+            }
+        }
+        Ok(())
+    }
+
+    /// The settings the renderer on the device holds, and its buffers.
+    #[cfg(test)]
+    pub fn renderer_state(&self) -> Option<(cellmarch_render::RenderSettings, Vec<BufferBytes>)> {
+        self.renderer.as_ref().map(|(r, _)| (*r.settings(), r.buffer_bytes()))
+    }
+
+    /// The last frame read back (colour, depth, normals).
+    pub fn read_frame(&self) -> Result<cellmarch_render::RenderOutput, RenderError> {
+        match &self.renderer {
+            Some((r, _)) => r.read_frame(),
+            None => Err(RenderError::BadSetting {
+                what: "view",
+                message: "nothing rendered yet".into(),
+            }),
+        }
+    }
+
+    /// The surface point under viewport pixel (`px`, `py`), from the last frame's depth.
+    pub fn surface_point(&self, px: u32, py: u32) -> Option<DVec3> {
+        let out = self.read_frame().ok()?;
+        let camera = self.camera()?;
+        if px >= out.width || py >= out.height {
+            return None;
+        }
+        let z = f64::from(out.depth[(py * out.width + px) as usize]);
+        if !z.is_finite() {
+            return None;
+        }
+        let ray = camera.ray(px, py);
+        Some(camera.eye + ray * (z / ray.dot(camera.frame().forward)))
+    }
+}
+
+/// The eye the front-to-back order is sorted for; `None` where the order does not depend on it.
+fn sorted_for(args: &RenderArgs, camera: &Camera) -> Option<[f64; 3]> {
+    (args.order == OrderArg::FrontToBack && args.method != MethodArg::Conventional).then_some(camera.eye.to_array())
+}
+
+/// The method's name on the command line.
+pub fn method_label(m: MethodArg) -> &'static str {
+    match m {
+        MethodArg::Proposed => "proposed",
+        MethodArg::Conventional => "conventional",
+        MethodArg::Exact => "exact",
+    }
+}
+
+/// Azimuth and elevation (degrees) of a direction.
+pub fn angles_of(d: [f64; 3]) -> (f64, f64) {
+    let v = DVec3::from_array(d).normalize_or(DVec3::Y);
+    (v.x.atan2(v.z).to_degrees(), v.y.clamp(-1.0, 1.0).asin().to_degrees())
+}
+
+/// The direction of an azimuth and elevation (degrees).
+pub fn direction_of(azimuth: f64, elevation: f64) -> [f64; 3] {
+    let (a, e) = (azimuth.to_radians(), elevation.to_radians());
+    [a.sin() * e.cos(), e.sin(), a.cos() * e.cos()]
+}

@@ -1,0 +1,236 @@
+//! Fitting and the active-cell search off the UI thread: one job at a time, a
+//! newer request cancels the older, and the viewport keeps the last scene until
+//! the new one is ready.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
+
+use cellmarch_field::{ActiveCells, Progress, Spline};
+
+use crate::cli::{InputArgs, SearchKind};
+use crate::commands::search;
+
+/// What decides a scene: the input and the active-cell search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneRequest {
+    /// The input, as the command line has it.
+    pub input: InputArgs,
+    /// The active-cell search.
+    pub active: SearchKind,
+    /// Samples per cell axis of the sampled search.
+    pub samples: u32,
+}
+
+/// A fitted field and its active cells.
+pub struct Scene {
+    /// What it was made from.
+    pub request: SceneRequest,
+    /// The field.
+    pub spline: Arc<Spline>,
+    /// Its active cells.
+    pub active: Arc<ActiveCells>,
+    /// Counts scenes, so that the renderer knows when to upload again.
+    pub id: u64,
+}
+
+/// The progress of the job in flight, read by the panel.
+pub struct JobProgress {
+    phase: Mutex<String>,
+    done: AtomicU64,
+    total: AtomicU64,
+    cancelled: AtomicBool,
+    repaint: Box<dyn Fn() + Send + Sync>,
+}
+
+impl JobProgress {
+    /// The phase's name and the share done, 0 to 1.
+    pub fn state(&self) -> (String, f32) {
+        let total = self.total.load(Ordering::Relaxed).max(1);
+        let done = self.done.load(Ordering::Relaxed).min(total);
+        let phase = self.phase.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        (phase, done as f32 / total as f32)
+    }
+}
+
+impl Progress for JobProgress {
+    fn start(&self, phase: &str, total: u64) {
+        *self.phase.lock().unwrap_or_else(|e| e.into_inner()) = phase.to_string();
+        self.done.store(0, Ordering::Relaxed);
+        self.total.store(total, Ordering::Relaxed);
+        (self.repaint)();
+    }
+
+    fn advance(&self, units: u64) {
+        self.done.fetch_add(units, Ordering::Relaxed);
+        (self.repaint)();
+    }
+
+    fn finish(&self) {}
+
+    fn cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
+    }
+}
+
+/// A job's outcome.
+type Outcome = (u64, SceneRequest, Result<(Arc<Spline>, Arc<ActiveCells>), String>);
+
+/// Runs scene jobs on a worker thread each.
+pub struct Loader {
+    next_id: u64,
+    in_flight: Option<(u64, SceneRequest, Arc<JobProgress>)>,
+    send: Sender<Outcome>,
+    receive: Receiver<Outcome>,
+    repaint: Arc<dyn Fn() + Send + Sync>,
+}
+
+impl Loader {
+    /// No job yet; `repaint` wakes the UI when a job advances or ends.
+    pub fn new(repaint: impl Fn() + Send + Sync + 'static) -> Self {
+        let (send, receive) = channel();
+        Self {
+            next_id: 0,
+            in_flight: None,
+            send,
+            receive,
+            repaint: Arc::new(repaint),
+        }
+    }
+
+    /// The request being worked on, if any.
+    pub fn pending(&self) -> Option<&SceneRequest> {
+        self.in_flight.as_ref().map(|(_, r, _)| r)
+    }
+
+    /// The progress of the job in flight.
+    pub fn progress(&self) -> Option<Arc<JobProgress>> {
+        self.in_flight.as_ref().map(|(_, _, p)| Arc::clone(p))
+    }
+
+    /// Starts making `request`, cancelling the job in flight. The spline of
+    /// `current` is reused when only the search changed.
+    pub fn start(&mut self, request: SceneRequest, current: Option<&Scene>) {
+        if let Some((_, _, progress)) = self.in_flight.take() {
+            progress.cancelled.store(true, Ordering::Relaxed);
+        }
+        self.next_id += 1;
+        let id = self.next_id;
+        let repaint = Arc::clone(&self.repaint);
+        let progress = Arc::new(JobProgress {
+            phase: Mutex::new("starting".into()),
+            done: AtomicU64::new(0),
+            total: AtomicU64::new(1),
+            cancelled: AtomicBool::new(false),
+            repaint: Box::new(move || repaint()),
+        });
+        let reuse = current
+            .filter(|s| s.request.input == request.input)
+            .map(|s| Arc::clone(&s.spline));
+        self.in_flight = Some((id, request.clone(), Arc::clone(&progress)));
+        let send = self.send.clone();
+        std::thread::spawn(move || {
+            let result = make_scene(&request, reuse, progress.as_ref());
+            if !progress.cancelled() {
+                let _ = send.send((id, request, result));
+                (progress.repaint)();
+            }
+        });
+    }
+
+    /// The finished job's scene (or its error), once; outcomes of cancelled
+    /// jobs are dropped.
+    pub fn poll(&mut self) -> Option<(SceneRequest, Result<Scene, String>)> {
+        while let Ok((id, request, result)) = self.receive.try_recv() {
+            if self.in_flight.as_ref().is_some_and(|(current, _, _)| *current == id) {
+                self.in_flight = None;
+                let scene = result.map(|(spline, active)| Scene {
+                    request: request.clone(),
+                    spline,
+                    active,
+                    id,
+                });
+                return Some((request, scene));
+            }
+        }
+        None
+    }
+}
+
+fn make_scene(
+    request: &SceneRequest,
+    reuse: Option<Arc<Spline>>,
+    progress: &dyn Progress,
+) -> Result<(Arc<Spline>, Arc<ActiveCells>), String> {
+    let spline = match reuse {
+        Some(s) => s,
+        None => Arc::new(crate::input::load(&request.input, progress).map_err(|e| format!("{e:#}"))?),
+    };
+    let active = spline.active_cells(search(request.active, request.samples), progress);
+    Ok((spline, Arc::new(active)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::command_line::default_render_args;
+
+    fn request(scene: &str, res: u32) -> SceneRequest {
+        let mut input = default_render_args().input;
+        input.scene = Some(scene.into());
+        input.res = res;
+        SceneRequest {
+            input,
+            active: SearchKind::Exact,
+            samples: 4,
+        }
+    }
+
+    fn wait(loader: &mut Loader) -> (SceneRequest, Result<Scene, String>) {
+        for _ in 0..60_000 {
+            if let Some(done) = loader.poll() {
+                return done;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        panic!("no job ended");
+    }
+
+    #[test]
+    fn a_newer_request_cancels_the_older_and_only_its_scene_arrives() {
+        let mut loader = Loader::new(|| {});
+        loader.start(request("gyroid", 256), None);
+        let first = loader.progress().expect("in flight");
+        loader.start(request("torus", 16), None);
+        assert!(first.cancelled(), "the superseded job is told to stop");
+        let (req, scene) = wait(&mut loader);
+        assert_eq!(req, request("torus", 16));
+        let scene = scene.expect("the torus fits");
+        assert_eq!(scene.spline.grid().dims, [16, 16, 16]);
+        assert!(loader.pending().is_none() && loader.poll().is_none());
+    }
+
+    #[test]
+    fn a_new_search_reuses_the_field_and_a_bad_input_is_an_error() {
+        let mut loader = Loader::new(|| {});
+        loader.start(request("sphere", 16), None);
+        let (_, first) = wait(&mut loader);
+        let first = first.unwrap();
+        let mut sampled = request("sphere", 16);
+        sampled.active = SearchKind::Sampled;
+        loader.start(sampled, Some(&first));
+        let (_, second) = wait(&mut loader);
+        let second = second.unwrap();
+        assert!(
+            Arc::ptr_eq(&first.spline, &second.spline),
+            "the field is not fitted again"
+        );
+        assert!(second.active.len() <= first.active.len());
+        let mut missing = request("sphere", 16);
+        missing.input.scene = None;
+        missing.input.path = Some("/nonexistent/field.cmf".into());
+        loader.start(missing, Some(&second));
+        let (_, error) = wait(&mut loader);
+        assert!(error.err().expect("an error").contains("/nonexistent/field.cmf"));
+    }
+}

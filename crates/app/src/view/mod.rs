@@ -1,0 +1,146 @@
+//! `cellmarch view`: eframe with the wgpu renderer, one wgpu device shared by
+//! egui and cellmarch's renderer; a side panel edits the settings of
+//! `cellmarch render` and the viewport shows them live.
+
+mod app;
+mod loader;
+mod orbit;
+mod panel;
+#[cfg(test)]
+mod tests;
+mod viewport;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use cellmarch_render::GpuContext;
+
+pub use app::Viewer;
+
+use crate::cli::ViewArgs;
+
+/// Opens the viewer and runs until its window closes.
+pub fn run(args: ViewArgs) -> Result<()> {
+    let (w, h) = args.window;
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("cellmarch")
+            .with_inner_size([w as f32, h as f32])
+            .with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        wgpu_options: wgpu_configuration(),
+        ..Default::default()
+    };
+    let screenshot = args.screenshot.clone();
+    let failure = Arc::new(std::sync::Mutex::new(None));
+    let failed = Arc::clone(&failure);
+    eframe::run_native(
+        "cellmarch",
+        options,
+        Box::new(move |cc| {
+            let mut viewer = Viewer::new(args.render, cc.wgpu_render_state.clone(), &cc.egui_ctx);
+            viewer.screenshot = screenshot;
+            viewer.screenshot_failure = failed;
+            Ok(Box::new(viewer))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("the viewer's window: {e}"))
+    .context("cellmarch view needs a display (X11 or Wayland) and a Vulkan or GL driver")?;
+    match failure.lock().unwrap_or_else(|e| e.into_inner()).take() {
+        Some(e) => anyhow::bail!("--screenshot: {e}"),
+        None => Ok(()),
+    }
+}
+
+/// eframe's wgpu set-up: the adapter the command line would pick, and a device
+/// with the limits cellmarch asks for.
+pub fn wgpu_configuration() -> egui_wgpu::WgpuConfiguration {
+    egui_wgpu::WgpuConfiguration {
+        wgpu_setup: wgpu_setup(),
+        ..Default::default()
+    }
+}
+
+/// The set-up of [`wgpu_configuration`] (also for the UI tests' harness).
+pub fn wgpu_setup() -> egui_wgpu::WgpuSetup {
+    let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
+    setup.native_adapter_selector = Some(Arc::new(|adapters, _surface| {
+        GpuContext::choose_adapter(adapters).map_err(|e| e.to_string())
+    }));
+    setup.device_descriptor = Arc::new(|adapter| {
+        let mut descriptor = GpuContext::device_descriptor(adapter);
+        // egui sizes its surface up to 8192 pixels a side.
+        let limits = &mut descriptor.required_limits;
+        limits.max_texture_dimension_2d = limits
+            .max_texture_dimension_2d
+            .max(8192)
+            .min(adapter.limits().max_texture_dimension_2d);
+        descriptor
+    });
+    egui_wgpu::WgpuSetup::CreateNew(setup)
+}
+
+impl eframe::App for Viewer {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.update_scene();
+        if let Some(path) = ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf())) {
+            panel::load_file(self, path);
+            self.update_scene();
+        }
+        egui::Panel::left("settings")
+            .resizable(true)
+            .default_size(320.0)
+            .show(ui, |ui| {
+                panel::panel(ui, self);
+            });
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE)
+            .show(ui, |ui| viewport::viewport(ui, self));
+        panel::help_window(&ctx, &mut self.help_open);
+        // What the panel asked for starts loading in this frame.
+        self.update_scene();
+        self.take_screenshot(&ctx);
+    }
+}
+
+impl Viewer {
+    /// `--screenshot`: once the first frame is shown, asks for the window's
+    /// pixels; the callback saves them and closes the window.
+    fn take_screenshot(&mut self, ctx: &egui::Context) {
+        let Some(path) = self.screenshot.clone() else {
+            return;
+        };
+        // Once a frame was drawn (or found not to fit) and nothing is loading.
+        if self.screenshot_asked || self.scene.is_none() || self.dirty || !self.is_idle() {
+            ctx.request_repaint();
+            return;
+        }
+        self.screenshot_asked = true;
+        let (done_ctx, failure) = (ctx.clone(), Arc::clone(&self.screenshot_failure));
+        let callback = egui::ScreenshotCallback::new(move |image| {
+            if let Err(e) = save_color_image(&image, &path) {
+                *failure.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{e:#}"));
+            }
+            done_ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            done_ctx.request_repaint();
+        });
+        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(callback));
+        ctx.request_repaint();
+    }
+}
+
+/// Writes an egui image as a PNG, atomically.
+pub fn save_color_image(image: &egui::ColorImage, path: &Path) -> Result<()> {
+    let [w, h] = image.size;
+    let rgba: Vec<u8> = image.pixels.iter().flat_map(|p| p.to_array()).collect();
+    cellmarch_field::io::write_atomically(path, |out| {
+        use image::ImageEncoder as _;
+        image::codecs::png::PngEncoder::new(out)
+            .write_image(&rgba, w as u32, h as u32, image::ExtendedColorType::Rgba8)
+            .map_err(std::io::Error::other)
+    })
+    .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
