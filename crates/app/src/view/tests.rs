@@ -26,6 +26,8 @@ fn args(steps: u32) -> RenderArgs {
 
 fn harness(args: RenderArgs) -> Harness<'static, Viewer> {
     Harness::builder()
+        // Frames 1/60 s apart, as on screen (two clicks a frame apart make a double-click).
+        .with_step_dt(1.0 / 60.0)
         .with_size(WINDOW)
         .wgpu_setup(super::wgpu_setup())
         .build_eframe(move |cc| Viewer::new(args, cc.wgpu_render_state.clone(), &cc.egui_ctx))
@@ -35,7 +37,9 @@ fn harness(args: RenderArgs) -> Harness<'static, Viewer> {
 fn settle(h: &mut Harness<'_, Viewer>) {
     // A click lands in the next frame, and a new scene job starts in the one after.
     h.run_steps(2);
-    for _ in 0..6000 {
+    let started = std::time::Instant::now();
+    // A generous bound on a loaded machine; a job normally ends in seconds.
+    while started.elapsed() < Duration::from_secs(300) {
         h.step();
         if h.state().is_idle() && !h.state().dirty && h.state().figures.source.is_some() {
             break;
@@ -56,6 +60,8 @@ fn the_panel_controls_change_the_renderer_settings() {
     settle(&mut h);
     let (settings, _) = h.state().renderer_state().expect("a renderer");
     assert_eq!(settings.steps, 500);
+    // Idle: with nothing changing, no frame asks for another.
+    assert!(h.try_run().is_ok(), "the viewer repaints on its own");
     h.get_by_role_and_label(Role::Slider, "M (steps)")
         .set_value_accesskit(2000.0);
     h.get_by_role_and_label(Role::Slider, "bisection")
@@ -190,4 +196,133 @@ fn the_copied_command_line_renders_the_same_pixels() {
     let command: Vec<[u8; 4]> = image.pixels().map(|p| p.0).collect();
     let differing = command.iter().zip(&viewer.color).filter(|(a, b)| a != b).count();
     assert_eq!(differing, 0, "{differing} pixels differ; {line}");
+}
+
+/// A file dropped on the window, as winit hands it to egui.
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn a_dropped_field_file_becomes_the_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("torus.cmf");
+    let torus = cellmarch_field::fit_scene(cellmarch_field::Scene::Torus, 20, &cellmarch_field::NoProgress).unwrap();
+    cellmarch_field::io::save_cmf(&torus, &path).unwrap();
+    let mut h = harness(args(500));
+    settle(&mut h);
+    let sphere = colors(&h);
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(Dropped(path.clone())));
+    settle(&mut h);
+    assert_eq!(h.state().args.input.path.as_deref(), Some(path.as_path()));
+    assert_eq!(h.state().args.input.scene, None);
+    let scene = h.state().scene.as_ref().expect("a scene");
+    assert_eq!(scene.spline.grid().dims, [20, 20, 20]);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    assert_ne!(colors(&h), sphere, "the torus is on screen");
+}
+
+#[test]
+fn a_refit_runs_in_the_background_and_keeps_the_last_field_on_screen() {
+    let mut h = harness(args(500));
+    settle(&mut h);
+    let before = colors(&h);
+    h.get_by_label("grid resolution").click();
+    h.run_steps(2);
+    h.get_by_label("256").click();
+    h.run_steps(3);
+    let v = h.state();
+    assert_eq!(v.wanted.input.res, 256);
+    assert!(v.loader.pending().is_some(), "the refit is in flight");
+    assert_eq!(
+        v.scene.as_ref().expect("the old scene").spline.grid().dims,
+        [32, 32, 32]
+    );
+    assert_eq!(v.args.input.res, 32, "the settings are those on screen");
+    assert_eq!(colors(&h), before, "the last field stays on screen");
+    let _ = h.get_by_role(Role::ProgressIndicator);
+    settle(&mut h);
+    assert_eq!(h.state().scene.as_ref().unwrap().spline.grid().dims, [256, 256, 256]);
+    assert_eq!(h.state().args.input.res, 256);
+}
+
+fn pose(h: &Harness<'_, Viewer>) -> super::orbit::Pose {
+    h.state().pose().expect("a camera")
+}
+
+#[test]
+fn the_mouse_orbits_pans_zooms_and_focuses() {
+    let mut h = harness(args(500));
+    settle(&mut h);
+    let centre = egui::pos2(560.0, 240.0);
+    let start = pose(&h);
+    let distance = |p: super::orbit::Pose| (p.eye - p.target).length();
+    // Left drag: orbit, the distance kept, the target fixed.
+    h.drag_at(centre);
+    h.run_steps(1);
+    for step in 1..=5 {
+        h.hover_at(centre + egui::vec2(12.0 * step as f32, 0.0));
+        h.run_steps(1);
+    }
+    h.drop_at(centre + egui::vec2(60.0, 0.0));
+    settle(&mut h);
+    let orbited = pose(&h);
+    assert!(
+        (orbited.eye - start.eye).length() > 0.1 * distance(start),
+        "the eye moved"
+    );
+    assert!((distance(orbited) - distance(start)).abs() < 1e-9 * distance(start));
+    assert_eq!(orbited.target, start.target);
+    // The wheel: nearer, same direction.
+    h.hover_at(centre);
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 120.0),
+        modifiers: egui::Modifiers::NONE,
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Wheel,
+    });
+    settle(&mut h);
+    let zoomed = pose(&h);
+    assert!(distance(zoomed) < distance(orbited), "zoomed in");
+    // Double-click on the surface: it becomes the target.
+    for _ in 0..2 {
+        h.event(egui::Event::PointerButton {
+            pos: centre,
+            button: egui::PointerButton::Primary,
+            pressed: true,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.event(egui::Event::PointerButton {
+            pos: centre,
+            button: egui::PointerButton::Primary,
+            pressed: false,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.run_steps(1);
+    }
+    settle(&mut h);
+    let focused = pose(&h);
+    assert_ne!(focused.target, zoomed.target, "the target moved to the surface");
+    // The new target lies on the surface: the field is near zero there.
+    let f = h
+        .state()
+        .scene
+        .as_ref()
+        .unwrap()
+        .spline
+        .eval(focused.target)
+        .expect("inside the domain");
+    assert!(f.abs() < 0.05, "f = {f} at the focused point");
 }

@@ -63,7 +63,7 @@ fn handle_mouse(ui: &Ui, v: &mut Viewer, response: &egui::Response, rect: Rect, 
         }
     }
     if response.double_clicked()
-        && let Some(at) = response.interact_pointer_pos()
+        && let Some(at) = response.interact_pointer_pos().or(response.hover_pos())
     {
         let pixel: Vec2 = (at - rect.min) * ppp;
         if let (Some(point), Some(scene)) = (v.surface_point(pixel.x as u32, pixel.y as u32), &v.scene) {
