@@ -130,7 +130,16 @@ impl Loader {
         self.in_flight = Some((id, request.clone(), Arc::clone(&progress)));
         let send = self.send.clone();
         std::thread::spawn(move || {
-            let result = make_scene(&request, reuse, progress.as_ref());
+            // A panic in a job is a bug, but it must not leave the viewer waiting.
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                make_scene(&request, reuse, progress.as_ref())
+            }))
+            .unwrap_or_else(|panic| {
+                Err(format!(
+                    "loading failed (a bug, please report it): {}",
+                    panic_text(&panic)
+                ))
+            });
             if !progress.cancelled() {
                 let _ = send.send((id, request, result));
                 (progress.repaint)();
@@ -155,6 +164,14 @@ impl Loader {
         }
         None
     }
+}
+
+fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into())
 }
 
 fn make_scene(
