@@ -180,13 +180,19 @@ impl Viewer {
         if let Some((request, outcome)) = self.loader.poll() {
             match outcome {
                 Ok(scene) => {
-                    let new_domain = self.scene.as_ref().map(|s| s.spline.grid()) != Some(scene.spline.grid());
+                    // A new domain gets its own framing; the first scene keeps the
+                    // camera of the command line.
+                    let bounds = |g: &cellmarch_field::Grid| (g.min, g.max());
+                    let new_domain = self
+                        .scene
+                        .as_ref()
+                        .is_some_and(|s| bounds(s.spline.grid()) != bounds(scene.spline.grid()));
                     self.args.input = request.input;
                     self.args.active = request.active;
                     self.args.samples = request.samples;
                     self.scene = Some(scene);
                     self.error = None;
-                    if new_domain && self.screenshot.is_none() {
+                    if new_domain {
                         self.args.eye = None;
                         self.args.target = None;
                     }
@@ -225,10 +231,16 @@ impl Viewer {
         self.dirty = false;
         if let Err(e) = self.draw() {
             match e {
-                RenderError::TooLarge { .. } => {
+                RenderError::TooLarge {
+                    what,
+                    needed,
+                    available,
+                } => {
                     self.does_not_fit = Some(format!(
-                        "{} does not fit this device: {e}",
-                        method_label(self.args.method)
+                        "{} does not fit this device: {what} needs {}, the device allows {}",
+                        method_label(self.args.method),
+                        super::panel::bytes(needed),
+                        super::panel::bytes(available),
                     ));
                 }
                 e => self.error = Some(e.to_string()),

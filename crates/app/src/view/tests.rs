@@ -326,3 +326,26 @@ fn the_mouse_orbits_pans_zooms_and_focuses() {
         .expect("inside the domain");
     assert!(f.abs() < 0.05, "f = {f} at the focused point");
 }
+
+#[test]
+fn the_first_view_takes_the_command_lines_camera_and_a_new_domain_its_own_framing() {
+    let mut a = args(500);
+    a.eye = Some([3.0, -2.0, 1.5]);
+    a.fov = 50.0;
+    let mut h = harness(a);
+    settle(&mut h);
+    assert_eq!(pose(&h).eye, glam::DVec3::new(3.0, -2.0, 1.5));
+    assert_eq!(h.state().camera().unwrap().fov_degrees, 50.0);
+    // Another resolution keeps the camera; another domain is framed anew.
+    h.state_mut().wanted.input.res = 40;
+    settle(&mut h);
+    assert_eq!(h.state().scene.as_ref().unwrap().spline.grid().dims, [40, 40, 40]);
+    assert_eq!(pose(&h).eye, glam::DVec3::new(3.0, -2.0, 1.5));
+    h.state_mut().wanted.input.bounds = Some([-2.0, -2.0, -2.0, 2.0, 2.0, 2.0]);
+    settle(&mut h);
+    let framed = h.state().camera().unwrap();
+    let g = *h.state().scene.as_ref().unwrap().spline.grid();
+    assert_eq!(g.max(), glam::DVec3::splat(2.0));
+    let expected = cellmarch_render::Camera::framing(g.min, g.max(), framed.width, framed.height);
+    assert_eq!((framed.eye, framed.target), (expected.eye, expected.target));
+}
