@@ -1,0 +1,38 @@
+//! Fit a built-in scene, render it headless, and write the image and its depth:
+//! `cargo run --release --example headless [OUT_DIR]`.
+//!
+//! On the GPU where wgpu finds an adapter (Mesa's lavapipe counts), else on the
+//! CPU; both give the same surface.
+
+use std::path::PathBuf;
+
+use cellmarch::field::{ActiveSearch, NoProgress, Scene, fit_scene};
+use cellmarch::render::{Camera, GpuContext, GpuRenderer, RenderSettings, SparseCells, render_sparse};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
+    let spline = fit_scene(Scene::HoleySphere, 64, &NoProgress)?;
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    let grid = spline.grid();
+    let camera = Camera::framing(grid.min, grid.max(), 256, 256);
+    let settings = RenderSettings::default();
+    let frame = match GpuContext::from_env() {
+        Ok(gpu) => {
+            GpuRenderer::new(&gpu, &spline, &active, settings, &camera)?
+                .render(&camera, 1)?
+                .0
+        }
+        Err(e) => {
+            eprintln!("{e}: rendering on the CPU");
+            render_sparse(&SparseCells::new(&active), &camera, &settings)
+        }
+    };
+    frame.write_png(&out.join("headless.png"))?;
+    frame.write_depth_exr(&out.join("headless-depth.exr"))?;
+    println!(
+        "{} of {} pixels hit; wrote headless.png and headless-depth.exr",
+        frame.hit_count(),
+        frame.depth.len()
+    );
+    Ok(())
+}
