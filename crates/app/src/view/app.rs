@@ -71,6 +71,8 @@ pub struct Viewer {
     pub screenshot_asked: bool,
     /// Why saving the screenshot failed.
     pub screenshot_failure: Arc<Mutex<Option<String>>>,
+    /// Where the panel's save buttons write (the current directory).
+    pub save_dir: PathBuf,
     gpu: Option<GpuContext>,
     render_state: Option<egui_wgpu::RenderState>,
     renderer: Option<(GpuRenderer, Upload)>,
@@ -124,11 +126,17 @@ impl Viewer {
             screenshot: None,
             screenshot_asked: false,
             screenshot_failure: Arc::default(),
+            save_dir: PathBuf::from("."),
             gpu,
             render_state,
             renderer: None,
             texture: None,
         }
+    }
+
+    /// The device, where eframe gave one.
+    pub fn gpu(&self) -> Option<&GpuContext> {
+        self.gpu.as_ref()
     }
 
     /// The adapter's name and backend.

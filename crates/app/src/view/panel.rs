@@ -228,14 +228,14 @@ pub fn bytes(n: u64) -> String {
 fn actions_section(ui: &mut Ui, v: &mut Viewer) {
     ui.horizontal_wrapped(|ui| {
         if ui.button("Save screenshot (PNG)").clicked() {
-            let path = free_name("cellmarch-view", "png");
+            let path = free_name(&v.save_dir, "cellmarch-view", "png");
             v.status = Some(match v.read_frame().and_then(|f| f.write_png(&path)) {
                 Ok(()) => format!("wrote {}", path.display()),
                 Err(e) => format!("screenshot: {e}"),
             });
         }
         if ui.button("Save depth (EXR)").clicked() {
-            let path = free_name("cellmarch-depth", "exr");
+            let path = free_name(&v.save_dir, "cellmarch-depth", "exr");
             v.status = Some(match v.read_frame().and_then(|f| f.write_depth_exr(&path)) {
                 Ok(()) => format!("wrote {}", path.display()),
                 Err(e) => format!("depth: {e}"),
@@ -269,12 +269,12 @@ pub fn command_line(v: &Viewer) -> String {
     shell_line(&render_words(&args, Path::new("view.png")))
 }
 
-/// `stem.ext` in the current directory, or `stem-2.ext` and so on where that exists.
-fn free_name(stem: &str, ext: &str) -> PathBuf {
+/// `stem.ext` in `dir`, or `stem-2.ext` and so on where that exists.
+fn free_name(dir: &Path, stem: &str, ext: &str) -> PathBuf {
     (1..)
         .map(|n| match n {
-            1 => PathBuf::from(format!("{stem}.{ext}")),
-            n => PathBuf::from(format!("{stem}-{n}.{ext}")),
+            1 => dir.join(format!("{stem}.{ext}")),
+            n => dir.join(format!("{stem}-{n}.{ext}")),
         })
         .find(|p| !p.exists())
         .expect("some name is free")

@@ -255,6 +255,47 @@ fn a_refit_runs_in_the_background_and_keeps_the_last_field_on_screen() {
     settle(&mut h);
     assert_eq!(h.state().scene.as_ref().unwrap().spline.grid().dims, [256, 256, 256]);
     assert_eq!(h.state().args.input.res, 256);
+    // `conventional` needs every cell of 256^3 (27 f32 each) on the device: on
+    // lavapipe (four bindings of 128 MiB) it does not fit, and the panel says so.
+    h.get_by_label("conventional").click();
+    settle(&mut h);
+    let gpu = h.state().gpu().expect("a device");
+    let allowed = 4 * gpu.max_binding().min(gpu.max_buffer());
+    if 256u64.pow(3) * 108 > allowed {
+        let message = h.state().does_not_fit.clone().expect("the panel says it does not fit");
+        assert!(
+            message.contains("needs 1.69 GiB") && message.contains("allows"),
+            "{message}"
+        );
+        let _ = h.get_by_label_contains("does not fit this device");
+    } else {
+        assert!(h.state().does_not_fit.is_none() && h.state().renderer_state().is_some());
+    }
+}
+
+#[test]
+fn the_save_buttons_write_the_frame_and_its_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(args(500));
+    h.state_mut().save_dir = dir.path().to_path_buf();
+    settle(&mut h);
+    for (button, name) in [
+        ("Save screenshot (PNG)", "cellmarch-view.png"),
+        ("Save depth (EXR)", "cellmarch-depth.exr"),
+        ("Save screenshot (PNG)", "cellmarch-view-2.png"),
+    ] {
+        h.get_by_label(button).click_accesskit();
+        h.run_steps(2);
+        let status = h.state().status.clone().unwrap_or_default();
+        assert!(status.contains(name), "{status}");
+    }
+    let frame = h.state().read_frame().unwrap();
+    let png = image::open(dir.path().join("cellmarch-view.png")).unwrap().to_rgba8();
+    assert!(
+        png.pixels().map(|p| p.0).eq(frame.color.iter().copied()),
+        "the PNG is the frame"
+    );
+    assert!(std::fs::metadata(dir.path().join("cellmarch-depth.exr")).unwrap().len() > 0);
 }
 
 fn pose(h: &Harness<'_, Viewer>) -> super::orbit::Pose {
