@@ -141,7 +141,7 @@ impl Viewer {
 
     /// The adapter's name and backend.
     pub fn adapter(&self) -> String {
-        match &self.gpu {
+        match self.gpu() {
             Some(g) => format!("{} ({:?})", g.adapter.name, g.adapter.backend),
             None => "none".into(),
         }
