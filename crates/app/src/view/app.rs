@@ -71,6 +71,8 @@ pub struct Viewer {
     pub screenshot_asked: bool,
     /// Why saving the screenshot failed.
     pub screenshot_failure: Arc<Mutex<Option<String>>>,
+    /// The time of the last frame drawn at full size, milliseconds.
+    pub full_frame_ms: f64,
     /// Where the panel's save buttons write (the current directory).
     pub save_dir: PathBuf,
     gpu: Option<GpuContext>,
@@ -127,6 +129,7 @@ impl Viewer {
             screenshot_asked: false,
             screenshot_failure: Arc::default(),
             save_dir: PathBuf::from("."),
+            full_frame_ms: 0.0,
             gpu,
             render_state,
             renderer: None,
@@ -264,7 +267,14 @@ impl Viewer {
         let (Some(gpu), Some(scene)) = (&self.gpu, &self.scene) else {
             return Ok(());
         };
-        let camera = camera(&self.args, &scene.spline);
+        let mut camera = camera(&self.args, &scene.spline);
+        if self.dragging {
+            // A coarser preview while the camera moves, so that a slow device
+            // (lavapipe) keeps up; the full frame follows when it stops.
+            let shrink = preview_shrink(self.full_frame_ms);
+            camera.width = camera.width.div_ceil(shrink);
+            camera.height = camera.height.div_ceil(shrink);
+        }
         let wanted = Upload {
             scene: scene.id,
             method: self.args.method,
@@ -292,6 +302,9 @@ impl Viewer {
         let (renderer, _) = self.renderer.as_mut().expect("made above");
         renderer.set_settings(settings(&self.args))?;
         let ms = renderer.draw(&camera)?;
+        if camera.width == self.args.size.0 {
+            self.full_frame_ms = ms;
+        }
         self.figures = FrameFigures {
             ms,
             source: Some(renderer.timing_source()),
@@ -339,6 +352,16 @@ impl Viewer {
         }
         let ray = camera.ray(px, py);
         Some(camera.eye + ray * (z / ray.dot(camera.frame().forward)))
+    }
+}
+
+/// The factor by which a moving view is rendered smaller: none where the last
+/// frame took under 40 ms, else enough to bring it there (at most 4).
+pub fn preview_shrink(last_frame_ms: f64) -> u32 {
+    match last_frame_ms {
+        ms if ms < 40.0 => 1,
+        ms if ms < 160.0 => 2,
+        _ => 4,
     }
 }
 

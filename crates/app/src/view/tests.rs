@@ -316,8 +316,13 @@ fn the_mouse_orbits_pans_zooms_and_focuses() {
         h.hover_at(centre + egui::vec2(12.0 * step as f32, 0.0));
         h.run_steps(1);
     }
+    // While it moves, a slow device renders a smaller preview.
+    let full = h.state().args.size;
+    let shrink = super::app::preview_shrink(h.state().full_frame_ms);
+    assert_eq!(h.state().figures.size, (full.0.div_ceil(shrink), full.1.div_ceil(shrink)));
     h.drop_at(centre + egui::vec2(60.0, 0.0));
     settle(&mut h);
+    assert_eq!(h.state().figures.size, full, "the full frame once it stops");
     let orbited = pose(&h);
     assert!(
         (orbited.eye - start.eye).length() > 0.1 * distance(start),
