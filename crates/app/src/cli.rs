@@ -229,6 +229,9 @@ pub struct InputArgs {
     /// The volume is a signed distance, negative inside: negate it.
     #[arg(long)]
     pub inside_negative: bool,
+    /// The isovalue c: the surface is f = c, inside where f > c (after --inside-negative).
+    #[arg(long, default_value_t = 0.0, value_parser = finite, allow_hyphen_values = true)]
+    pub iso: f64,
     /// How a scan is fitted (default: distance for a mesh, points for a point cloud).
     #[arg(long, value_enum)]
     pub fit: Option<FitArg>,
@@ -295,6 +298,10 @@ fn tolerance(s: &str) -> Result<f64, String> {
         |v| (1e-7..=0.5).contains(&v),
         "a number from 1e-7 to 0.5 (cell units)",
     )
+}
+
+fn finite(s: &str) -> Result<f64, String> {
+    number_in(s, |_| true, "a finite number")
 }
 
 fn positive(s: &str) -> Result<f64, String> {

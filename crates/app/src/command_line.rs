@@ -73,6 +73,7 @@ fn input_words(w: &mut Words, input: &InputArgs, d: &InputArgs) {
         w.value_if("--bounds", &b.map(|v| v.to_string()).join(","), true);
     }
     w.flag_if("--inside-negative", input.inside_negative);
+    w.number_if("--iso", input.iso, input.iso != d.iso);
     if let Some(fit) = input.fit {
         w.value_if("--fit", &enum_name(fit), true);
     }
@@ -164,10 +165,12 @@ mod tests {
             color in prop::array::uniform3(0.0f64..=1.0),
             conventional in any::<bool>(),
             outlines in any::<bool>(),
+            iso in -10.0f64..10.0,
         ) {
             let mut args = default_render_args();
             args.input.scene = Some("torus".into());
             args.input.res = res;
+            args.input.iso = iso;
             args.eye = Some(eye);
             args.target = Some(target);
             args.fov = fov;

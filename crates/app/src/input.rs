@@ -25,8 +25,17 @@ pub fn load(args: &InputArgs, progress: &dyn Progress) -> Result<Spline> {
     Ok(load_with_summary(args, progress)?.0)
 }
 
-/// The spline of `args`, and for a scan what its fit did.
+/// The spline of `args` (shifted to its `--iso`), and for a scan what its fit did.
 pub fn load_with_summary(args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, Option<ScanSummary>)> {
+    let (spline, summary) = load_at_zero(args, progress)?;
+    if args.iso == 0.0 {
+        Ok((spline, summary))
+    } else {
+        Ok((spline.level_set(args.iso), summary))
+    }
+}
+
+fn load_at_zero(args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, Option<ScanSummary>)> {
     if let Some(name) = &args.scene {
         return Ok((load_scene(name, args, progress)?, None));
     }

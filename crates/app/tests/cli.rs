@@ -403,3 +403,72 @@ fn a_reader_that_closes_the_pipe_ends_the_command_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.status.success(), "status {:?}: {err}", out.status);
 }
+
+/// Writes `data` (C order, shape `dims`) as a little-endian f32 `.npy` file.
+fn write_npy_f32(path: &std::path::Path, dims: [usize; 3], data: &[f32]) {
+    let mut header = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}, {}), }}",
+        dims[0], dims[1], dims[2]
+    );
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    data.iter().for_each(|v| bytes.extend_from_slice(&v.to_le_bytes()));
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn a_render_at_an_isovalue_is_the_render_of_the_shifted_volume_and_outside_the_values_is_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 24;
+    let field = |shift: f32| -> Vec<f32> {
+        let mut v = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let d = [i, j, k].map(|a| a as f32 + 0.5 - n as f32 / 2.0);
+                    v.push(11.0 - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - shift);
+                }
+            }
+        }
+        v
+    };
+    let (volume, shifted) = (dir.path().join("v.npy"), dir.path().join("shifted.npy"));
+    write_npy_f32(&volume, [n; 3], &field(0.0));
+    write_npy_f32(&shifted, [n; 3], &field(2.5));
+    let png = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let render = |input: &std::path::Path, iso: &str, out: &str| {
+        ok(&[
+            "render",
+            input.to_str().unwrap(),
+            "--iso",
+            iso,
+            "--size",
+            "64x64",
+            "-o",
+            out,
+        ])
+    };
+    render(&volume, "2.5", &png("at-iso.png"));
+    render(&shifted, "0", &png("shifted.png"));
+    let a = image::open(png("at-iso.png")).unwrap().to_rgba8();
+    let b = image::open(png("shifted.png")).unwrap().to_rgba8();
+    let off = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 2))
+        .count();
+    assert!(off * 100 <= 64 * 64, "{off} pixels differ");
+    let background = a.get_pixel(0, 0).0;
+    assert!(
+        a.pixels().filter(|p| p.0 != background).count() > 300,
+        "a sphere is drawn"
+    );
+    // Above every value: an empty image, not an error.
+    let said = render(&volume, "1e6", &png("empty.png"));
+    assert!(said.contains(" 0 of 4096 pixels hit"), "{said}");
+}

@@ -45,6 +45,20 @@ impl CoefficientBricks {
         }
     }
 
+    /// The same store with `c` subtracted from every stored value (the
+    /// coefficients of f - c: the basis sums to one), NaN left as it is.
+    pub fn shifted(&self, c: f64) -> Self {
+        Self {
+            values: self.values.iter().map(|&v| (f64::from(v) - c) as f32).collect(),
+            ..self.clone()
+        }
+    }
+
+    /// Every stored (not NaN) value.
+    pub fn stored_values(&self) -> impl Iterator<Item = f32> + '_ {
+        self.values.iter().copied().filter(|v| !v.is_nan())
+    }
+
     /// The number of coefficients along each axis.
     pub fn extent(&self) -> [u32; 3] {
         self.extent

@@ -30,6 +30,18 @@ impl Spline {
         Ok(Self { grid, coefficients })
     }
 
+    /// f - `iso`: its zero set is the level set f = `iso` of this field, inside
+    /// where f > `iso`, with the same gradient and normals. Each coefficient is
+    /// shifted (the basis sums to one) and rounded to f32 once. A band-limited
+    /// field stores coefficients only near its zero level, so its other levels
+    /// exist only within that band; a volume's are everywhere.
+    pub fn level_set(&self, iso: f64) -> Spline {
+        Self {
+            grid: self.grid,
+            coefficients: self.coefficients.shifted(iso),
+        }
+    }
+
     /// The grid.
     pub fn grid(&self) -> &Grid {
         &self.grid
@@ -157,5 +169,83 @@ mod tests {
     fn outside_the_domain_is_none() {
         let s = random_spline([2, 2, 2], 1);
         assert!(s.eval(DVec3::new(-2.0, 1.0, 2.5)).is_none());
+    }
+}
+
+#[cfg(test)]
+mod level_set_tests {
+    use super::*;
+    use crate::{ActiveSearch, NoProgress, Volume, fit_volume};
+    use proptest::prelude::*;
+
+    fn volume(n: u32, values: &[f64]) -> Spline {
+        let data: Vec<f32> = (0..n * n * n)
+            .map(|i| values[i as usize % values.len()] as f32)
+            .collect();
+        let volume = Volume { dims: [n; 3], data };
+        fit_volume(
+            &volume,
+            Grid::new([n; 3], DVec3::ZERO, DVec3::splat(f64::from(n))).unwrap(),
+        )
+        .unwrap()
+    }
+
+    proptest! {
+        #[test]
+        fn the_cells_active_for_c_are_those_whose_control_values_straddle_c(
+            values in prop::collection::vec(-1.0f64..1.0, 7..40),
+            c in -0.8f64..0.8,
+        ) {
+            let spline = volume(6, &values);
+            let level = spline.level_set(c);
+            let active = level.active_cells(ActiveSearch::Exact, &NoProgress);
+            let mut expected = Vec::new();
+            let g = spline.grid().dims;
+            for k in 0..g[2] {
+                for j in 0..g[1] {
+                    for i in 0..g[0] {
+                        // Straddling c: the shifted field's control values, directly...
+                        let shifted = level.cell_bernstein([i, j, k]).unwrap();
+                        if shifted.may_contain_zero() {
+                            expected.push([i, j, k]);
+                        }
+                        // ...which agree with the unshifted field's range about c but
+                        // within f32 rounding of the shift.
+                        let (lo, hi) = spline.cell_bernstein([i, j, k]).unwrap().range();
+                        let (lo, hi) = (f64::from(lo), f64::from(hi));
+                        if lo < c - 1e-5 && hi > c + 1e-5 {
+                            prop_assert!(shifted.may_contain_zero(), "{:?}", [i, j, k]);
+                        }
+                        if lo > c + 1e-5 || hi < c - 1e-5 {
+                            prop_assert!(!shifted.may_contain_zero(), "{:?}", [i, j, k]);
+                        }
+                    }
+                }
+            }
+            let mut found: Vec<[u32; 3]> = (0..active.len()).map(|n| active.cell_index(n)).collect();
+            found.sort_unstable();
+            expected.sort_unstable();
+            prop_assert_eq!(found, expected);
+            // And the field is f - c everywhere.
+            let x = DVec3::new(2.3, 3.1, 4.7);
+            prop_assert!((level.eval(x).unwrap() - (spline.eval(x).unwrap() - c)).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn a_level_outside_the_values_has_no_active_cell() {
+        let spline = volume(5, &[0.1, 0.5, -0.3]);
+        assert!(
+            spline
+                .level_set(10.0)
+                .active_cells(ActiveSearch::Exact, &NoProgress)
+                .is_empty()
+        );
+        assert!(
+            spline
+                .level_set(-10.0)
+                .active_cells(ActiveSearch::Exact, &NoProgress)
+                .is_empty()
+        );
     }
 }

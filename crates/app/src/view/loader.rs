@@ -22,11 +22,53 @@ pub struct SceneRequest {
     pub samples: u32,
 }
 
+/// How the field's stored coefficients are spread: the isovalue slider's range
+/// and the histogram drawn behind it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Histogram {
+    /// The smallest and largest stored coefficient.
+    pub range: (f64, f64),
+    /// Coefficients per bin, bins of equal width over `range`.
+    pub counts: Vec<u64>,
+}
+
+/// Bins of [`Histogram`].
+pub const HISTOGRAM_BINS: usize = 64;
+
+impl Histogram {
+    /// The histogram of `spline`'s stored coefficients.
+    pub fn of(spline: &Spline) -> Self {
+        let (lo, hi) = spline
+            .coefficients()
+            .stored_values()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+        let (lo, hi) = if lo <= hi {
+            (f64::from(lo), f64::from(hi))
+        } else {
+            (0.0, 0.0)
+        };
+        let mut counts = vec![0u64; HISTOGRAM_BINS];
+        let width = (hi - lo).max(f64::MIN_POSITIVE);
+        for v in spline.coefficients().stored_values() {
+            let bin = ((f64::from(v) - lo) / width * HISTOGRAM_BINS as f64) as usize;
+            counts[bin.min(HISTOGRAM_BINS - 1)] += 1;
+        }
+        Self {
+            range: (lo, hi),
+            counts,
+        }
+    }
+}
+
 /// A fitted field and its active cells.
 pub struct Scene {
     /// What it was made from.
     pub request: SceneRequest,
-    /// The field.
+    /// The field at isovalue 0, as fitted or loaded.
+    pub base: Arc<Spline>,
+    /// The histogram of `base`'s coefficients.
+    pub histogram: Arc<Histogram>,
+    /// The field whose zero set is drawn: `base` minus the isovalue.
     pub spline: Arc<Spline>,
     /// Its active cells.
     pub active: Arc<ActiveCells>,
@@ -73,8 +115,16 @@ impl Progress for JobProgress {
     }
 }
 
+/// What a job makes.
+struct Made {
+    base: Arc<Spline>,
+    histogram: Arc<Histogram>,
+    spline: Arc<Spline>,
+    active: Arc<ActiveCells>,
+}
+
 /// A job's outcome.
-type Outcome = (u64, SceneRequest, Result<(Arc<Spline>, Arc<ActiveCells>), String>);
+type Outcome = (u64, SceneRequest, Result<Made, String>);
 
 /// Runs scene jobs on a worker thread each.
 pub struct Loader {
@@ -108,8 +158,8 @@ impl Loader {
         self.in_flight.as_ref().map(|(_, _, p)| Arc::clone(p))
     }
 
-    /// Starts making `request`, cancelling the job in flight. The spline of
-    /// `current` is reused when only the search changed.
+    /// Starts making `request`, cancelling the job in flight. The field of
+    /// `current` is reused when only the search or the isovalue changed.
     pub fn start(&mut self, request: SceneRequest, current: Option<&Scene>) {
         if let Some((_, _, progress)) = self.in_flight.take() {
             progress.cancelled.store(true, Ordering::Relaxed);
@@ -125,8 +175,8 @@ impl Loader {
             repaint: Box::new(move || repaint()),
         });
         let reuse = current
-            .filter(|s| s.request.input == request.input)
-            .map(|s| Arc::clone(&s.spline));
+            .filter(|s| at_zero(&s.request.input) == at_zero(&request.input))
+            .map(|s| (Arc::clone(&s.base), Arc::clone(&s.histogram)));
         self.in_flight = Some((id, request.clone(), Arc::clone(&progress)));
         let send = self.send.clone();
         std::thread::spawn(move || {
@@ -153,10 +203,12 @@ impl Loader {
         while let Ok((id, request, result)) = self.receive.try_recv() {
             if self.in_flight.as_ref().is_some_and(|(current, _, _)| *current == id) {
                 self.in_flight = None;
-                let scene = result.map(|(spline, active)| Scene {
+                let scene = result.map(|made| Scene {
                     request: request.clone(),
-                    spline,
-                    active,
+                    base: made.base,
+                    histogram: made.histogram,
+                    spline: made.spline,
+                    active: made.active,
                     id,
                 });
                 return Some((request, scene));
@@ -174,17 +226,39 @@ fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "no message".into())
 }
 
+/// The input at isovalue 0: what decides the fitted field.
+fn at_zero(input: &InputArgs) -> InputArgs {
+    InputArgs {
+        iso: 0.0,
+        ..input.clone()
+    }
+}
+
 fn make_scene(
     request: &SceneRequest,
-    reuse: Option<Arc<Spline>>,
+    reuse: Option<(Arc<Spline>, Arc<Histogram>)>,
     progress: &dyn Progress,
-) -> Result<(Arc<Spline>, Arc<ActiveCells>), String> {
-    let spline = match reuse {
-        Some(s) => s,
-        None => Arc::new(crate::input::load(&request.input, progress).map_err(|e| format!("{e:#}"))?),
+) -> Result<Made, String> {
+    let (base, histogram) = match reuse {
+        Some(r) => r,
+        None => {
+            let base = crate::input::load(&at_zero(&request.input), progress).map_err(|e| format!("{e:#}"))?;
+            let histogram = Histogram::of(&base);
+            (Arc::new(base), Arc::new(histogram))
+        }
+    };
+    let spline = if request.input.iso == 0.0 {
+        Arc::clone(&base)
+    } else {
+        Arc::new(base.level_set(request.input.iso))
     };
     let active = spline.active_cells(search(request.active, request.samples), progress);
-    Ok((spline, Arc::new(active)))
+    Ok(Made {
+        base,
+        histogram,
+        spline,
+        active: Arc::new(active),
+    })
 }
 
 #[cfg(test)]

@@ -65,6 +65,7 @@ fn scene_section(ui: &mut Ui, v: &mut Viewer) {
     if v.wanted.active == SearchKind::Sampled {
         ui.add(egui::Slider::new(&mut v.wanted.samples, 2..=16).text("samples per cell axis"));
     }
+    isovalue_row(ui, v);
     if let Some(progress) = v.loader.progress() {
         ui.ctx().request_repaint_after(std::time::Duration::from_millis(100));
         let (phase, done) = progress.state();
@@ -72,6 +73,38 @@ fn scene_section(ui: &mut Ui, v: &mut Viewer) {
     }
     if let Some(e) = &v.error {
         ui.colored_label(ui.visuals().error_fg_color, e);
+    }
+}
+
+/// The isovalue slider over the field's coefficient range, its histogram behind it.
+fn isovalue_row(ui: &mut Ui, v: &mut Viewer) {
+    let Some(histogram) = v.scene.as_ref().map(|s| std::sync::Arc::clone(&s.histogram)) else {
+        return;
+    };
+    let (lo, hi) = histogram.range;
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width().min(300.0), 32.0), egui::Sense::hover());
+    let most = histogram.counts.iter().copied().max().unwrap_or(1).max(1) as f32;
+    let bar = rect.width() / histogram.counts.len() as f32;
+    let painter = ui.painter_at(rect);
+    for (n, &count) in histogram.counts.iter().enumerate() {
+        // Square root of the counts, so that sparse bins still show.
+        let height = rect.height() * (count as f32 / most).sqrt();
+        let x = rect.min.x + n as f32 * bar;
+        let r = egui::Rect::from_min_max(
+            egui::pos2(x, rect.max.y - height),
+            egui::pos2(x + bar * 0.9, rect.max.y),
+        );
+        painter.rect_filled(r, 0.0, ui.visuals().widgets.inactive.bg_fill);
+    }
+    if hi > lo {
+        let at = rect.min.x + ((v.wanted.input.iso - lo) / (hi - lo)).clamp(0.0, 1.0) as f32 * rect.width();
+        painter.vline(at, rect.y_range(), ui.visuals().selection.stroke);
+    }
+    let mut iso = v.wanted.input.iso;
+    let range = lo.min(iso)..=hi.max(iso);
+    ui.add_enabled(hi > lo, egui::Slider::new(&mut iso, range).text("isovalue"));
+    if iso != v.wanted.input.iso {
+        v.wanted.input.iso = iso;
     }
 }
 

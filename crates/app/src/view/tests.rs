@@ -319,7 +319,10 @@ fn the_mouse_orbits_pans_zooms_and_focuses() {
     // While it moves, a slow device renders a smaller preview.
     let full = h.state().args.size;
     let shrink = super::app::preview_shrink(h.state().full_frame_ms);
-    assert_eq!(h.state().figures.size, (full.0.div_ceil(shrink), full.1.div_ceil(shrink)));
+    assert_eq!(
+        h.state().figures.size,
+        (full.0.div_ceil(shrink), full.1.div_ceil(shrink))
+    );
     h.drop_at(centre + egui::vec2(60.0, 0.0));
     settle(&mut h);
     assert_eq!(h.state().figures.size, full, "the full frame once it stops");
@@ -394,4 +397,35 @@ fn the_first_view_takes_the_command_lines_camera_and_a_new_domain_its_own_framin
     assert_eq!(g.max(), glam::DVec3::splat(2.0));
     let expected = cellmarch_render::Camera::framing(g.min, g.max(), framed.width, framed.height);
     assert_eq!((framed.eye, framed.target), (expected.eye, expected.target));
+}
+
+#[test]
+fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surface() {
+    let mut a = args(500);
+    a.input.scene = Some("sphere".into());
+    let mut h = harness(a);
+    settle(&mut h);
+    let before = colors(&h);
+    let base = std::sync::Arc::clone(&h.state().scene.as_ref().unwrap().base);
+    let cells = h.state().scene.as_ref().unwrap().active.len();
+    h.get_by_role_and_label(Role::Slider, "isovalue")
+        .set_value_accesskit(0.15);
+    settle(&mut h);
+    let v = h.state();
+    assert_eq!(v.args.input.iso, 0.15);
+    let scene = v.scene.as_ref().unwrap();
+    assert!(
+        std::sync::Arc::ptr_eq(&base, &scene.base),
+        "the field is not fitted again"
+    );
+    assert!(scene.active.len() < cells, "f = 0.15 is a smaller sphere");
+    let after = colors(&h);
+    let hits = |c: &[[u8; 4]]| c.iter().filter(|p| **p != c[0]).count();
+    assert!(
+        hits(&after) < hits(&before),
+        "{} then {} pixels",
+        hits(&before),
+        hits(&after)
+    );
+    assert!(super::panel::command_line(v).contains("--iso 0.15"));
 }
