@@ -205,35 +205,39 @@ fn color_row(ui: &mut Ui, color: &mut [f64; 3], label: &str) {
 fn figures_section(ui: &mut Ui, v: &mut Viewer) {
     ui.heading("Figures");
     let f = &v.figures;
-    egui::Grid::new("figures").num_columns(2).striped(true).show(ui, |ui| {
-        if let Some(source) = f.source {
-            let from = match source {
-                cellmarch_render::TimingSource::GpuTimestamps => "GPU timestamps",
-                cellmarch_render::TimingSource::WallClock => "wall clock",
-            };
-            row(ui, "frame time", format!("{:.2} ms ({from})", f.ms));
-            row(ui, "FPS", format!("{:.1}", 1000.0 / f.ms.max(1e-6)));
-            row(ui, "image", format!("{} x {}", f.size.0, f.size.1));
-        }
-        if let Some(scene) = &v.scene {
-            let g = scene.spline.grid();
-            let cells = g.cell_count();
-            row(ui, "grid", format!("{} x {} x {}", g.dims[0], g.dims[1], g.dims[2]));
-            row(
-                ui,
-                "active cells",
-                format!(
-                    "{} ({:.3} % of {cells})",
-                    scene.active.len(),
-                    100.0 * scene.active.len() as f64 / cells as f64
-                ),
-            );
-        }
-        if !f.buffers.is_empty() {
-            row(ui, "device bytes", bytes(f.buffers.iter().map(|b| b.bytes).sum()));
-        }
-        row(ui, "adapter", v.adapter());
-    });
+    egui::Grid::new("figures")
+        .num_columns(2)
+        .min_col_width(96.0)
+        .striped(true)
+        .show(ui, |ui| {
+            if let Some(source) = f.source {
+                let from = match source {
+                    cellmarch_render::TimingSource::GpuTimestamps => "GPU timestamps",
+                    cellmarch_render::TimingSource::WallClock => "wall clock",
+                };
+                row(ui, "frame time", format!("{:.2} ms ({from})", f.ms));
+                row(ui, "FPS", format!("{:.1}", 1000.0 / f.ms.max(1e-6)));
+                row(ui, "image", format!("{} x {}", f.size.0, f.size.1));
+            }
+            if let Some(scene) = &v.scene {
+                let g = scene.spline.grid();
+                let cells = g.cell_count();
+                row(ui, "grid", format!("{} x {} x {}", g.dims[0], g.dims[1], g.dims[2]));
+                row(
+                    ui,
+                    "active cells",
+                    format!(
+                        "{} ({:.3} % of {cells})",
+                        scene.active.len(),
+                        100.0 * scene.active.len() as f64 / cells as f64
+                    ),
+                );
+            }
+            if !f.buffers.is_empty() {
+                row(ui, "device bytes", bytes(f.buffers.iter().map(|b| b.bytes).sum()));
+            }
+            row(ui, "adapter", v.adapter());
+        });
     for b in &f.buffers {
         ui.small(format!("{}: {}", bytes(b.bytes), b.name));
     }
