@@ -38,6 +38,10 @@ pub enum Command {
         /// Samples per cell axis for the sampled search.
         #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64))]
         samples: u32,
+        /// Also report the active cells of these levels f = c of the field
+        /// (comma-separated), selected from the isovalue index.
+        #[arg(long, value_name = "C,C,...", value_delimiter = ',', allow_negative_numbers = true)]
+        isovalues: Vec<f64>,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,

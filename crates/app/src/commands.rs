@@ -3,7 +3,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use cellmarch_field::{ActiveCells, ActiveSearch, Spline, io};
+use cellmarch_field::{ActiveCells, ActiveSearch, IsoIndex, Spline, io};
 use serde::Serialize;
 
 use crate::cli::{Cli, Command, SearchKind};
@@ -34,11 +34,27 @@ pub fn run(cli: Cli) -> Result<()> {
             )?;
             Ok(())
         }
-        Command::Info { input, samples, json } => {
+        Command::Info {
+            input,
+            samples,
+            isovalues,
+            json,
+        } => {
+            if let Some(bad) = isovalues.iter().find(|c| !c.is_finite()) {
+                bail!("--isovalues: {bad} is not a finite number");
+            }
+            if !isovalues.is_empty() && input.iso != 0.0 {
+                bail!(
+                    "--iso and --isovalues together: give every level in --isovalues (they are levels of the field as loaded)"
+                );
+            }
             let started = Instant::now();
             let spline = input::load(&input, &progress)?;
             let fit_ms = started.elapsed().as_secs_f64() * 1e3;
-            let report = Info::measure(&spline, samples, fit_ms, &progress);
+            let mut report = Info::measure(&spline, samples, fit_ms, &progress);
+            if !isovalues.is_empty() {
+                report.levels = Some(LevelsReport::measure(&spline, &isovalues, &progress)?);
+            }
             if json {
                 say!("{}", serde_json::to_string_pretty(&report)?)?;
             } else {
@@ -101,6 +117,64 @@ struct Info {
     fit_ms: f64,
     exact: SearchReport,
     sampled: SearchReport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    levels: Option<LevelsReport>,
+}
+
+/// The isovalue index of the field and the active cells of each level asked.
+#[derive(Debug, Serialize)]
+struct LevelsReport {
+    indexed_cells: usize,
+    index_bytes: u64,
+    index_ms: f64,
+    levels: Vec<LevelReport>,
+}
+
+/// One level's active cells (exact search), from the index.
+#[derive(Debug, Serialize)]
+struct LevelReport {
+    isovalue: f64,
+    #[serde(flatten)]
+    cells: SearchReport,
+}
+
+impl LevelsReport {
+    fn measure(spline: &Spline, isovalues: &[f64], progress: &TerminalProgress) -> Result<Self> {
+        let started = Instant::now();
+        let index = IsoIndex::new(spline, progress);
+        let index_ms = started.elapsed().as_secs_f64() * 1e3;
+        let levels = isovalues
+            .iter()
+            .map(|&isovalue| {
+                let started = Instant::now();
+                let cells = index.active_cells(spline, isovalue, ActiveSearch::Exact)?;
+                let ms = started.elapsed().as_secs_f64() * 1e3;
+                Ok(LevelReport {
+                    isovalue,
+                    cells: SearchReport::of(&cells, None, ms),
+                })
+            })
+            .collect::<Result<_>>()?;
+        Ok(Self {
+            indexed_cells: index.len(),
+            index_bytes: index.bytes(),
+            index_ms,
+            levels,
+        })
+    }
+
+    fn print(&self) -> std::io::Result<()> {
+        say!(
+            "isovalue index {} cells, {} bytes on the host, built in {:.0} ms",
+            self.indexed_cells,
+            self.index_bytes,
+            self.index_ms
+        )?;
+        for level in &self.levels {
+            say!("{}", search_line(&format!("f = {}", level.isovalue), &level.cells))?;
+        }
+        Ok(())
+    }
 }
 
 /// One active-cell search's figures.
@@ -151,6 +225,7 @@ impl Info {
             fit_ms,
             exact,
             sampled,
+            levels: None,
         }
     }
 
@@ -176,18 +251,26 @@ impl Info {
                 Some(s) => format!("{name} (s={s})"),
                 None => name.to_string(),
             };
-            say!(
-                "{label:13} {} active cells ({:.3}% of all), {} bytes (keys {}, coefficients {}), {:.0} ms",
-                r.active_cells,
-                r.ratio * 100.0,
-                r.total_bytes,
-                r.key_bytes,
-                r.coefficient_bytes,
-                r.ms
-            )?;
+            say!("{}", search_line(&label, r))?;
         }
-        Ok(())
+        match &self.levels {
+            Some(levels) => levels.print(),
+            None => Ok(()),
+        }
     }
+}
+
+/// One line of a search's figures.
+fn search_line(label: &str, r: &SearchReport) -> String {
+    format!(
+        "{label:13} {} active cells ({:.3}% of all), {} bytes (keys {}, coefficients {}), {:.0} ms",
+        r.active_cells,
+        r.ratio * 100.0,
+        r.total_bytes,
+        r.key_bytes,
+        r.coefficient_bytes,
+        r.ms
+    )
 }
 
 fn print_scan_summary(s: &input::ScanSummary) -> std::io::Result<()> {

@@ -472,3 +472,31 @@ fn a_render_at_an_isovalue_is_the_render_of_the_shifted_volume_and_outside_the_v
     let said = render(&volume, "1e6", &png("empty.png"));
     assert!(said.contains(" 0 of 4096 pixels hit"), "{said}");
 }
+
+#[test]
+fn info_reports_each_isovalue_asked_as_the_search_of_the_shifted_field_finds_it() {
+    fn info<'a>(more: &[&'a str]) -> Vec<&'a str> {
+        let mut args = vec!["info", "--scene", "gyroid", "--res", "16"];
+        args.extend_from_slice(more);
+        args
+    }
+    let json = |more: &[&str]| -> serde_json::Value { serde_json::from_str(&ok(&info(more))).unwrap() };
+    let report = json(&["--isovalues", "0,-0.05,100", "--json"]);
+    let levels = &report["levels"];
+    assert!(levels["indexed_cells"].as_u64().unwrap() > 0, "{levels}");
+    let cells = |n: usize| levels["levels"][n]["active_cells"].as_u64().unwrap();
+    assert_eq!(levels["levels"][0]["isovalue"], 0.0);
+    assert_eq!(cells(0), report["exact"]["active_cells"].as_u64().unwrap());
+    let shifted = json(&["--iso", "-0.05", "--json"])["exact"]["active_cells"]
+        .as_u64()
+        .unwrap();
+    assert!(cells(1).abs_diff(shifted) <= 2, "{} vs {shifted}", cells(1));
+    assert_ne!(cells(1), cells(0));
+    assert_eq!(cells(2), 0, "above every value nothing is active");
+    let text = ok(&info(&["--isovalues", "-0.05"]));
+    assert!(text.contains("isovalue index") && text.contains("f = -0.05"), "{text}");
+    let err = fails(&info(&["--isovalues", "0.1", "--iso", "0.2"]));
+    assert!(err.contains("--iso and --isovalues"), "{err}");
+    let err = fails(&info(&["--isovalues", "0.1,nan"]));
+    assert!(err.contains("--isovalues"), "{err}");
+}

@@ -58,6 +58,19 @@ pub struct ActiveCells {
 }
 
 impl ActiveCells {
+    /// Cells from (Morton key, Bernstein form) chunks whose keys ascend across and within chunks.
+    pub(crate) fn from_chunks(grid: Grid, chunks: Vec<Vec<(u64, BernsteinCell)>>) -> Self {
+        let total = chunks.iter().map(Vec::len).sum();
+        let mut keys = Vec::with_capacity(total);
+        let mut cells = Vec::with_capacity(total);
+        for (k, c) in chunks.into_iter().flatten() {
+            keys.push(k);
+            cells.push(c);
+        }
+        debug_assert!(keys.windows(2).all(|w| w[0] < w[1]));
+        Self { grid, keys, cells }
+    }
+
     /// The grid the cells belong to.
     pub fn grid(&self) -> &Grid {
         &self.grid
@@ -124,37 +137,15 @@ impl Spline {
             })
             .collect();
         progress.finish();
-        let total = chunks.iter().map(Vec::len).sum();
-        let mut keys = Vec::with_capacity(total);
-        let mut cells = Vec::with_capacity(total);
-        for chunk in chunks {
-            for (k, c) in chunk {
-                keys.push(k);
-                cells.push(c);
-            }
-        }
-        ActiveCells {
-            grid: *self.grid(),
-            keys,
-            cells,
-        }
+        ActiveCells::from_chunks(*self.grid(), chunks)
     }
 
     /// Active cells of the 8^3 block of cells whose first coefficients sit in brick `b`.
     fn active_in_block(&self, b: [u32; 3], sampler: Option<&Sampler>) -> Vec<(u64, BernsteinCell)> {
-        const S: usize = BRICK + 2;
-        let origin = b.map(|c| i64::from(c) * BRICK as i64);
-        let mut block = vec![0.0f32; S * S * S];
-        self.coefficients().gather(origin, S, &mut block);
-        let dims = self.grid().dims;
+        let block = gather_block(self, b);
         let mut found = Vec::new();
-        for local in 0..(BRICK * BRICK * BRICK) as u64 {
-            let [x, y, z] = morton_decode(local).map(|v| v as usize);
-            let cell = [b[0] * 8 + x as u32, b[1] * 8 + y as u32, b[2] * 8 + z as u32];
-            if (0..3).any(|d| cell[d] >= dims[d]) {
-                continue;
-            }
-            let Some(c) = gather_cell(&block, [x, y, z]) else {
+        for (cell, local) in block_cells(self.grid().dims, b) {
+            let Some(c) = gather_cell(&block, local) else {
                 continue;
             };
             // The Bernstein values are averages of the B-spline coefficients: when those
@@ -175,9 +166,32 @@ impl Spline {
     }
 }
 
+/// Side of the block of coefficients that the cells of one brick read.
+const BLOCK: usize = BRICK + 2;
+
+/// The (BRICK + 2)^3 coefficients that the cells of brick `b` read, NaN where none is stored.
+pub(crate) fn gather_block(spline: &Spline, b: [u32; 3]) -> Vec<f32> {
+    let origin = b.map(|c| i64::from(c) * BRICK as i64);
+    let mut block = vec![0.0f32; BLOCK * BLOCK * BLOCK];
+    spline.coefficients().gather(origin, BLOCK, &mut block);
+    block
+}
+
+/// The cells of brick `b` inside a grid of `dims` cells, in Morton order: each
+/// cell's index and its block-local position.
+pub(crate) fn block_cells(dims: [u32; 3], b: [u32; 3]) -> impl Iterator<Item = ([u32; 3], [usize; 3])> {
+    (0..(BRICK * BRICK * BRICK) as u64).filter_map(move |local| {
+        let p = morton_decode(local);
+        let cell = [0, 1, 2].map(|d| b[d] * BRICK as u32 + p[d]);
+        (0..3)
+            .all(|d| cell[d] < dims[d])
+            .then_some((cell, p.map(|v| v as usize)))
+    })
+}
+
 /// The 27 coefficients of the cell at block-local position `p`, unless one is missing.
-fn gather_cell(block: &[f32], p: [usize; 3]) -> Option<[f64; 27]> {
-    const S: usize = BRICK + 2;
+pub(crate) fn gather_cell(block: &[f32], p: [usize; 3]) -> Option<[f64; 27]> {
+    const S: usize = BLOCK;
     let mut c = [0.0f64; 27];
     for (n, v) in c.iter_mut().enumerate() {
         let value = block[((p[0] + n / 9) * S + p[1] + n / 3 % 3) * S + p[2] + n % 3];
@@ -190,12 +204,12 @@ fn gather_cell(block: &[f32], p: [usize; 3]) -> Option<[f64; 27]> {
 }
 
 /// Evaluates a Bernstein cell on a uniform s^3 lattice, one axis at a time.
-struct Sampler {
+pub(crate) struct Sampler {
     basis: Vec<[f32; 3]>,
 }
 
 impl Sampler {
-    fn new(samples: u32) -> Self {
+    pub(crate) fn new(samples: u32) -> Self {
         let s = samples.max(2) as usize;
         let basis = (0..s)
             .map(|m| {
@@ -208,7 +222,7 @@ impl Sampler {
     }
 
     /// Whether the samples show both signs or a zero.
-    fn sign_change(&self, cell: &BernsteinCell) -> bool {
+    pub(crate) fn sign_change(&self, cell: &BernsteinCell) -> bool {
         let s = self.basis.len();
         let c = &cell.0;
         let (mut pos, mut neg) = (false, false);

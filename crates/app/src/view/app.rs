@@ -16,6 +16,8 @@ use crate::render::{camera, gpu_renderer, settings};
 #[derive(Debug, Clone, PartialEq)]
 struct Upload {
     scene: u64,
+    /// The fitted field the scene's cells come from.
+    base: u64,
     method: MethodArg,
     layout: crate::cli::LayoutArg,
     order: OrderArg,
@@ -78,6 +80,8 @@ pub struct Viewer {
     gpu: Option<GpuContext>,
     render_state: Option<egui_wgpu::RenderState>,
     renderer: Option<(GpuRenderer, Upload)>,
+    /// Renderers made so far (a new isovalue swaps the cells instead).
+    renderers_made: u64,
     texture: Option<egui::TextureId>,
 }
 
@@ -133,6 +137,7 @@ impl Viewer {
             gpu,
             render_state,
             renderer: None,
+            renderers_made: 0,
             texture: None,
         }
     }
@@ -277,6 +282,7 @@ impl Viewer {
         }
         let wanted = Upload {
             scene: scene.id,
+            base: scene.base_id,
             method: self.args.method,
             layout: self.args.layout,
             order: self.args.order,
@@ -294,9 +300,27 @@ impl Viewer {
                 !(moved_only && (self.dragging || made.sorted_for == wanted.sorted_for))
             }
         };
-        if stale {
+        // Another isovalue of the same field: only the cells go to the device.
+        let new_cells_only = self.args.method != MethodArg::Conventional
+            && self.renderer.as_ref().is_some_and(|(_, made)| {
+                made.scene != wanted.scene
+                    && Upload {
+                        scene: wanted.scene,
+                        sorted_for: wanted.sorted_for,
+                        ..made.clone()
+                    } == wanted
+            });
+        if new_cells_only {
+            let (renderer, made) = self.renderer.as_mut().expect("checked above");
+            renderer.set_active_cells(&scene.active, &camera)?;
+            if self.args.outlines {
+                renderer.set_outlines(Some(&scene.active))?;
+            }
+            *made = wanted;
+        } else if stale {
             self.renderer = None;
             let renderer = gpu_renderer(gpu, &scene.spline, &scene.active, &camera, &self.args)?;
+            self.renderers_made += 1;
             self.renderer = Some((renderer, wanted));
         }
         let (renderer, _) = self.renderer.as_mut().expect("made above");
@@ -320,6 +344,12 @@ impl Viewer {
             }
         }
         Ok(())
+    }
+
+    /// Renderers made so far.
+    #[cfg(test)]
+    pub fn renderers_made(&self) -> u64 {
+        self.renderers_made
     }
 
     /// The settings the renderer on the device holds, and its buffers.

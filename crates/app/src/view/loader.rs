@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 
-use cellmarch_field::{ActiveCells, Progress, Spline};
+use cellmarch_field::{ActiveCells, IsoIndex, Progress, Spline};
 
 use crate::cli::{InputArgs, SearchKind};
 use crate::commands::search;
@@ -68,6 +68,8 @@ pub struct Scene {
     pub base: Arc<Spline>,
     /// The histogram of `base`'s coefficients.
     pub histogram: Arc<Histogram>,
+    /// Counts fitted or loaded fields: scenes of one base differ only in the isovalue.
+    pub base_id: u64,
     /// The field whose zero set is drawn: `base` minus the isovalue.
     pub spline: Arc<Spline>,
     /// Its active cells.
@@ -117,10 +119,37 @@ impl Progress for JobProgress {
 
 /// What a job makes.
 struct Made {
-    base: Arc<Spline>,
-    histogram: Arc<Histogram>,
+    base: Fitted,
     spline: Arc<Spline>,
     active: Arc<ActiveCells>,
+}
+
+/// A fitted or loaded field and what is made of it once, for any isovalue.
+#[derive(Clone)]
+struct Fitted {
+    spline: Arc<Spline>,
+    histogram: Arc<Histogram>,
+    id: u64,
+}
+
+/// The isovalue index of the latest field that needed one, by the field's id;
+/// shared by the jobs, so that a job cancelled while it builds the index still
+/// leaves it to the next.
+type IndexCache = Arc<Mutex<Option<(u64, Arc<IsoIndex>)>>>;
+
+/// Forwards the progress but cannot be cancelled: the index outlives the job.
+struct Uncancelled<'a>(&'a dyn Progress);
+
+impl Progress for Uncancelled<'_> {
+    fn start(&self, phase: &str, total: u64) {
+        self.0.start(phase, total);
+    }
+    fn advance(&self, units: u64) {
+        self.0.advance(units);
+    }
+    fn finish(&self) {
+        self.0.finish();
+    }
 }
 
 /// A job's outcome.
@@ -133,6 +162,7 @@ pub struct Loader {
     send: Sender<Outcome>,
     receive: Receiver<Outcome>,
     repaint: Arc<dyn Fn() + Send + Sync>,
+    indexes: IndexCache,
 }
 
 impl Loader {
@@ -145,6 +175,7 @@ impl Loader {
             send,
             receive,
             repaint: Arc::new(repaint),
+            indexes: IndexCache::default(),
         }
     }
 
@@ -176,13 +207,18 @@ impl Loader {
         });
         let reuse = current
             .filter(|s| at_zero(&s.request.input) == at_zero(&request.input))
-            .map(|s| (Arc::clone(&s.base), Arc::clone(&s.histogram)));
+            .map(|s| Fitted {
+                spline: Arc::clone(&s.base),
+                histogram: Arc::clone(&s.histogram),
+                id: s.base_id,
+            });
         self.in_flight = Some((id, request.clone(), Arc::clone(&progress)));
         let send = self.send.clone();
+        let indexes = Arc::clone(&self.indexes);
         std::thread::spawn(move || {
             // A panic in a job is a bug, but it must not leave the viewer waiting.
             let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                make_scene(&request, reuse, progress.as_ref())
+                make_scene(&request, id, reuse, &indexes, progress.as_ref())
             }))
             .unwrap_or_else(|panic| {
                 Err(format!(
@@ -205,8 +241,9 @@ impl Loader {
                 self.in_flight = None;
                 let scene = result.map(|made| Scene {
                     request: request.clone(),
-                    base: made.base,
-                    histogram: made.histogram,
+                    base: made.base.spline,
+                    histogram: made.base.histogram,
+                    base_id: made.base.id,
                     spline: made.spline,
                     active: made.active,
                     id,
@@ -234,29 +271,55 @@ fn at_zero(input: &InputArgs) -> InputArgs {
     }
 }
 
+/// Fits or loads the field of `request` (unless `reuse` has it) and selects
+/// its active cells: from the isovalue index at an isovalue other than 0 (made
+/// the first time), so that moving the isovalue does not search every cell.
 fn make_scene(
     request: &SceneRequest,
-    reuse: Option<(Arc<Spline>, Arc<Histogram>)>,
+    id: u64,
+    reuse: Option<Fitted>,
+    indexes: &IndexCache,
     progress: &dyn Progress,
 ) -> Result<Made, String> {
-    let (base, histogram) = match reuse {
-        Some(r) => r,
+    let base = match reuse {
+        Some(fitted) => fitted,
         None => {
-            let base = crate::input::load(&at_zero(&request.input), progress).map_err(|e| format!("{e:#}"))?;
-            let histogram = Histogram::of(&base);
-            (Arc::new(base), Arc::new(histogram))
+            let spline = crate::input::load(&at_zero(&request.input), progress).map_err(|e| format!("{e:#}"))?;
+            Fitted {
+                histogram: Arc::new(Histogram::of(&spline)),
+                spline: Arc::new(spline),
+                id,
+            }
         }
     };
-    let spline = if request.input.iso == 0.0 {
-        Arc::clone(&base)
-    } else {
-        Arc::new(base.level_set(request.input.iso))
+    let iso = request.input.iso;
+    let search = search(request.active, request.samples);
+    if iso == 0.0 {
+        let active = base.spline.active_cells(search, progress);
+        return Ok(Made {
+            spline: Arc::clone(&base.spline),
+            base,
+            active: Arc::new(active),
+        });
+    }
+    let index = {
+        // A job that finds another building the index waits for it.
+        let mut cache = indexes.lock().unwrap_or_else(|e| e.into_inner());
+        match &*cache {
+            Some((of, index)) if *of == base.id => Arc::clone(index),
+            _ => {
+                let index = Arc::new(IsoIndex::new(&base.spline, &Uncancelled(progress)));
+                *cache = Some((base.id, Arc::clone(&index)));
+                index
+            }
+        }
     };
-    let active = spline.active_cells(search(request.active, request.samples), progress);
+    let active = index
+        .active_cells(&base.spline, iso, search)
+        .map_err(|e| e.to_string())?;
     Ok(Made {
+        spline: Arc::new(base.spline.level_set(iso)),
         base,
-        histogram,
-        spline,
         active: Arc::new(active),
     })
 }

@@ -408,11 +408,13 @@ fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surfac
     let before = colors(&h);
     let base = std::sync::Arc::clone(&h.state().scene.as_ref().unwrap().base);
     let cells = h.state().scene.as_ref().unwrap().active.len();
+    let renderers = h.state().renderers_made();
     h.get_by_role_and_label(Role::Slider, "isovalue")
         .set_value_accesskit(0.15);
     settle(&mut h);
     let v = h.state();
     assert_eq!(v.args.input.iso, 0.15);
+    assert_eq!(v.renderers_made(), renderers, "only the cells are uploaded again");
     let scene = v.scene.as_ref().unwrap();
     assert!(
         std::sync::Arc::ptr_eq(&base, &scene.base),
@@ -428,4 +430,12 @@ fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surfac
         hits(&after)
     );
     assert!(super::panel::command_line(v).contains("--iso 0.15"));
+    // A second move reuses the index the first one made.
+    let (cells, hit) = (scene.active.len(), hits(&after));
+    h.get_by_role_and_label(Role::Slider, "isovalue")
+        .set_value_accesskit(0.3);
+    settle(&mut h);
+    let scene = h.state().scene.as_ref().unwrap();
+    assert!(scene.active.len() < cells && hits(&colors(&h)) < hit);
+    assert_eq!(h.state().renderers_made(), renderers);
 }

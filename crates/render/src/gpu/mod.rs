@@ -191,11 +191,11 @@ impl GpuRenderer {
             name: "uniforms",
             bytes: size_of::<FrameUniforms>() as u64,
         }];
-        out.extend_from_slice(match &self.pass {
-            Pass::Compact(p) => p.bytes(),
-            Pass::Paper(p) => p.bytes(),
-            Pass::Conventional(p) => p.bytes(),
-        });
+        match &self.pass {
+            Pass::Compact(p) => out.extend(p.bytes()),
+            Pass::Paper(p) => out.extend_from_slice(p.bytes()),
+            Pass::Conventional(p) => out.extend_from_slice(p.bytes()),
+        }
         out.extend(self.outlines.as_ref().map(CellOutlines::bytes));
         out
     }
@@ -213,6 +213,36 @@ impl GpuRenderer {
             None => None,
         };
         Ok(())
+    }
+
+    /// Replaces the active cells (those of a new isovalue, or the same cells
+    /// sorted for a new `camera`) without making the pipeline again: only the
+    /// cells' buffers are uploaded. `conventional` draws every cell of its
+    /// spline, not the active ones, and needs a new renderer for a new field.
+    pub fn set_active_cells(&mut self, active: &ActiveCells, camera: &Camera) -> Result<(), RenderError> {
+        if *active.grid() != self.grid {
+            return Err(RenderError::BadSetting {
+                what: "active cells",
+                message: format!(
+                    "grid {:?} is not the renderer's {:?}: make a new renderer",
+                    active.grid().dims,
+                    self.grid.dims
+                ),
+            });
+        }
+        let order = draw_order(active, camera, self.settings.order);
+        let scope = ErrorScope::push(&self.ctx.device);
+        match &mut self.pass {
+            Pass::Compact(p) => p.replace_cells(&self.ctx, &self.uniforms, active, &order)?,
+            Pass::Paper(p) => *p = ProposedPaper::new(&self.ctx, &self.uniforms, active, &order)?,
+            Pass::Conventional(_) => {
+                return Err(RenderError::BadSetting {
+                    what: "active cells",
+                    message: "conventional draws every cell of its spline: make a new renderer for a new field".into(),
+                });
+            }
+        }
+        scope.pop()
     }
 
     /// The settings.

@@ -70,10 +70,7 @@ pub struct ProposedCompact {
     layout: wgpu::BindGroupLayout,
     bind_group: wgpu::BindGroup,
     shader: CellShader,
-    count: u32,
-    index_bits: u32,
-    bytes: Vec<BufferBytes>,
-    storage: Vec<wgpu::Buffer>,
+    cells: CellBuffers,
     cube: wgpu::Buffer,
 }
 
@@ -87,6 +84,151 @@ impl ProposedCompact {
         order: &[u32],
         shader: CellShader,
     ) -> Result<Self, RenderError> {
+        let cells = CellBuffers::new(ctx, active, order, shader)?;
+        let cube = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("cube indices"),
+            contents: bytemuck::cast_slice(&CUBE),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let layout = bind_group_layout(&ctx.device, "proposed compact", cells.storage.len() as u32);
+        let bind_group = cells.bind_group(&ctx.device, &layout, uniforms);
+        let geometry = shader.geometry();
+        let raster = Raster {
+            cull: wgpu::Face::Back,
+            depth_compare: wgpu::CompareFunction::Less,
+            depth_write: true,
+            vertex_buffers: &[],
+            vertex_entry: geometry.vertex_entry(),
+            fragment_entry: "fs_main",
+        };
+        let pipeline = render_pipeline(&ctx.device, "proposed compact", shader.source(), &layout, raster);
+        Ok(Self {
+            pipeline,
+            layout,
+            bind_group,
+            shader,
+            cells,
+            cube,
+        })
+    }
+
+    /// Replaces the cells by those of `active` in draw order `order` (a new
+    /// isovalue, a new draw order), keeping the pipeline: only the cells'
+    /// buffers are made and uploaded again.
+    pub fn replace_cells(
+        &mut self,
+        ctx: &GpuContext,
+        uniforms: &wgpu::Buffer,
+        active: &ActiveCells,
+        order: &[u32],
+    ) -> Result<(), RenderError> {
+        let cells = CellBuffers::new(ctx, active, order, self.shader)?;
+        if cells.index_bits != self.cells.index_bits {
+            return Err(RenderError::BadSetting {
+                what: "cells",
+                message: "the new cells' grid needs another index width: make a new renderer".into(),
+            });
+        }
+        self.bind_group = cells.bind_group(&ctx.device, &self.layout, uniforms);
+        self.cells = cells;
+        Ok(())
+    }
+
+    /// Bits per stored cell index, for the uniforms.
+    pub fn index_bits(&self) -> u32 {
+        self.cells.index_bits
+    }
+
+    /// The storage buffers, in binding order from binding 1.
+    pub fn buffers(&self) -> &[wgpu::Buffer] {
+        &self.cells.storage
+    }
+
+    /// The fragment shader.
+    pub fn shader(&self) -> CellShader {
+        self.shader
+    }
+
+    /// The geometry of the real draw.
+    pub fn geometry(&self) -> CellGeometry {
+        self.shader.geometry()
+    }
+
+    /// A pipeline over the same cells with the bind group layout of [`Self::bind_group`]:
+    /// `geometry`'s vertex shader, the fragment shader `fragment_entry`, no depth
+    /// writes (a discard-only raster floor, or the real shader without them).
+    pub fn pipeline_with(
+        &self,
+        device: &wgpu::Device,
+        geometry: CellGeometry,
+        fragment_entry: &str,
+    ) -> wgpu::RenderPipeline {
+        let raster = Raster {
+            cull: wgpu::Face::Back,
+            depth_compare: wgpu::CompareFunction::Less,
+            depth_write: false,
+            vertex_buffers: &[],
+            vertex_entry: geometry.vertex_entry(),
+            fragment_entry,
+        };
+        render_pipeline(
+            device,
+            "compact cells, variant",
+            self.shader.source(),
+            &self.layout,
+            raster,
+        )
+    }
+
+    /// The bind group of the uniforms and [`Self::buffers`].
+    pub fn bind_group(&self) -> &wgpu::BindGroup {
+        &self.bind_group
+    }
+
+    /// Records the draw.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        self.draw_with(pass, self.geometry());
+    }
+
+    /// Records the draw of the cells as `geometry` with the pipeline and bind group already set.
+    pub fn draw_with(&self, pass: &mut wgpu::RenderPass<'_>, geometry: CellGeometry) {
+        let count = self.cells.count;
+        if count == 0 {
+            return;
+        }
+        match geometry {
+            CellGeometry::Cube36 => pass.draw(0..36, 0..count),
+            CellGeometry::Cube | CellGeometry::SurfaceBox => {
+                pass.set_index_buffer(self.cube.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..36, 0, 0..count);
+            }
+        }
+    }
+
+    /// Bytes on the device, per buffer.
+    pub fn bytes(&self) -> Vec<BufferBytes> {
+        let mut bytes = self.cells.bytes.clone();
+        bytes.push(BufferBytes {
+            name: "cube indices (36 u32)",
+            bytes: size_of_val(&CUBE) as u64,
+        });
+        bytes
+    }
+}
+
+/// The cells' storage buffers: coefficients, cell indices, and for `exact`
+/// the surface boxes.
+struct CellBuffers {
+    storage: Vec<wgpu::Buffer>,
+    bytes: Vec<BufferBytes>,
+    count: u32,
+    index_bits: u32,
+}
+
+impl CellBuffers {
+    fn new(ctx: &GpuContext, active: &ActiveCells, order: &[u32], shader: CellShader) -> Result<Self, RenderError> {
         let dims = active.grid().dims;
         if active.grid().cell_count() > u64::from(u32::MAX) {
             return Err(RenderError::BadSetting {
@@ -150,111 +292,21 @@ impl ProposedCompact {
                 bytes: boxes.len() as u64 * 4,
             });
         }
-        let cube = buffer("cube indices", bytemuck::cast_slice(&CUBE), wgpu::BufferUsages::INDEX);
-        bytes.push(BufferBytes {
-            name: "cube indices (36 u32)",
-            bytes: size_of_val(&CUBE) as u64,
-        });
-        let layout = bind_group_layout(&ctx.device, "proposed compact", storage.len() as u32);
-        let bind_group = bind_group(&ctx.device, &layout, uniforms, &storage.iter().collect::<Vec<_>>());
-        let geometry = shader.geometry();
-        let raster = Raster {
-            cull: wgpu::Face::Back,
-            depth_compare: wgpu::CompareFunction::Less,
-            depth_write: true,
-            vertex_buffers: &[],
-            vertex_entry: geometry.vertex_entry(),
-            fragment_entry: "fs_main",
-        };
-        let pipeline = render_pipeline(&ctx.device, "proposed compact", shader.source(), &layout, raster);
         Ok(Self {
-            pipeline,
-            layout,
-            bind_group,
-            shader,
+            storage,
+            bytes,
             count: order.len() as u32,
             index_bits,
-            bytes,
-            storage,
-            cube,
         })
     }
 
-    /// Bits per stored cell index, for the uniforms.
-    pub fn index_bits(&self) -> u32 {
-        self.index_bits
-    }
-
-    /// The storage buffers, in binding order from binding 1.
-    pub fn buffers(&self) -> &[wgpu::Buffer] {
-        &self.storage
-    }
-
-    /// The fragment shader.
-    pub fn shader(&self) -> CellShader {
-        self.shader
-    }
-
-    /// The geometry of the real draw.
-    pub fn geometry(&self) -> CellGeometry {
-        self.shader.geometry()
-    }
-
-    /// A pipeline over the same cells with the bind group layout of [`Self::bind_group`]:
-    /// `geometry`'s vertex shader, the fragment shader `fragment_entry`, no depth
-    /// writes (a discard-only raster floor, or the real shader without them).
-    pub fn pipeline_with(
+    fn bind_group(
         &self,
         device: &wgpu::Device,
-        geometry: CellGeometry,
-        fragment_entry: &str,
-    ) -> wgpu::RenderPipeline {
-        let raster = Raster {
-            cull: wgpu::Face::Back,
-            depth_compare: wgpu::CompareFunction::Less,
-            depth_write: false,
-            vertex_buffers: &[],
-            vertex_entry: geometry.vertex_entry(),
-            fragment_entry,
-        };
-        render_pipeline(
-            device,
-            "compact cells, variant",
-            self.shader.source(),
-            &self.layout,
-            raster,
-        )
-    }
-
-    /// The bind group of the uniforms and [`Self::buffers`].
-    pub fn bind_group(&self) -> &wgpu::BindGroup {
-        &self.bind_group
-    }
-
-    /// Records the draw.
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &self.bind_group, &[]);
-        self.draw_with(pass, self.geometry());
-    }
-
-    /// Records the draw of the cells as `geometry` with the pipeline and bind group already set.
-    pub fn draw_with(&self, pass: &mut wgpu::RenderPass<'_>, geometry: CellGeometry) {
-        if self.count == 0 {
-            return;
-        }
-        match geometry {
-            CellGeometry::Cube36 => pass.draw(0..36, 0..self.count),
-            CellGeometry::Cube | CellGeometry::SurfaceBox => {
-                pass.set_index_buffer(self.cube.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..36, 0, 0..self.count);
-            }
-        }
-    }
-
-    /// Bytes on the device, per buffer.
-    pub fn bytes(&self) -> &[BufferBytes] {
-        &self.bytes
+        layout: &wgpu::BindGroupLayout,
+        uniforms: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        bind_group(device, layout, uniforms, &self.storage.iter().collect::<Vec<_>>())
     }
 }
 
