@@ -172,6 +172,44 @@ fn shaded_hit(s: f32, gradient: vec3<f32>) -> Shaded {
     return out;
 }
 
+// The hit at distance s along the ray with its clip-space depth written as
+// `frag_depth` (`DepthMode::Hit`): right against any geometry in the same
+// depth buffer, at the cost of early depth testing.
+struct ShadedAtHit {
+    @location(0) color: vec4<f32>,
+    @location(1) depth: f32,
+    @location(2) normal: vec4<f32>,
+    @builtin(frag_depth) frag_depth: f32,
+};
+
+// The clip-space depth of the hit at distance s along the ray.
+fn hit_clip_depth(s: f32) -> f32 {
+    let clip = frame.view_proj * vec4<f32>(ray_start + ray_dir * s, 1.0);
+    return clamp(clip.z / clip.w, 0.0, 1.0);
+}
+
+fn at_hit(shaded: Shaded, s: f32) -> ShadedAtHit {
+    return ShadedAtHit(shaded.color, shaded.depth, shaded.normal, hit_clip_depth(s));
+}
+
+// What a host's render pass gets: its one colour target (and the hit's depth).
+struct HostShaded {
+    @location(0) color: vec4<f32>,
+};
+
+struct HostShadedAtHit {
+    @location(0) color: vec4<f32>,
+    @builtin(frag_depth) frag_depth: f32,
+};
+
+fn for_host(shaded: Shaded) -> HostShaded {
+    return HostShaded(shaded.color);
+}
+
+fn for_host_at_hit(shaded: Shaded, s: f32) -> HostShadedAtHit {
+    return HostShadedAtHit(shaded.color, hit_clip_depth(s));
+}
+
 // The work view's colour: log2(1 + work) from 0 (dark blue) through green and
 // yellow to 16 and more (white), 65536 samples.
 fn work_color() -> vec4<f32> {

@@ -336,11 +336,35 @@ fn exact_hit(in: VsOut) -> f32 {
     return seg_start + t * seg_length;
 }
 
-@fragment
-fn fs_main(in: VsOut) -> Shaded {
+// The distance along the ray of the fragment's first root in its cell, or a discard.
+fn fragment_hit(in: VsOut) -> f32 {
     let s = exact_hit(in);
     if s < 0.0 {
         discard;
     }
+    return s;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> Shaded {
+    let s = fragment_hit(in);
     return shaded_hit(s, gradient_at(s));
+}
+
+@fragment
+fn fs_hit_depth(in: VsOut) -> ShadedAtHit {
+    let s = fragment_hit(in);
+    return at_hit(shaded_hit(s, gradient_at(s)), s);
+}
+
+@fragment
+fn fs_host(in: VsOut) -> HostShaded {
+    let s = fragment_hit(in);
+    return for_host(shaded_hit(s, gradient_at(s)));
+}
+
+@fragment
+fn fs_host_hit_depth(in: VsOut) -> HostShadedAtHit {
+    let s = fragment_hit(in);
+    return for_host_at_hit(shaded_hit(s, gradient_at(s)), s);
 }

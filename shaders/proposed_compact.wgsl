@@ -38,8 +38,8 @@ fn field_at(s: f32) -> f32 {
     return newton_lo.x + y * r;
 }
 
-@fragment
-fn fs_main(in: VsOut) -> Shaded {
+// The distance along the ray of the fragment's hit in its cell, or a discard.
+fn fragment_hit(in: VsOut) -> f32 {
     let length = begin_fragment(in, vec3<f32>(0.0), vec3<f32>(1.0));
     if length < 0.0 {
         discard;
@@ -49,5 +49,29 @@ fn fs_main(in: VsOut) -> Shaded {
     if s < 0.0 {
         discard;
     }
+    return s;
+}
+
+@fragment
+fn fs_main(in: VsOut) -> Shaded {
+    let s = fragment_hit(in);
     return shaded_hit(s, gradient_at(s));
+}
+
+@fragment
+fn fs_hit_depth(in: VsOut) -> ShadedAtHit {
+    let s = fragment_hit(in);
+    return at_hit(shaded_hit(s, gradient_at(s)), s);
+}
+
+@fragment
+fn fs_host(in: VsOut) -> HostShaded {
+    let s = fragment_hit(in);
+    return for_host(shaded_hit(s, gradient_at(s)));
+}
+
+@fragment
+fn fs_host_hit_depth(in: VsOut) -> HostShadedAtHit {
+    let s = fragment_hit(in);
+    return for_host_at_hit(shaded_hit(s, gradient_at(s)), s);
 }

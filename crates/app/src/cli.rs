@@ -110,6 +110,10 @@ pub struct RenderArgs {
     /// Draw order of the active cells.
     #[arg(long, value_enum, default_value_t = OrderArg::FrontToBack)]
     pub order: OrderArg,
+    /// The depth the cells write: the cell face's (the paper's) or the hit's
+    /// (`frag_depth`; proposed with the compact layout, and exact).
+    #[arg(long, value_enum, default_value_t = DepthArg::Face)]
+    pub depth_mode: DepthArg,
     /// Which search selects the active cells.
     #[arg(long, value_enum, default_value_t = SearchKind::Exact)]
     pub active: SearchKind,
@@ -202,6 +206,15 @@ pub enum OrderArg {
     FrontToBack,
     /// As the search found them (Morton order).
     Index,
+}
+
+/// The depth written to the depth buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DepthArg {
+    /// The rasterized cell face's: early depth testing works.
+    Face,
+    /// The hit's: right against other geometry in the same depth buffer.
+    Hit,
 }
 
 /// The active-cell searches.

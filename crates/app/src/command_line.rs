@@ -27,6 +27,11 @@ pub fn render_words(args: &RenderArgs, output: &Path) -> Vec<String> {
     w.number_if("--bisection", args.bisection, args.bisection != d.bisection);
     w.number_if("--tolerance", args.tolerance, args.tolerance != d.tolerance);
     w.value_if("--order", &enum_name(args.order), args.order != d.order);
+    w.value_if(
+        "--depth-mode",
+        &enum_name(args.depth_mode),
+        args.depth_mode != d.depth_mode,
+    );
     w.value_if("--active", &enum_name(args.active), args.active != d.active);
     w.number_if("--samples", args.samples, args.samples != d.samples);
     if let Some(eye) = args.eye {
@@ -166,6 +171,7 @@ mod tests {
             conventional in any::<bool>(),
             outlines in any::<bool>(),
             iso in -10.0f64..10.0,
+            hit_depth in any::<bool>(),
         ) {
             let mut args = default_render_args();
             args.input.scene = Some("torus".into());
@@ -181,6 +187,8 @@ mod tests {
             args.outlines = outlines;
             if conventional {
                 args.method = MethodArg::Conventional;
+            } else if hit_depth {
+                args.depth_mode = crate::cli::DepthArg::Hit;
             }
             let words = render_words(&args, Path::new("out dir/view.png"));
             let back = parse(&words);

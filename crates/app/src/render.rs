@@ -6,13 +6,14 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use cellmarch_field::{ActiveCells, Spline};
 use cellmarch_render::{
-    BufferBytes, Camera, ColorBy, CpuScene, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer, Layout,
-    Method, RenderOutput, RenderSettings, Shading, SparseCells, TimingSource, dense_cells, render_cpu, render_sparse,
+    BufferBytes, Camera, ColorBy, CpuScene, DepthMode, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer,
+    Layout, Method, RenderOutput, RenderSettings, Shading, SparseCells, TimingSource, dense_cells, render_cpu,
+    render_sparse,
 };
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::cli::{ColorByArg, LayoutArg, MethodArg, OrderArg, RenderArgs};
+use crate::cli::{ColorByArg, DepthArg, LayoutArg, MethodArg, OrderArg, RenderArgs};
 use crate::commands::search;
 use crate::input;
 
@@ -100,6 +101,10 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
                 ColorByArg::Work => ColorBy::Work,
             },
             ..Shading::default()
+        },
+        depth: match args.depth_mode {
+            DepthArg::Face => DepthMode::Face,
+            DepthArg::Hit => DepthMode::Hit,
         },
     }
 }

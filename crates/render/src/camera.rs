@@ -25,6 +25,21 @@ pub struct Camera {
     pub width: u32,
     /// Image height in pixels.
     pub height: u32,
+    /// The host's own matrices, where the camera came from them
+    /// ([`Camera::from_matrices`]): the depth buffer then holds the host's
+    /// depth, so that a host's pass can share it. `None`: cellmarch's own
+    /// perspective, its near and far planes fitted to the domain.
+    pub host: Option<HostMatrices>,
+}
+
+/// A host's view and projection matrices (world to view, view to wgpu's clip
+/// space, depth 0..1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HostMatrices {
+    /// World to view.
+    pub view: DMat4,
+    /// View to clip.
+    pub projection: DMat4,
 }
 
 /// The camera's orthonormal frame.
@@ -99,7 +114,75 @@ impl Camera {
             fov_degrees,
             width,
             height,
+            host: None,
         }
+    }
+
+    /// The camera of a host's view and projection matrices (glam, wgpu's clip
+    /// space: x right, y up, depth 0..1) for an image of `width` x `height`:
+    /// its eye, direction, up and field of view are read from the matrices,
+    /// which must be a symmetric perspective whose aspect is the image's (as
+    /// `DMat4::perspective_rh` or `perspective_infinite_reverse_rh`
+    /// make) and whose image is not mirrored against cellmarch's convention
+    /// right = forward x up (a right-handed view: `look_at_rh`); the depth
+    /// written is the host's, reversed Z included. Other projections are
+    /// refused with the reason.
+    pub fn from_matrices(view: DMat4, projection: DMat4, width: u32, height: u32) -> Result<Self, RenderError> {
+        let bad = |message: String| RenderError::BadCamera {
+            what: "projection",
+            message,
+        };
+        if !(view.is_finite() && projection.is_finite()) || view.determinant() == 0.0 {
+            return Err(bad("the view and projection must be finite and invertible".into()));
+        }
+        let eye = view.inverse().transform_point3(DVec3::ZERO);
+        let to_world = (projection * view).inverse();
+        if !to_world.is_finite() {
+            return Err(bad("the projection is not invertible".into()));
+        }
+        // Points on a plane of constant clip depth, relative to the eye.
+        let at = |x: f64, y: f64, depth: f64| to_world.project_point3(DVec3::new(x, y, depth)) - eye;
+        let centre = at(0.0, 0.0, 0.5);
+        let (up_step, right_step) = (at(0.0, 1.0, 0.5) - centre, at(1.0, 0.0, 0.5) - centre);
+        let forward = centre.normalize();
+        if at(0.0, 1.0, 0.25)
+            .normalize()
+            .cross(at(0.0, 1.0, 0.75).normalize())
+            .length()
+            > 1e-6
+        {
+            return Err(bad(
+                "not a perspective projection from the view's origin (orthographic?)".into(),
+            ));
+        }
+        let skew = forward.dot(up_step.normalize()).abs() + forward.dot(right_step.normalize()).abs();
+        if !(skew < 1e-6 && up_step.normalize().dot(right_step.normalize()).abs() < 1e-6) {
+            return Err(bad("not a symmetric perspective (off-centre or skewed)".into()));
+        }
+        if forward.cross(up_step).dot(right_step) <= 0.0 {
+            return Err(bad(
+                "the image is mirrored (a left-handed view?): clip x must go along forward x up, y up".into(),
+            ));
+        }
+        let aspect = right_step.length() / up_step.length();
+        let image = f64::from(width) / f64::from(height.max(1));
+        if (aspect / image - 1.0).abs() > 1e-4 {
+            return Err(bad(format!(
+                "its aspect {aspect:.6} is not the image's {width}x{height} ({image:.6})"
+            )));
+        }
+        let tan_half = up_step.length() / centre.length();
+        let camera = Self {
+            eye,
+            target: eye + forward,
+            up: up_step.normalize(),
+            fov_degrees: 2.0 * tan_half.atan().to_degrees(),
+            width,
+            height,
+            host: Some(HostMatrices { view, projection }),
+        };
+        camera.validate()?;
+        Ok(camera)
     }
 
     /// Checks the parameters, naming the first one that is wrong.
@@ -164,6 +247,9 @@ impl Camera {
     /// `far`) for points given relative to `origin`; its rasterized pixel centres
     /// are exactly the rays of [`Camera::ray`].
     pub fn view_projection(&self, origin: DVec3, near: f64, far: f64) -> DMat4 {
+        if let Some(host) = &self.host {
+            return host.projection * host.view * DMat4::from_translation(origin);
+        }
         let f = self.frame();
         let eye = self.eye - origin;
         let view = DMat4::from_cols(
@@ -207,6 +293,7 @@ mod tests {
             fov_degrees: 40.0,
             width: 96,
             height: 64,
+            host: None,
         }
     }
 
@@ -250,6 +337,70 @@ mod tests {
         assert!((c.ray(1, 1) - c.frame().forward).length() < 1e-12);
         assert!(c.ray(1, 0).dot(c.frame().up) > 0.0, "row 0 is the top");
         assert!(c.ray(2, 1).dot(c.frame().right) > 0.0);
+    }
+
+    /// The pixel (x, y) that `m` projects a point onto, and its depth.
+    fn pixel_of(m: DMat4, p: DVec3, w: f64, h: f64) -> (f64, f64, f64) {
+        let clip = m * p.extend(1.0);
+        let ndc = clip.truncate() / clip.w;
+        ((ndc.x + 1.0) * 0.5 * w, (1.0 - ndc.y) * 0.5 * h, ndc.z)
+    }
+
+    #[test]
+    fn host_matrices_give_the_hosts_rays_and_depth() {
+        let (eye, target) = (DVec3::new(1.1, 0.7, 1.5), DVec3::new(0.05, -0.02, 0.0));
+        let aspect = 96.0 / 64.0;
+        let fov = 40f64.to_radians();
+        let cases = [
+            (
+                DMat4::look_at_rh(eye, target, DVec3::Y),
+                DMat4::perspective_rh(fov, aspect, 0.1, 20.0),
+            ),
+            (
+                DMat4::look_at_rh(eye, target, DVec3::Y),
+                DMat4::perspective_infinite_reverse_rh(fov, aspect, 0.1),
+            ),
+        ];
+        for (n, (view, projection)) in cases.into_iter().enumerate() {
+            let c = Camera::from_matrices(view, projection, 96, 64).unwrap_or_else(|e| panic!("case {n}: {e}"));
+            assert!((c.eye - eye).length() < 1e-9);
+            assert!((c.fov_degrees - 40.0).abs() < 1e-9, "{}", c.fov_degrees);
+            assert!((c.frame().forward - (target - eye).normalize()).length() < 1e-9);
+            let origin = DVec3::new(-1.0, -0.8, -0.6);
+            let ours = c.view_projection(origin, 0.5, 5.0);
+            for (px, py) in [(0, 0), (95, 63), (40, 17)] {
+                let p = c.eye + c.ray(px, py) * 2.0;
+                // Our ray lands on its pixel centre in the host's projection, at the host's depth.
+                let (x, y, z) = pixel_of(ours, p - origin, 96.0, 64.0);
+                assert!(
+                    (x - (f64::from(px) + 0.5)).abs() < 1e-7 && (y - (f64::from(py) + 0.5)).abs() < 1e-7,
+                    "{px},{py}: {x},{y}"
+                );
+                let (.., host_z) = pixel_of(projection * view, p, 96.0, 64.0);
+                assert!((z - host_z).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn other_projections_are_refused_with_the_reason() {
+        let view = DMat4::look_at_rh(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, DVec3::Y);
+        let refused =
+            |projection: DMat4, w: u32, h: u32| Camera::from_matrices(view, projection, w, h).unwrap_err().to_string();
+        let ortho = DMat4::orthographic_rh(-1.0, 1.0, -1.0, 1.0, 0.1, 10.0);
+        assert!(refused(ortho, 64, 64).contains("orthographic"));
+        let off_centre =
+            DMat4::from_translation(DVec3::new(0.3, 0.0, 0.0)) * DMat4::perspective_rh(1.0, 1.0, 0.1, 10.0);
+        assert!(refused(off_centre, 64, 64).contains("symmetric"));
+        let square = DMat4::perspective_rh(1.0, 1.0, 0.1, 10.0);
+        assert!(refused(square, 96, 64).contains("aspect"));
+        let mirrored = DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0)) * square;
+        assert!(refused(mirrored, 64, 64).contains("mirrored"));
+        // A left-handed pair mirrors the image against right = forward x up.
+        let lh = DMat4::look_at_lh(DVec3::new(0.0, 0.0, 3.0), DVec3::ZERO, DVec3::Y);
+        let err = Camera::from_matrices(lh, DMat4::perspective_lh(1.0, 1.0, 0.1, 10.0), 64, 64).unwrap_err();
+        assert!(err.to_string().contains("mirrored"), "{err}");
+        assert!(refused(DMat4::ZERO, 64, 64).contains("invertible"));
     }
 
     #[test]

@@ -23,13 +23,16 @@ mod sparse;
 mod test_fields;
 
 pub use accuracy::{Accuracy, MISMATCH_CELLS};
-pub use camera::{Camera, Frame, LinearRays, PixelRays};
+pub use camera::{Camera, Frame, HostMatrices, LinearRays, PixelRays};
 pub use cellmarch_field as field;
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{dense_cells, linear_index};
 pub use error::RenderError;
-pub use gpu::{BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, TimingSource};
+pub use gpu::{
+    BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, HostDrawing, HostTarget,
+    TimingSource,
+};
 pub use march::march_segment;
 pub use output::RenderOutput;
-pub use settings::{ColorBy, DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
+pub use settings::{ColorBy, DepthMode, DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
 pub use sparse::{BRICK, SparseCells, render_sparse};

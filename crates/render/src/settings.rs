@@ -56,6 +56,24 @@ pub enum ColorBy {
     Work,
 }
 
+/// Which depth the cells' fragments leave in the depth buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DepthMode {
+    /// The paper's: the depth of the rasterized cell face (`exact`: of its
+    /// surface box). It orders the cells among themselves, so cellmarch's own
+    /// images are right, and keeps early depth testing; against a host's
+    /// geometry it is right only where that geometry does not reach into the
+    /// cells' cubes (boxes).
+    #[default]
+    Face,
+    /// The depth of the hit itself, written as `frag_depth`: right against any
+    /// geometry in the same depth buffer, but the depth test then runs after
+    /// the fragment shader (no early rejection of hidden cells).
+    /// `proposed` with the compact layout, and `exact`.
+    Hit,
+}
+
 /// Lambert plus ambient shading.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shading {
@@ -101,6 +119,8 @@ pub struct RenderSettings {
     pub tolerance: f64,
     /// Shading.
     pub shading: Shading,
+    /// The depth written to the depth buffer.
+    pub depth: DepthMode,
 }
 
 impl Default for RenderSettings {
@@ -113,6 +133,7 @@ impl Default for RenderSettings {
             order: DrawOrder::FrontToBack,
             tolerance: crate::exact::DEFAULT_TOLERANCE,
             shading: Shading::default(),
+            depth: DepthMode::Face,
         }
     }
 }
@@ -151,7 +172,27 @@ impl RenderSettings {
                 message: format!("{l} is not a direction"),
             });
         }
+        if self.depth == DepthMode::Hit && !self.draws_compact_cells() {
+            return Err(RenderError::BadSetting {
+                what: "--depth hit",
+                message: format!(
+                    "{:?} with the {:?} layout writes the face's depth only; hit depth needs proposed (compact layout) or exact",
+                    self.method, self.layout
+                ),
+            });
+        }
         Ok(())
+    }
+
+    /// Whether the method draws the compact layout's cells (`proposed` with
+    /// the compact layout, or `exact`): those offer [`DepthMode::Hit`] and
+    /// drawing into a host's pass.
+    pub fn draws_compact_cells(&self) -> bool {
+        match self.method {
+            Method::Exact => true,
+            Method::Proposed => self.layout == Layout::Compact,
+            Method::Conventional => false,
+        }
     }
 
     /// The unit direction towards the light for a camera frame.

@@ -159,6 +159,7 @@ fn a_plane_on_cell_faces_has_no_cracks_even_for_grazing_rays() {
                 fov_degrees,
                 width: 64,
                 height: 64,
+                host: None,
             };
             plane_is_whole(&spline, x0, &cam);
         }

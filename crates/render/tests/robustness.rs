@@ -201,6 +201,7 @@ fn grids_of_one_two_and_flat_cells_render_alike_everywhere() {
             fov_degrees: 35.0,
             width: 48,
             height: 48,
+            host: None,
         };
         for method in [Method::Exact, Method::Proposed, Method::Conventional] {
             let s = RenderSettings {
@@ -243,6 +244,7 @@ fn a_camera_on_a_cell_face_looking_along_an_axis_sees_the_same_everywhere() {
         fov_degrees: 70.0,
         width: 48,
         height: 48,
+        host: None,
     };
     let cpu = render_cpu(&CpuScene::Active(&active), &cam, &exact());
     let sparse = render_sparse(&SparseCells::new(&active), &cam, &exact());

@@ -113,6 +113,7 @@ fn sparse_traversal_crosses_empty_groups_as_the_oracle_does() {
         fov_degrees: 12.0,
         width: 48,
         height: 40,
+        host: None,
     };
     let outside = Camera {
         eye: DVec3::new(-60.0, -20.0, -50.0),

@@ -90,6 +90,7 @@ pub fn contract() -> Option<Contract> {
         fov_degrees: c["fov"].as_f64().unwrap(),
         width: c["size"][0].as_u64().unwrap() as u32,
         height: c["size"][1].as_u64().unwrap() as u32,
+        host: None,
     };
     Some(Contract {
         dir,

@@ -4,6 +4,7 @@ mod cell_outlines;
 mod context;
 mod conventional;
 mod exact_count;
+mod host_draw;
 mod pipeline;
 mod proposed_compact;
 mod proposed_paper;
@@ -21,6 +22,7 @@ use cell_outlines::CellOutlines;
 pub use context::GpuContext;
 use conventional::Conventional;
 pub use exact_count::FragmentCount;
+pub use host_draw::{HostDrawing, HostTarget};
 pub use proposed_compact::CellGeometry;
 use proposed_compact::{CellShader, ProposedCompact};
 use proposed_paper::ProposedPaper;
@@ -156,7 +158,14 @@ impl GpuRenderer {
             Method::Conventional => Pass::Conventional(Conventional::new(ctx, &uniforms, spline)?),
             Method::Exact => {
                 let order = draw_order(active, camera, settings.order);
-                Pass::Compact(ProposedCompact::new(ctx, &uniforms, active, &order, CellShader::Exact)?)
+                Pass::Compact(ProposedCompact::new(
+                    ctx,
+                    &uniforms,
+                    active,
+                    &order,
+                    CellShader::Exact,
+                    settings.depth,
+                )?)
             }
             Method::Proposed => {
                 let order = draw_order(active, camera, settings.order);
@@ -167,6 +176,7 @@ impl GpuRenderer {
                         active,
                         &order,
                         CellShader::Proposed,
+                        settings.depth,
                     )?),
                     Layout::Paper => Pass::Paper(ProposedPaper::new(ctx, &uniforms, active, &order)?),
                 }
@@ -252,17 +262,19 @@ impl GpuRenderer {
 
     /// Changes the settings that take effect per frame (M, bisection,
     /// tolerance, shading) without uploading the field again. The method, the
-    /// layout and the draw order decide what is on the device: changing them
+    /// layout, the draw order and the depth mode decide what is on the device: changing them
     /// needs a new renderer, and is refused here.
     pub fn set_settings(&mut self, settings: RenderSettings) -> Result<(), RenderError> {
         settings.validate()?;
         let current = &self.settings;
-        if (settings.method, settings.layout, settings.order) != (current.method, current.layout, current.order) {
+        let fixed = |s: &RenderSettings| (s.method, s.layout, s.order, s.depth);
+        if fixed(&settings) != fixed(current) {
             return Err(RenderError::BadSetting {
                 what: "settings",
                 message: format!(
-                    "{:?} / {:?} / {:?} needs a new renderer (this one holds {:?} / {:?} / {:?})",
-                    settings.method, settings.layout, settings.order, current.method, current.layout, current.order
+                    "{:?} needs a new renderer (this one holds {:?}; method, layout, order, depth)",
+                    fixed(&settings),
+                    fixed(current)
                 ),
             });
         }
@@ -385,6 +397,18 @@ impl GpuRenderer {
 
     /// Checks `camera`, writes its uniforms and sizes the targets to its image.
     fn prepare_frame(&mut self, camera: &Camera) -> Result<(), RenderError> {
+        self.prepare(camera)?;
+        if self.targets.as_ref().map(Targets::size) != Some((camera.width, camera.height)) {
+            self.targets = Some(Targets::new(&self.ctx.device, camera.width, camera.height)?);
+        }
+        Ok(())
+    }
+
+    /// Checks `camera` and writes its uniforms (the queue's next submission
+    /// sees them): call it before the host's pass that [`Self::draw_into`]
+    /// records into, with the host's camera ([`Camera::from_matrices`]) at the
+    /// size of that pass's attachments.
+    pub fn prepare(&mut self, camera: &Camera) -> Result<(), RenderError> {
         camera.validate()?;
         let pass = match &self.pass {
             Pass::Conventional(p) => PassWords {
@@ -402,10 +426,43 @@ impl GpuRenderer {
         };
         let u = FrameUniforms::new(&self.grid, camera, &self.settings, pass);
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
-        if self.targets.as_ref().map(Targets::size) != Some((camera.width, camera.height)) {
-            self.targets = Some(Targets::new(&self.ctx.device, camera.width, camera.height)?);
-        }
         Ok(())
+    }
+
+    /// A pipeline that draws this renderer's cells into a host's render pass
+    /// with the attachments of `target`, writing the depth of the settings'
+    /// [`crate::DepthMode`]. `proposed` with the compact layout and `exact` only.
+    pub fn host_drawing(&self, target: HostTarget) -> Result<HostDrawing, RenderError> {
+        let Pass::Compact(cells) = &self.pass else {
+            return Err(RenderError::BadSetting {
+                what: "host drawing",
+                message: format!(
+                    "{:?} with the {:?} layout draws into its own targets only; a host's pass takes proposed (compact layout) or exact",
+                    self.settings.method, self.settings.layout
+                ),
+            });
+        };
+        let scope = ErrorScope::push(&self.ctx.device);
+        let pipeline = cells.host_pipeline(
+            &self.ctx.device,
+            target.color_format,
+            target.depth_format,
+            target.depth_compare,
+            self.settings.depth,
+        );
+        scope.pop()?;
+        Ok(HostDrawing { pipeline, target })
+    }
+
+    /// Records the cells into the host's `pass` (whose attachments are those
+    /// of `drawing`'s target, of the size of the camera last given to
+    /// [`Self::prepare`]). Sets its own pipeline and bind group 0.
+    pub fn draw_into(&self, drawing: &HostDrawing, pass: &mut wgpu::RenderPass<'_>) {
+        if let Pass::Compact(cells) = &self.pass {
+            pass.set_pipeline(&drawing.pipeline);
+            pass.set_bind_group(0, cells.bind_group(), &[]);
+            cells.draw_with(pass, cells.geometry());
+        }
     }
 
     /// One render pass over the frame targets, recorded by `draw`, waited for;

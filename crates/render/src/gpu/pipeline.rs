@@ -100,13 +100,38 @@ pub struct Raster<'a> {
     pub fragment_entry: &'a str,
 }
 
-/// The render pipeline of a pass whose WGSL is `source`.
+/// The attachments a pipeline draws into.
+pub struct Attachments<'a> {
+    /// The colour targets, in location order.
+    pub colors: &'a [Option<wgpu::ColorTargetState>],
+    /// The depth buffer's format.
+    pub depth_format: wgpu::TextureFormat,
+}
+
+/// The render pipeline of a pass whose WGSL is `source`, into the renderer's
+/// own targets (colour, Z, normals; [`DEPTH_FORMAT`]).
 pub fn render_pipeline(
     device: &wgpu::Device,
     name: &str,
     source: &str,
     layout: &wgpu::BindGroupLayout,
     raster: Raster<'_>,
+) -> wgpu::RenderPipeline {
+    let attachments = Attachments {
+        colors: &color_targets(),
+        depth_format: DEPTH_FORMAT,
+    };
+    render_pipeline_into(device, name, source, layout, raster, &attachments)
+}
+
+/// The render pipeline of a pass whose WGSL is `source`, into `attachments`.
+pub fn render_pipeline_into(
+    device: &wgpu::Device,
+    name: &str,
+    source: &str,
+    layout: &wgpu::BindGroupLayout,
+    raster: Raster<'_>,
+    attachments: &Attachments<'_>,
 ) -> wgpu::RenderPipeline {
     let module = shaders::module(device, name, source);
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -130,7 +155,7 @@ pub fn render_pipeline(
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
+            format: attachments.depth_format,
             depth_write_enabled: Some(raster.depth_write),
             depth_compare: Some(raster.depth_compare),
             stencil: Default::default(),
@@ -141,7 +166,7 @@ pub fn render_pipeline(
             module: &module,
             entry_point: Some(raster.fragment_entry),
             compilation_options: Default::default(),
-            targets: &color_targets(),
+            targets: attachments.colors,
         }),
         multiview_mask: None,
         cache: None,

@@ -9,10 +9,10 @@
 
 use wgpu::util::DeviceExt;
 
-use super::pipeline::{Raster, bind_group, bind_group_layout, render_pipeline};
+use super::pipeline::{Attachments, Raster, bind_group, bind_group_layout, render_pipeline, render_pipeline_into};
 use super::{BufferBytes, CUBE, check_binding, shaders};
 use crate::dense::linear_index;
-use crate::{GpuContext, RenderError};
+use crate::{DepthMode, GpuContext, RenderError};
 use cellmarch_field::ActiveCells;
 
 /// Grids of at most this many cells store each cell index in 24 bits.
@@ -76,13 +76,14 @@ pub struct ProposedCompact {
 
 impl ProposedCompact {
     /// Uploads the active cells in draw order `order` (indices into `active`), to
-    /// be drawn with `shader`.
+    /// be drawn with `shader`, writing the depth of `depth`.
     pub fn new(
         ctx: &GpuContext,
         uniforms: &wgpu::Buffer,
         active: &ActiveCells,
         order: &[u32],
         shader: CellShader,
+        depth: DepthMode,
     ) -> Result<Self, RenderError> {
         let cells = CellBuffers::new(ctx, active, order, shader)?;
         let cube = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -99,7 +100,10 @@ impl ProposedCompact {
             depth_write: true,
             vertex_buffers: &[],
             vertex_entry: geometry.vertex_entry(),
-            fragment_entry: "fs_main",
+            fragment_entry: match depth {
+                DepthMode::Face => "fs_main",
+                DepthMode::Hit => "fs_hit_depth",
+            },
         };
         let pipeline = render_pipeline(&ctx.device, "proposed compact", shader.source(), &layout, raster);
         Ok(Self {
@@ -177,6 +181,42 @@ impl ProposedCompact {
             self.shader.source(),
             &self.layout,
             raster,
+        )
+    }
+
+    /// A pipeline of the same cells into a host's render pass: one colour
+    /// target of `color_format`, the host's depth buffer of `depth_format`
+    /// compared with `depth_compare`, and the depth of `depth`.
+    pub fn host_pipeline(
+        &self,
+        device: &wgpu::Device,
+        color_format: wgpu::TextureFormat,
+        depth_format: wgpu::TextureFormat,
+        depth_compare: wgpu::CompareFunction,
+        depth: DepthMode,
+    ) -> wgpu::RenderPipeline {
+        let raster = Raster {
+            cull: wgpu::Face::Back,
+            depth_compare,
+            depth_write: true,
+            vertex_buffers: &[],
+            vertex_entry: self.geometry().vertex_entry(),
+            fragment_entry: match depth {
+                DepthMode::Face => "fs_host",
+                DepthMode::Hit => "fs_host_hit_depth",
+            },
+        };
+        let attachments = Attachments {
+            colors: &[Some(color_format.into())],
+            depth_format,
+        };
+        render_pipeline_into(
+            device,
+            "compact cells, into a host's pass",
+            self.shader.source(),
+            &self.layout,
+            raster,
+            &attachments,
         )
     }
 
