@@ -174,7 +174,7 @@ impl RenderSettings {
         }
         if self.depth == DepthMode::Hit && !self.draws_compact_cells() {
             return Err(RenderError::BadSetting {
-                what: "--depth hit",
+                what: "--depth-mode hit",
                 message: format!(
                     "{:?} with the {:?} layout writes the face's depth only; hit depth needs proposed (compact layout) or exact",
                     self.method, self.layout
