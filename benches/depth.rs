@@ -34,7 +34,11 @@ fn main() {
     });
     let frames = list("CELLMARCH_BENCH_FRAMES", "5")[0];
     let rows = [
-        ("proposed M=500, front to back", Method::Proposed, DrawOrder::FrontToBack),
+        (
+            "proposed M=500, front to back",
+            Method::Proposed,
+            DrawOrder::FrontToBack,
+        ),
         ("proposed M=500, index order", Method::Proposed, DrawOrder::Index),
         ("exact, front to back", Method::Exact, DrawOrder::FrontToBack),
     ];

@@ -37,7 +37,10 @@ struct Options {
 }
 
 fn options() -> Result<Options, Error> {
-    let mut o = Options { frames: None, out: None };
+    let mut o = Options {
+        frames: None,
+        out: None,
+    };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -88,7 +91,10 @@ impl Host {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let surface = instance.create_surface(Arc::clone(&window))?;
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        let usable: Vec<wgpu::Adapter> = adapters.into_iter().filter(|a| a.is_surface_supported(&surface)).collect();
+        let usable: Vec<wgpu::Adapter> = adapters
+            .into_iter()
+            .filter(|a| a.is_surface_supported(&surface))
+            .collect();
         // cellmarch: the adapter choice of the command line, and the device it needs.
         let adapter = GpuContext::choose_adapter(&usable)?;
         let (device, queue) = pollster::block_on(adapter.request_device(&GpuContext::device_descriptor(&adapter)))?;
@@ -98,7 +104,12 @@ impl Host {
             .get_default_config(&adapter, size.width.max(1), size.height.max(1))
             .ok_or("the surface does not fit this adapter")?;
         let caps = surface.get_capabilities(&adapter);
-        config.format = caps.formats.iter().copied().find(|f| f.is_srgb()).unwrap_or(config.format);
+        config.format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| f.is_srgb())
+            .unwrap_or(config.format);
         surface.configure(&ctx.device, &config);
         let depth = depth_view(&ctx.device, config.width, config.height);
         // cellmarch: a field, its active cells, a renderer and its pipeline for this pass.
@@ -181,8 +192,14 @@ impl Host {
         let commands = record(&self.ctx, &mut self.renderer, self.frame, &into)?;
         self.ctx.queue.submit([commands]);
         let pixels = target.read(&self.ctx.device, &self.ctx.queue);
-        let bluish = pixels.iter().filter(|p| p[2] > 100 && p[2] > p[0].saturating_add(40)).count();
-        let orange = pixels.iter().filter(|p| p[0] > 100 && p[0] > p[2].saturating_add(40)).count();
+        let bluish = pixels
+            .iter()
+            .filter(|p| p[2] > 100 && p[2] > p[0].saturating_add(40))
+            .count();
+        let orange = pixels
+            .iter()
+            .filter(|p| p[0] > 100 && p[0] > p[2].saturating_add(40))
+            .count();
         let image = image::RgbaImage::from_raw(w, h, pixels.concat()).ok_or("a whole image")?;
         image.save(path)?;
         println!(
@@ -216,9 +233,7 @@ fn record(
 ) -> Result<wgpu::CommandBuffer, Error> {
     let (width, height) = target.size;
     let (view, projection) = view_and_projection(width, height);
-    target
-        .mesh
-        .update(&ctx.queue, (projection * view).as_mat4(), &bar(n));
+    target.mesh.update(&ctx.queue, (projection * view).as_mat4(), &bar(n));
     // cellmarch: the host's camera, then the draw into the host's pass.
     renderer.prepare(&Camera::from_matrices(view, projection, width, height)?)?;
     let mut encoder = ctx.device.create_command_encoder(&Default::default());

@@ -21,10 +21,15 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let input = Path::new(args.first().ok_or("usage: fit_scan SCAN.obj|SCAN.ply [OUT.cmf] [RES]")?);
+    let input = Path::new(
+        args.first()
+            .ok_or("usage: fit_scan SCAN.obj|SCAN.ply [OUT.cmf] [RES]")?,
+    );
     let output = args.get(1).map_or_else(|| input.with_extension("cmf"), PathBuf::from);
     let res: u32 = match args.get(2) {
-        Some(r) => r.parse().map_err(|e| format!("RES {r:?}: {e}; expected a number of cells"))?,
+        Some(r) => r
+            .parse()
+            .map_err(|e| format!("RES {r:?}: {e}; expected a number of cells"))?,
         None => 128,
     };
     let scan = io::read_scan(input)?;

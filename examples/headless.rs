@@ -2,12 +2,13 @@
 //! `cargo run --release --example headless [OUT_DIR]`.
 //!
 //! On the GPU where wgpu finds an adapter (Mesa's lavapipe counts), else on the
-//! CPU; both give the same surface.
+//! CPU; both give the same surface. Built without the `gpu` feature
+//! (`--no-default-features`, no wgpu at all) it renders on the CPU.
 
 use std::path::PathBuf;
 
 use cellmarch::field::{ActiveSearch, NoProgress, Scene, fit_scene};
-use cellmarch::render::{Camera, GpuContext, GpuRenderer, RenderSettings, SparseCells, render_sparse};
+use cellmarch::render::{Camera, RenderSettings, SparseCells, render_sparse};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
@@ -16,9 +17,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let grid = spline.grid();
     let camera = Camera::framing(grid.min, grid.max(), 256, 256);
     let settings = RenderSettings::default();
-    let frame = match GpuContext::from_env() {
+    #[cfg(feature = "gpu")]
+    let frame = match cellmarch::render::GpuContext::from_env() {
         Ok(gpu) => {
-            GpuRenderer::new(&gpu, &spline, &active, settings, &camera)?
+            cellmarch::render::GpuRenderer::new(&gpu, &spline, &active, settings, &camera)?
                 .render(&camera, 1)?
                 .0
         }
@@ -27,6 +29,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             render_sparse(&SparseCells::new(&active), &camera, &settings)
         }
     };
+    #[cfg(not(feature = "gpu"))]
+    let frame = render_sparse(&SparseCells::new(&active), &camera, &settings);
     frame.write_png(&out.join("headless.png"))?;
     frame.write_depth_exr(&out.join("headless-depth.exr"))?;
     println!(

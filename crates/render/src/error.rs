@@ -10,6 +10,7 @@ pub enum RenderError {
     #[error("no GPU adapter found ({0})")]
     NoAdapter(String),
     /// The adapter refused a device.
+    #[cfg(feature = "gpu")]
     #[error("the adapter refused a device: {0}")]
     RequestDevice(#[from] wgpu::RequestDeviceError),
     /// The data does not fit the device.
@@ -38,7 +39,12 @@ pub enum RenderError {
         /// What was wrong and what was expected.
         message: String,
     },
-    /// The GPU failed while rendering (a validation error, out of memory, a lost device).
+    /// The device was lost (destroyed, reset by the driver, or its GPU
+    /// removed); its renderers are gone: make a new device and renderer.
+    #[cfg(feature = "gpu")]
+    #[error("the GPU device was lost ({0}); make a new device and renderer")]
+    DeviceLost(String),
+    /// The GPU failed while rendering (a validation error, out of memory).
     #[error("the GPU failed: {0}")]
     Gpu(String),
     /// An output file could not be written.

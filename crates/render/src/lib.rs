@@ -14,6 +14,7 @@ mod cpu;
 mod dense;
 mod error;
 pub mod exact;
+#[cfg(feature = "gpu")]
 mod gpu;
 mod march;
 mod output;
@@ -28,6 +29,7 @@ pub use cellmarch_field as field;
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{dense_cells, linear_index};
 pub use error::RenderError;
+#[cfg(feature = "gpu")]
 pub use gpu::{
     BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, HostDrawing, HostTarget,
     TimingSource,

@@ -1,5 +1,7 @@
 //! The wgpu adapter and device, chosen as wgpu's examples choose them.
 
+use std::sync::{Arc, Mutex};
+
 use crate::RenderError;
 
 /// A device and queue, and what the renderer needs to know of the adapter.
@@ -13,6 +15,8 @@ pub struct GpuContext {
     pub adapter: wgpu::AdapterInfo,
     /// Whether render passes can write timestamps.
     pub timestamps: bool,
+    /// Why the device was lost, once it is.
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 impl GpuContext {
@@ -55,14 +59,43 @@ impl GpuContext {
 
     /// Wraps a device that the host made (see [`Self::device_descriptor`]):
     /// cellmarch uses what it has, and refuses a field beyond its limits with
-    /// [`RenderError::TooLarge`].
+    /// [`RenderError::TooLarge`]. It sets the device's lost callback (replacing
+    /// any other) to report a lost device as [`RenderError::DeviceLost`].
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, adapter: wgpu::AdapterInfo) -> Self {
         let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let lost = Arc::new(Mutex::new(None));
+        let record = Arc::clone(&lost);
+        device.set_device_lost_callback(move |reason, message| {
+            *record.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{reason:?}: {message}"));
+        });
         Self {
             device,
             queue,
             adapter,
             timestamps,
+            lost,
+        }
+    }
+
+    /// Why the device was lost, if it was (its lost callback, which
+    /// [`Self::from_device`] installs, has run).
+    pub fn lost(&self) -> Option<String> {
+        self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    /// [`RenderError::DeviceLost`] once the device is lost.
+    pub(crate) fn check_alive(&self) -> Result<(), RenderError> {
+        match self.lost() {
+            Some(why) => Err(RenderError::DeviceLost(why)),
+            None => Ok(()),
+        }
+    }
+
+    /// `result`, with a failure on a lost device reported as [`RenderError::DeviceLost`].
+    pub(crate) fn blame_loss<T>(&self, result: Result<T, RenderError>) -> Result<T, RenderError> {
+        match (result, self.lost()) {
+            (Err(_), Some(why)) => Err(RenderError::DeviceLost(why)),
+            (result, _) => result,
         }
     }
 

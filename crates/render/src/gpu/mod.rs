@@ -143,6 +143,8 @@ impl GpuRenderer {
         camera: &Camera,
     ) -> Result<Self, RenderError> {
         settings.validate()?;
+        ctx.check_alive()?;
+        let scope = ErrorScope::push(&ctx.device);
         let uniforms = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("frame uniforms"),
             contents: bytemuck::bytes_of(&FrameUniforms::new(
@@ -153,7 +155,6 @@ impl GpuRenderer {
             )),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let scope = ErrorScope::push(&ctx.device);
         let pass = match settings.method {
             Method::Conventional => Pass::Conventional(Conventional::new(ctx, &uniforms, spline)?),
             Method::Exact => {
@@ -182,7 +183,7 @@ impl GpuRenderer {
                 }
             }
         };
-        scope.pop()?;
+        ctx.blame_loss(scope.pop())?;
         Ok(Self {
             ctx: ctx.clone(),
             grid: *spline.grid(),
@@ -240,6 +241,7 @@ impl GpuRenderer {
                 ),
             });
         }
+        self.ctx.check_alive()?;
         let order = draw_order(active, camera, self.settings.order);
         let scope = ErrorScope::push(&self.ctx.device);
         match &mut self.pass {
@@ -316,11 +318,11 @@ impl GpuRenderer {
     /// The colour is then [`Self::color_texture`], for a host to show.
     pub fn draw(&mut self, camera: &Camera) -> Result<f64, RenderError> {
         self.prepare_frame(camera)?;
-        let ms = self.timed_pass(|pass| match &self.pass {
+        let ms = self.ctx.blame_loss(self.timed_pass(|pass| match &self.pass {
             Pass::Compact(p) => p.draw(pass),
             Pass::Paper(p) => p.draw(pass),
             Pass::Conventional(p) => p.draw(pass),
-        })?;
+        }))?;
         if let (Some(outlines), Some(targets)) = (&self.outlines, &self.targets) {
             let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
             outlines.draw(
@@ -341,7 +343,8 @@ impl GpuRenderer {
             what: "frame",
             message: "no frame drawn yet".into(),
         })?;
-        targets.read(&self.ctx.device, &self.ctx.queue)
+        self.ctx.check_alive()?;
+        self.ctx.blame_loss(targets.read(&self.ctx.device, &self.ctx.queue))
     }
 
     /// The colour of the last frame (`Rgba8UnormSrgb`, sampleable), `None`
@@ -409,6 +412,7 @@ impl GpuRenderer {
     /// records into, with the host's camera ([`Camera::from_matrices`]) at the
     /// size of that pass's attachments.
     pub fn prepare(&mut self, camera: &Camera) -> Result<(), RenderError> {
+        self.ctx.check_alive()?;
         camera.validate()?;
         let pass = match &self.pass {
             Pass::Conventional(p) => PassWords {
@@ -442,6 +446,7 @@ impl GpuRenderer {
                 ),
             });
         };
+        self.ctx.check_alive()?;
         let scope = ErrorScope::push(&self.ctx.device);
         let pipeline = cells.host_pipeline(
             &self.ctx.device,
@@ -500,19 +505,19 @@ impl GpuRenderer {
 /// wgpu pops scopes in reverse order of their pushes, also when a guard is
 /// dropped on an early return: the fields are declared in that order (a struct
 /// drops its fields first to last).
-struct ErrorScope {
+pub(crate) struct ErrorScope {
     validation: wgpu::ErrorScopeGuard,
     memory: wgpu::ErrorScopeGuard,
 }
 
 impl ErrorScope {
-    fn push(device: &wgpu::Device) -> Self {
+    pub(crate) fn push(device: &wgpu::Device) -> Self {
         let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
         Self { memory, validation }
     }
 
-    fn pop(self) -> Result<(), RenderError> {
+    pub(crate) fn pop(self) -> Result<(), RenderError> {
         let validation = pollster::block_on(self.validation.pop());
         let memory = pollster::block_on(self.memory.pop());
         match validation.or(memory) {

@@ -214,19 +214,22 @@ impl Targets {
     }
 }
 
-/// Maps a MAP_READ buffer and copies its contents out.
+/// Maps a MAP_READ buffer and copies its contents out; a buffer that cannot
+/// be mapped (its device lost, say) is an error, not wgpu's panic or a hang.
 pub fn map_read(device: &wgpu::Device, buffer: &wgpu::Buffer) -> Result<Vec<u8>, RenderError> {
+    let scope = super::ErrorScope::push(device);
     let slice = buffer.slice(..);
     let (send, receive) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
         let _ = send.send(r);
     });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let polled = device.poll(wgpu::PollType::wait_indefinitely());
+    scope.pop()?;
+    polled.map_err(|e| RenderError::Gpu(e.to_string()))?;
+    // After the wait the callback has run, unless the map never started.
     receive
-        .recv()
-        .map_err(|e| RenderError::Gpu(e.to_string()))?
+        .try_recv()
+        .map_err(|_| RenderError::Gpu("the readback buffer was not mapped".into()))?
         .map_err(|e| RenderError::Gpu(e.to_string()))?;
     let data = slice
         .get_mapped_range()
