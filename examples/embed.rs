@@ -246,21 +246,8 @@ fn record(
 }
 
 fn depth_view(device: &wgpu::Device, width: u32, height: u32) -> wgpu::TextureView {
-    device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some("window depth"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        })
+    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+    support::attachment_texture(device, width, height, DEPTH_FORMAT, usage, "window depth")
         .create_view(&Default::default())
 }
 

@@ -72,6 +72,34 @@ fn vs_cube36(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instan
     return cell_vertex(instance, CUBE[vertex % 36u], vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
+// The fragment shaders of the real draw, on `fragment_hit` (the distance of the
+// fragment's hit along its ray, or a discard), which `proposed_compact.wgsl`
+// and `exact.wgsl` each define: into cellmarch's targets with the face's depth
+// or the hit's, and into a host's one colour target with either.
+@fragment
+fn fs_main(in: VsOut) -> Shaded {
+    let s = fragment_hit(in);
+    return shaded_hit(s, gradient_at(s));
+}
+
+@fragment
+fn fs_hit_depth(in: VsOut) -> ShadedAtHit {
+    let s = fragment_hit(in);
+    return at_hit(shaded_hit(s, gradient_at(s)), s);
+}
+
+@fragment
+fn fs_host(in: VsOut) -> HostShaded {
+    let s = fragment_hit(in);
+    return for_host(shaded_hit(s, gradient_at(s)));
+}
+
+@fragment
+fn fs_host_hit_depth(in: VsOut) -> HostShadedAtHit {
+    let s = fragment_hit(in);
+    return for_host_at_hit(shaded_hit(s, gradient_at(s)), s);
+}
+
 // The raster floor: the same draw with a shader that does nothing but discard.
 @fragment
 fn fs_discard(in: VsOut) -> Shaded {

@@ -344,27 +344,3 @@ fn fragment_hit(in: VsOut) -> f32 {
     }
     return s;
 }
-
-@fragment
-fn fs_main(in: VsOut) -> Shaded {
-    let s = fragment_hit(in);
-    return shaded_hit(s, gradient_at(s));
-}
-
-@fragment
-fn fs_hit_depth(in: VsOut) -> ShadedAtHit {
-    let s = fragment_hit(in);
-    return at_hit(shaded_hit(s, gradient_at(s)), s);
-}
-
-@fragment
-fn fs_host(in: VsOut) -> HostShaded {
-    let s = fragment_hit(in);
-    return for_host(shaded_hit(s, gradient_at(s)));
-}
-
-@fragment
-fn fs_host_hit_depth(in: VsOut) -> HostShadedAtHit {
-    let s = fragment_hit(in);
-    return for_host_at_hit(shaded_hit(s, gradient_at(s)), s);
-}

@@ -139,22 +139,7 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 impl Offscreen {
     /// Targets of `width` x `height`.
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
-        let texture = |format, usage, label| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let texture = |format, usage, label| attachment_texture(device, width, height, format, usage, label);
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
         Self {
             color: texture(
@@ -216,6 +201,31 @@ impl Offscreen {
             })
             .collect()
     }
+}
+
+/// A 2D texture of `width` x `height` to render into.
+pub fn attachment_texture(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    label: &str,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
 }
 
 /// A render pass over `color` and `depth`, cleared to `background` and depth 1.
