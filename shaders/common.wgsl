@@ -72,17 +72,34 @@ fn bern_d(u: f32) -> vec3<f32> {
     return vec3<f32>(-2.0 * (1.0 - u), 2.0 - 4.0 * u, 2.0 * u);
 }
 
+// The ray's parameters at the faces lo and hi of each axis, the nearer first.
+// A ray parallel to an axis's faces (where 0 * inf would be NaN) lies in that
+// slab all along where it is between them, faces included, and nowhere else.
+struct Slabs {
+    near: vec3<f32>,
+    far: vec3<f32>,
+}
+
+const FAR_T: f32 = 3.0e38;
+
+fn slabs(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> Slabs {
+    let inv = 1.0 / d;
+    let a = (lo - p) * inv;
+    let b = (hi - p) * inv;
+    let parallel = d == vec3<f32>(0.0);
+    let open = select(vec3<f32>(FAR_T), vec3<f32>(-FAR_T), (p >= lo) & (p <= hi));
+    return Slabs(select(min(a, b), open, parallel), select(max(a, b), -open, parallel));
+}
+
 // The distance from p along d to where the ray enters the box lo..hi (0 where p is inside).
 fn entry_distance(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
-    let inv = 1.0 / d;
-    let near = min((lo - p) * inv, (hi - p) * inv);
+    let near = slabs(p, d, lo, hi).near;
     return max(max(near.x, max(near.y, near.z)), 0.0);
 }
 
 // The distance from p along d to where the ray leaves the box lo..hi (0 where it has left).
 fn exit_distance(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
-    let inv = 1.0 / d;
-    let far = max((lo - p) * inv, (hi - p) * inv);
+    let far = slabs(p, d, lo, hi).far;
     return max(min(far.x, min(far.y, far.z)), 0.0);
 }
 

@@ -84,9 +84,7 @@ fn fs_main(in: VsOut) -> Shaded {
     let eye = frame.eye.xyz;
     let d = normalize(in.position - eye);
     let size = vec3<f32>(frame.dims.xyz) * frame.h.xyz;
-    let inv = 1.0 / d;
-    let near = min((vec3<f32>(0.0) - eye) * inv, (size - eye) * inv);
-    let t0 = max(max(near.x, max(near.y, near.z)), 0.0);
+    let t0 = entry_distance(eye, d, vec3<f32>(0.0), size);
     ray_start = eye + d * t0;
     ray_dir = d;
     let length = exit_distance(ray_start, d, vec3<f32>(0.0), size);

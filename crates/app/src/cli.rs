@@ -11,7 +11,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 #[command(name = "cellmarch", version, about)]
 pub struct Cli {
     /// Worker threads for fitting and the CPU renderer (0: one per core).
-    #[arg(long, global = true, default_value_t = 0)]
+    #[arg(long, global = true, default_value_t = 0, allow_negative_numbers = true)]
     pub threads: usize,
     /// What to do.
     #[command(subcommand)]
@@ -36,7 +36,7 @@ pub enum Command {
         #[command(flatten)]
         input: InputArgs,
         /// Samples per cell axis for the sampled search.
-        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64))]
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64), allow_negative_numbers = true)]
         samples: u32,
         /// Also report the active cells of these levels f = c of the field
         /// (comma-separated), selected from the isovalue index.
@@ -66,7 +66,7 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = SearchKind::Exact)]
         active: SearchKind,
         /// Samples per cell axis for the sampled search.
-        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64))]
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64), allow_negative_numbers = true)]
         samples: u32,
     },
 }
@@ -82,7 +82,7 @@ pub struct ViewArgs {
     #[arg(long, value_name = "WINDOW.png")]
     pub screenshot: Option<PathBuf>,
     /// The window's inner size in points, WxH.
-    #[arg(long, value_parser = parse_size, default_value = "1280x800")]
+    #[arg(long, value_parser = parse_size, default_value = "1280x800", allow_hyphen_values = true)]
     pub window: (u32, u32),
 }
 
@@ -99,13 +99,13 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value_t = LayoutArg::Compact)]
     pub layout: LayoutArg,
     /// M: marching steps over the domain's diagonal (the step is diagonal / M).
-    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u32).range(1..=i64::from(cellmarch_render::MAX_STEPS)))]
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u32).range(1..=i64::from(cellmarch_render::MAX_STEPS)), allow_negative_numbers = true)]
     pub steps: u32,
     /// Bisection iterations after a sign change.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=i64::from(cellmarch_render::MAX_BISECTION)))]
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(0..=i64::from(cellmarch_render::MAX_BISECTION)), allow_negative_numbers = true)]
     pub bisection: u32,
     /// `exact`: the root's tolerance in cell units (1e-7 to 0.5).
-    #[arg(long, default_value_t = cellmarch_render::exact::DEFAULT_TOLERANCE, value_parser = tolerance)]
+    #[arg(long, default_value_t = cellmarch_render::exact::DEFAULT_TOLERANCE, value_parser = tolerance, allow_negative_numbers = true)]
     pub tolerance: f64,
     /// Draw order of the active cells.
     #[arg(long, value_enum, default_value_t = OrderArg::FrontToBack)]
@@ -118,7 +118,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value_t = SearchKind::Exact)]
     pub active: SearchKind,
     /// Samples per cell axis for `--active sampled`.
-    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64))]
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64), allow_negative_numbers = true)]
     pub samples: u32,
     /// Camera position (default: the documented framing of the domain).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
@@ -130,10 +130,10 @@ pub struct RenderArgs {
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
     pub up: [f64; 3],
     /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 35.0)]
+    #[arg(long, default_value_t = 35.0, allow_negative_numbers = true)]
     pub fov: f64,
     /// Image size, WxH.
-    #[arg(long, value_parser = parse_size, default_value = "512x512")]
+    #[arg(long, value_parser = parse_size, default_value = "512x512", allow_hyphen_values = true)]
     pub size: (u32, u32),
     /// Direction towards the light, world space (default: over the camera's right shoulder).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
@@ -163,7 +163,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "STATS.json")]
     pub stats: Option<PathBuf>,
     /// Frames to render; the frame time is their median.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000), allow_negative_numbers = true)]
     pub frames: u32,
     /// Render on the CPU instead of the GPU.
     #[arg(long)]
@@ -237,7 +237,7 @@ pub struct InputArgs {
     #[arg(long, value_parser = PossibleValuesParser::new(cellmarch_field::Scene::ALL.map(|s| s.name())))]
     pub scene: Option<String>,
     /// Cells along the longest side of the domain (scenes and scans).
-    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..=1048576))]
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..=1048576), allow_negative_numbers = true)]
     pub res: u32,
     /// The domain: xmin,ymin,zmin,xmax,ymax,zmax (default: a scene's own, 0..n for a volume, or
     /// for a scan a cube around its bounding box with a margin of 4 cells).
@@ -253,19 +253,19 @@ pub struct InputArgs {
     #[arg(long, value_enum)]
     pub fit: Option<FitArg>,
     /// The points fit: weight of f = 0 at the points.
-    #[arg(long, default_value_t = PointsFitOptions::default().point_weight, value_parser = positive)]
+    #[arg(long, default_value_t = PointsFitOptions::default().point_weight, value_parser = positive, allow_negative_numbers = true)]
     pub point_weight: f64,
     /// The points fit: weight of the gradient matching the inward normals.
-    #[arg(long, default_value_t = PointsFitOptions::default().normal_weight, value_parser = non_negative)]
+    #[arg(long, default_value_t = PointsFitOptions::default().normal_weight, value_parser = non_negative, allow_negative_numbers = true)]
     pub normal_weight: f64,
     /// The points fit: weight of the Hessian (smoothness) energy per cell.
-    #[arg(long, default_value_t = PointsFitOptions::default().smoothness_weight, value_parser = non_negative)]
+    #[arg(long, default_value_t = PointsFitOptions::default().smoothness_weight, value_parser = non_negative, allow_negative_numbers = true)]
     pub smoothness: f64,
     /// The points fit: band half-width in cells around the points.
-    #[arg(long, default_value_t = PointsFitOptions::default().band_cells, value_parser = clap::value_parser!(u32).range(1..=16))]
+    #[arg(long, default_value_t = PointsFitOptions::default().band_cells, value_parser = clap::value_parser!(u32).range(1..=16), allow_negative_numbers = true)]
     pub band: u32,
     /// The points fit: conjugate-gradient iterations at most.
-    #[arg(long, default_value_t = PointsFitOptions::default().max_iterations, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = PointsFitOptions::default().max_iterations, value_parser = clap::value_parser!(u32).range(1..), allow_negative_numbers = true)]
     pub iterations: u32,
 }
 

@@ -295,6 +295,60 @@ fn bad_render_flags_give_one_clear_message() {
     assert!(with(&["--eye", "1,2"]).contains("three"));
     assert!(!std::path::Path::new("/tmp/cellmarch-never.json").exists());
     assert!(fails(&["render", "--scene", "sphere"]).contains("-o IMAGE.png"));
+    // Negative numbers, the closest name, and options that exclude each other.
+    assert!(with(&["--steps", "-5"]).contains("invalid value '-5' for '--steps"));
+    let size = fails(&["render", "--scene", "sphere", "--size", "-3x8", "-o", "never.png"]);
+    assert!(size.contains("invalid value '-3x8' for '--size"), "{size}");
+    let res = fails(&["info", "--scene", "sphere", "--res", "-1"]);
+    assert!(res.contains("invalid value '-1' for '--res"), "{res}");
+    assert!(with(&["--fov", "-10"]).contains("--fov"));
+    assert!(with(&["--up", "0,0,0"]).contains("--up"));
+    assert!(with(&["--target", "1,nope,1"]).contains("'nope' is not a number"));
+    let similar = with(&["--method", "exac"]);
+    assert!(similar.contains("a similar value exists: 'exact'"), "{similar}");
+    let both = fails(&["render", "field.cmf", "--scene", "sphere", "-o", "x.png"]);
+    assert!(both.contains("cannot be used with"), "{both}");
+    assert!(!std::path::Path::new("/tmp/cellmarch-never.json").exists());
+}
+
+#[test]
+fn a_grid_over_the_host_memory_is_refused_up_front_with_the_estimate() {
+    let err = fails(&["info", "--scene", "sphere", "--res", "1000000"]);
+    assert!(err.contains("available memory") && err.contains("TB"), "{err}");
+    assert_eq!(err.lines().count(), 1, "one message: {err}");
+}
+
+#[test]
+fn outputs_go_to_writable_places_and_replace_old_files_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let render = |out: &str| {
+        cellmarch_env(
+            &[
+                "render", "--scene", "sphere", "--res", "8", "--size", "16x16", "--cpu", "-o", out,
+            ],
+            &[],
+        )
+    };
+    // A folder that exists but takes no files.
+    let out = render("/proc/cellmarch.png");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("/proc/cellmarch.png") && err.contains("cannot create a file"),
+        "{err}"
+    );
+    // An existing file is replaced by the whole new image, and nothing else is left.
+    let png = dir.path().join("old.png");
+    std::fs::write(&png, b"an older, longer file that is not a PNG at all").unwrap();
+    let out = render(png.to_str().unwrap());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let image = image::open(&png).expect("a whole PNG");
+    assert_eq!((image.width(), image.height()), (16, 16));
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["old.png"], "no temporary file left");
 }
 
 #[test]

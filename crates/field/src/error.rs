@@ -31,7 +31,7 @@ pub enum FieldError {
         message: String,
     },
     /// The request would need more memory than is sensible to allocate.
-    #[error("{what} would need {needed} bytes, more than the limit of {limit} bytes")]
+    #[error("{what} would need {}, more than the limit of {}", crate::memory::human(*needed), crate::memory::human(*limit))]
     TooLarge {
         /// What would be allocated.
         what: String,

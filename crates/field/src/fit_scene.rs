@@ -37,7 +37,7 @@ pub fn fit_closure(f: &dyn Closure, grid: Grid, progress: &dyn Progress) -> Resu
             format!("{lipschitz}; expected a positive bound"),
         ));
     }
-    let band_blocks = find_band_blocks(f, &grid, lipschitz);
+    let band_blocks = find_band_blocks(f, &grid, lipschitz)?;
     fit_blocks(f, grid, &band_blocks, progress)
 }
 
@@ -70,8 +70,16 @@ pub(crate) fn fit_blocks(
     Spline::new(grid, store)
 }
 
-/// Blocks of 8^3 cells (in block coordinates) that may hold a zero of the spline.
-pub(crate) fn find_band_blocks(f: &dyn Closure, grid: &Grid, lipschitz: f64) -> Vec<[u32; 3]> {
+/// Host bytes a band block costs while it is fitted: its brick's coefficients,
+/// once as computed and once in the store.
+const BYTES_PER_BAND_BLOCK: u64 = 2 * (BRICK * BRICK * BRICK * 4) as u64;
+
+/// Nodes a level of the descent needs before its count predicts the band.
+const NODES_TO_PREDICT: usize = 64;
+
+/// Blocks of 8^3 cells (in block coordinates) that may hold a zero of the spline;
+/// refused up front, with the estimate, where the band would not fit in memory.
+pub(crate) fn find_band_blocks(f: &dyn Closure, grid: &Grid, lipschitz: f64) -> Result<Vec<[u32; 3]>, FieldError> {
     let blocks = grid.dims.map(|n| n.div_ceil(BRICK as u32));
     let top = blocks.iter().copied().max().unwrap_or(1).next_power_of_two();
     let tau = lipschitz * (grid.h.length() + 1.6 * grid.h.max_element());
@@ -88,9 +96,36 @@ pub(crate) fn find_band_blocks(f: &dyn Closure, grid: &Grid, lipschitz: f64) -> 
         let (leaves, inner): (Vec<_>, Vec<_>) = next.into_iter().partition(|&(_, s)| s == 0);
         band.extend(leaves.into_iter().map(|(lo, _)| lo));
         level = inner;
+        check_band_fits(grid, band.len(), &level)?;
     }
     band.sort_unstable();
-    band
+    Ok(band)
+}
+
+/// Refuses a band that would not fit in memory. A surface crosses a kept node of
+/// `s` blocks a side in about `s^2` blocks, so once a level has many nodes, its
+/// count times `s^2` predicts the band's blocks.
+fn check_band_fits(grid: &Grid, leaves: usize, level: &[([u32; 3], u32)]) -> Result<(), FieldError> {
+    let Some(&(_, side)) = level.first() else {
+        return Ok(());
+    };
+    if level.len() < NODES_TO_PREDICT {
+        return Ok(());
+    }
+    let blocks = leaves as u64 + level.len() as u64 * u64::from(side).pow(2);
+    let needed = blocks.saturating_mul(BYTES_PER_BAND_BLOCK);
+    crate::memory::check_available(
+        || {
+            format!(
+                "fitting the band of a {}x{}x{} grid (about {blocks} blocks of 8^3 cells, estimated from {} blocks of {side}^3 at a coarser level) on this machine's available memory",
+                grid.dims[0],
+                grid.dims[1],
+                grid.dims[2],
+                level.len()
+            )
+        },
+        needed,
+    )
 }
 
 /// The children of a kept node; a kept single block comes back with size 0 (a leaf).
@@ -221,6 +256,22 @@ mod tests {
             }
         }
         assert!(checked > 50, "only {checked} points had coefficients");
+    }
+
+    #[test]
+    fn a_band_over_the_memory_is_refused_up_front_with_the_estimate() {
+        // A sphere at 2^20 cells a side: a band of about 10^10 blocks, tens of TB,
+        // refused from the coarse levels of the descent (it would not end otherwise).
+        let err = fit_scene(Scene::Sphere, 1 << 20, &NoProgress).unwrap_err();
+        let message = err.to_string();
+        assert!(matches!(err, FieldError::TooLarge { .. }), "{message}");
+        assert!(
+            message.contains("1048576x1048576x1048576") && message.contains("TB"),
+            "{message}"
+        );
+        // A band that fits is not refused, though its descent has many nodes.
+        let grid = Grid::cubic(1024, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap();
+        assert!(find_band_blocks(&Scene::Sphere, &grid, 1.0).is_ok());
     }
 
     #[test]

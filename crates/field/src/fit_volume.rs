@@ -53,6 +53,10 @@ impl Volume {
     }
 }
 
+/// Host bytes per (padded) cell while a volume is fitted: the samples and the
+/// three passes in f64, the coefficients in f32 twice.
+const FIT_BYTES_PER_CELL: u64 = 4 * 8 + 2 * 4;
+
 /// The spline on `grid` (whose dims must equal the volume's) that interpolates
 /// every sample at its cell centre.
 pub fn fit_volume(volume: &Volume, grid: Grid) -> Result<Spline, FieldError> {
@@ -62,6 +66,11 @@ pub fn fit_volume(volume: &Volume, grid: Grid) -> Result<Spline, FieldError> {
             format!("shape {:?} does not match the grid's {:?}", volume.dims, grid.dims),
         ));
     }
+    let padded: u64 = grid.dims.iter().map(|&n| u64::from(n) + 2).product();
+    crate::memory::check_available(
+        || format!("fitting a {:?} volume on this machine's available memory", volume.dims),
+        padded.saturating_mul(FIT_BYTES_PER_CELL),
+    )?;
     let [nx, ny, nz] = volume.dims.map(|d| d as usize);
     let samples: Vec<f64> = volume.data.par_iter().map(|&v| f64::from(v)).collect();
     let along_z = solve_middle_axis(&samples, nx * ny, nz, 1);

@@ -96,6 +96,9 @@ pub struct LinearRays {
     pub y: DVec3,
 }
 
+/// The widest pixel (at unit view depth) for which the GPU draws cells.
+pub const MAX_PIXEL_SPAN: f64 = 1.0;
+
 impl Camera {
     /// The documented default view of a domain: from direction (0.6, 0.45, 0.85)
     /// of the box centre, at the distance where the box's bounding sphere just
@@ -212,6 +215,30 @@ impl Camera {
                 "--size",
                 format!("{}x{}; expected at least 1x1", self.width, self.height),
             );
+        }
+        Ok(())
+    }
+
+    /// The width of a pixel at unit view depth.
+    pub fn pixel_span(&self) -> f64 {
+        2.0 * (self.fov_degrees.to_radians() * 0.5).tan() / f64::from(self.height)
+    }
+
+    /// Checks that the GPU can draw cells for this camera: their boxes are drawn
+    /// a sixteenth of a pixel larger (so that the rasterizer's snapping drops no
+    /// pixel), which where a pixel spans more than its depth (a field of view
+    /// near 180 degrees, a few pixels wide) would reach round the eye.
+    pub fn validate_for_cells(&self) -> Result<(), RenderError> {
+        let span = self.pixel_span();
+        if span > MAX_PIXEL_SPAN {
+            return Err(RenderError::BadCamera {
+                what: "--fov",
+                message: format!(
+                    "{} degrees at {}x{}: a pixel spans {span:.3} of its depth, and the GPU draws cells \
+                     where it spans at most {MAX_PIXEL_SPAN}; use a narrower --fov, a larger --size, or --cpu",
+                    self.fov_degrees, self.width, self.height
+                ),
+            });
         }
         Ok(())
     }
@@ -422,5 +449,17 @@ mod tests {
         assert!(fov.validate().unwrap_err().to_string().contains("--fov"));
         assert!(Camera { width: 0, ..camera() }.validate().is_err());
         assert!(camera().validate().is_ok());
+        let wide = Camera {
+            fov_degrees: 179.9,
+            ..camera()
+        };
+        assert!(wide.validate().is_ok(), "the CPU draws it");
+        assert!(wide.validate_for_cells().unwrap_err().to_string().contains("--fov"));
+        let one = Camera {
+            width: 1,
+            height: 1,
+            ..camera()
+        };
+        assert!(one.validate_for_cells().is_ok(), "a pixel at 35 degrees");
     }
 }

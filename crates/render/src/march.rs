@@ -39,17 +39,30 @@ fn bisect(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, iterations: u32) ->
     0.5 * (lo + hi)
 }
 
-/// The entry and exit parameters of the ray o + t d through the box lo..hi.
+/// The entry and exit parameters of the ray o + t d through the box lo..hi
+/// (faces included); entry > exit where it misses.
 pub fn ray_box(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> (f64, f64) {
-    let inv = d.recip();
+    ray_box_inv(o, d, d.recip(), lo, hi)
+}
+
+/// [`ray_box`] with the reciprocal direction `inv` computed once per ray.
+pub(crate) fn ray_box_inv(o: DVec3, d: DVec3, inv: DVec3, lo: DVec3, hi: DVec3) -> (f64, f64) {
     let a = (lo - o) * inv;
     let b = (hi - o) * inv;
-    let near = a.min(b);
-    let far = a.max(b);
-    // NaN (a ray in a face's plane) loses to the other axes.
-    let t0 = near.x.max(near.y).max(near.z);
-    let t1 = far.x.min(far.y).min(far.z);
-    (t0, t1)
+    let (mut near, mut far) = (a.min(b), a.max(b));
+    if d.cmpeq(DVec3::ZERO).any() {
+        // A ray parallel to an axis's faces: 0 * inf is NaN there, and the whole
+        // line is in that slab where it lies between the faces (on one included).
+        for axis in (0..3).filter(|&axis| d[axis] == 0.0) {
+            let inside = (lo[axis]..=hi[axis]).contains(&o[axis]);
+            (near[axis], far[axis]) = if inside {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (f64::INFINITY, f64::NEG_INFINITY)
+            };
+        }
+    }
+    (near.max_element(), far.min_element())
 }
 
 /// Lambert plus ambient, linear RGB.
@@ -89,6 +102,22 @@ mod tests {
         let f = |t: f64| 0.01 - (t - 0.52).abs();
         assert!(march_segment(f, 0.0, 1.0, 0.1, 10).is_none());
         assert!(march_segment(f, 0.0, 1.0, 0.001, 10).is_some());
+    }
+
+    #[test]
+    fn a_ray_in_a_face_plane_is_in_the_box() {
+        let (lo, hi) = (DVec3::ZERO, DVec3::ONE);
+        // Along the face y = 0, and along the edge y = 0, z = 1.
+        for (o, d) in [
+            (DVec3::new(-1.0, 0.0, 0.5), DVec3::X),
+            (DVec3::new(-1.0, 0.0, 1.0), DVec3::X),
+            (DVec3::new(-1.0, 1.0, 0.25), DVec3::new(1.0, 0.0, 0.5)),
+        ] {
+            let (t0, t1) = ray_box(o, d, lo, hi);
+            assert!(t0 <= t1 && t0.is_finite() && t1.is_finite(), "{o} {d}: {t0} {t1}");
+        }
+        let (t0, t1) = ray_box(DVec3::new(-1.0, 1.5, 0.5), DVec3::X, lo, hi);
+        assert!(t0 > t1, "beside the box: {t0} {t1}");
     }
 
     #[test]

@@ -138,8 +138,9 @@ impl Default for RenderSettings {
     }
 }
 
-/// Most marching steps of one ray, whatever M is: keeps every loop bounded.
-pub const MAX_STEPS: u32 = 1 << 22;
+/// Most marching steps of one ray, whatever M is: keeps every loop bounded. Above
+/// 10^7, and f32 still counts every step exactly up to it.
+pub const MAX_STEPS: u32 = 1 << 24;
 /// Most bisection iterations.
 pub const MAX_BISECTION: u32 = 64;
 

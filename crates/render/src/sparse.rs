@@ -260,10 +260,7 @@ impl Ray {
 
     /// The range of t inside the box lo..hi (as `march::ray_box` gives it).
     fn box_range(&self, lo: DVec3, hi: DVec3) -> (f64, f64) {
-        let a = (lo - self.o) * self.inv;
-        let b = (hi - self.o) * self.inv;
-        let (near, far) = (a.min(b), a.max(b));
-        (near.x.max(near.y).max(near.z), far.x.min(far.y).min(far.z))
+        crate::march::ray_box_inv(self.o, self.d, self.inv, lo, hi)
     }
 }
 

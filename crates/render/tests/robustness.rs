@@ -12,10 +12,10 @@
 
 mod common;
 
-use cellmarch_field::{ActiveCells, ActiveSearch, Closure, Grid, NoProgress, Spline, fit_closure};
+use cellmarch_field::{ActiveCells, ActiveSearch, Closure, CoefficientBricks, Grid, NoProgress, Spline, fit_closure};
 use cellmarch_render::{
-    Camera, CpuScene, GpuContext, GpuRenderer, MAX_STEPS, Method, RenderError, RenderOutput, RenderSettings,
-    SparseCells, dense_cells, render_cpu, render_sparse,
+    Camera, CpuScene, GpuContext, GpuRenderer, MAX_PIXEL_SPAN, MAX_STEPS, Method, RenderError, RenderOutput,
+    RenderSettings, SparseCells, dense_cells, render_cpu, render_sparse,
 };
 use common::{Shell, compare, gpu};
 use glam::DVec3;
@@ -161,7 +161,8 @@ fn step_counts_from_one_to_the_largest_render_and_converge() {
     assert!(coarse > 0, "M = 10 jumps over the thin shell somewhere: {errors:?}");
     assert_eq!(missed, 0, "{errors:?}");
     assert!(error < 1e-3 * grid.h.x, "{errors:?}");
-    // The largest M allowed: bounded per fragment, no hang (a 4x4 image).
+    // The largest M allowed (above 10^7): bounded per fragment, no hang (a 4x4 image).
+    const { assert!(MAX_STEPS >= 10_000_000) };
     let tiny = Camera {
         width: 4,
         height: 4,
@@ -291,4 +292,447 @@ fn a_field_over_the_device_limits_is_a_typed_error_and_the_device_still_works() 
         .render(&cam, 1)
         .unwrap();
     assert!(out.hit_count() > 0);
+}
+
+/// A ball as the quadratic r^2 - |x - c|^2, positive inside (or, as a cavity,
+/// its negative: a hollow in a solid): the fit reproduces it exactly (the
+/// quasi-interpolant is exact on quadratics), so the closed-form ray-sphere
+/// intersection is the reference.
+struct QuadraticBall {
+    centre: DVec3,
+    radius: f64,
+    cavity: bool,
+}
+
+impl Closure for QuadraticBall {
+    fn eval(&self, x: DVec3) -> f64 {
+        let f = self.radius * self.radius - (x - self.centre).length_squared();
+        if self.cavity { -f } else { f }
+    }
+    fn lipschitz(&self) -> f64 {
+        // 2 |x - c| on the domain [-1, 1]^3 around a centre near the origin.
+        8.0
+    }
+}
+
+impl QuadraticBall {
+    /// The view-axis depth of the first crossing along pixel (px, py)'s ray, and
+    /// how far that ray is from grazing (the discriminant over r^2): `None` where it misses.
+    fn depth(&self, cam: &Camera, px: u32, py: u32) -> (Option<f64>, f64) {
+        let d = cam.ray(px, py);
+        let o = cam.eye - self.centre;
+        let (b, c) = (o.dot(d), o.length_squared() - self.radius * self.radius);
+        let disc = b * b - c;
+        let grazing = disc.abs() / (self.radius * self.radius);
+        if disc < 0.0 {
+            return (None, grazing);
+        }
+        let (near, far) = (-b - disc.sqrt(), -b + disc.sqrt());
+        let t = if near > 0.0 { near } else { far };
+        let depth = (t > 0.0).then(|| t * d.dot(cam.frame().forward));
+        (depth, grazing)
+    }
+}
+
+/// Pixels where `out` disagrees with the closed form of `ball` (hit or miss, away
+/// from grazing rays), and the largest depth error over pixels both hit (away
+/// from grazing rays, whose depth moves with the last bit of their direction).
+fn against_closed_form(out: &RenderOutput, ball: &QuadraticBall, cam: &Camera) -> (usize, f64) {
+    let (mut wrong, mut worst) = (0, 0.0f64);
+    for py in 0..cam.height {
+        for px in 0..cam.width {
+            let n = (py * cam.width + px) as usize;
+            let (expected, grazing) = ball.depth(cam, px, py);
+            match (expected, out.is_hit(n)) {
+                // Depth errors where the depth is well conditioned (not grazing).
+                (Some(z), true) if grazing > 1e-3 => worst = worst.max((f64::from(out.depth[n]) - z).abs()),
+                (Some(_), true) | (None, false) => {}
+                _ if grazing < 1e-3 => {}
+                _ => wrong += 1,
+            }
+        }
+    }
+    (wrong, worst)
+}
+
+fn unit_grid(res: u32) -> Grid {
+    Grid::cubic(res, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap()
+}
+
+#[test]
+fn a_camera_inside_a_cavity_sees_its_walls_and_inside_the_solid_sees_nothing() {
+    let ctx = gpu();
+    let grid = unit_grid(16);
+    // Off-centre, looking along no axis.
+    let cam = Camera {
+        eye: DVec3::new(0.1, 0.05, 0.2),
+        target: DVec3::new(0.3, -0.2, -1.0),
+        up: DVec3::Y,
+        fov_degrees: 90.0,
+        width: 40,
+        height: 32,
+        host: None,
+    };
+    let proposed = RenderSettings {
+        steps: 4000,
+        bisection: 30,
+        ..Default::default()
+    };
+    for cavity in [true, false] {
+        let ball = QuadraticBall {
+            centre: DVec3::ZERO,
+            radius: 0.7,
+            cavity,
+        };
+        let spline = fit_closure(&ball, grid, &NoProgress).unwrap();
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        for (name, s) in [("exact", exact()), ("proposed", proposed)] {
+            let cpu = render_cpu(&CpuScene::Active(&active), &cam, &s);
+            let mut renders = vec![("cpu", cpu)];
+            renders.extend(on_gpu(&ctx, &spline, &active, s, &cam).map(|g| ("gpu", g)));
+            for (on, out) in renders {
+                assert_no_nan(&out, name);
+                if !cavity {
+                    // Rays start inside the solid (f > 0): the surface is drawn where a
+                    // ray enters the solid from outside, and none does.
+                    assert_eq!(out.hit_count(), 0, "{name} on {on}: inside the solid");
+                    continue;
+                }
+                assert_eq!(out.hit_count(), 40 * 32, "{name} on {on}: every ray meets the wall");
+                let (wrong, worst) = against_closed_form(&out, &ball, &cam);
+                assert_eq!(wrong, 0, "{name} on {on}");
+                assert!(worst < 1e-3 * grid.h.x, "{name} on {on}: depth error {worst}");
+            }
+        }
+    }
+}
+
+#[test]
+fn fields_of_view_near_0_and_180_degrees_and_one_pixel_images_render() {
+    let ctx = gpu();
+    let grid = unit_grid(16);
+    let framed = Camera::framing(grid.min, grid.max(), 48, 48);
+    // Inside a cavity, nearly the whole half-space in view.
+    let inside = Camera {
+        eye: DVec3::new(0.1, 0.0, 0.3),
+        fov_degrees: 179.9,
+        ..framed
+    };
+    let cases = [
+        (
+            "fov 0.01",
+            false,
+            Camera {
+                fov_degrees: 0.01,
+                ..framed
+            },
+        ),
+        ("fov 179.9", true, inside),
+        (
+            "1x1",
+            false,
+            Camera {
+                width: 1,
+                height: 1,
+                ..framed
+            },
+        ),
+        (
+            "1x1 at fov 179.9",
+            true,
+            Camera {
+                width: 1,
+                height: 1,
+                ..inside
+            },
+        ),
+    ];
+    for (name, cavity, cam) in cases {
+        let ball = QuadraticBall {
+            centre: DVec3::new(0.05, -0.03, 0.02),
+            radius: 0.6,
+            cavity,
+        };
+        let spline = fit_closure(&ball, grid, &NoProgress).unwrap();
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        let cpu = render_cpu(&CpuScene::Active(&active), &cam, &exact());
+        let sparse = render_sparse(&SparseCells::new(&active), &cam, &exact());
+        let mut renders = vec![("cpu", cpu), ("sparse", sparse)];
+        if cam.pixel_span() <= MAX_PIXEL_SPAN {
+            renders.extend(on_gpu(&ctx, &spline, &active, exact(), &cam).map(|g| ("gpu", g)));
+        } else if let Some(ctx) = &ctx {
+            // Pixels wider than their depth: the GPU refuses, naming --fov.
+            let refused = GpuRenderer::new(ctx, &spline, &active, exact(), &cam).and_then(|mut r| r.render(&cam, 1));
+            let err = refused.err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(err.contains("--fov") && err.contains("--cpu"), "{name}: {err}");
+        }
+        for (on, out) in &renders {
+            assert_no_nan(out, name);
+            assert!(out.hit_count() > 0, "{name} on {on}: the ball is in view");
+            let (wrong, worst) = against_closed_form(out, &ball, &cam);
+            assert_eq!(wrong, 0, "{name} on {on}");
+            assert!(worst < 1e-3 * grid.h.x, "{name} on {on}: depth error {worst}");
+        }
+    }
+}
+
+#[test]
+fn an_image_of_8192_pixels_a_side_renders_and_one_over_the_device_limit_is_refused() {
+    let Some(ctx) = gpu() else { return };
+    let grid = unit_grid(8);
+    let ball = QuadraticBall {
+        centre: DVec3::ZERO,
+        radius: 0.6,
+        cavity: false,
+    };
+    let spline = fit_closure(&ball, grid, &NoProgress).unwrap();
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    let max = ctx.device.limits().max_texture_dimension_2d;
+    let big = Camera::framing(grid.min, grid.max(), 8192, 8192);
+    if max >= 8192 {
+        let (out, _) = GpuRenderer::new(&ctx, &spline, &active, exact(), &big)
+            .unwrap()
+            .render(&big, 1)
+            .unwrap();
+        assert_no_nan(&out, "8192x8192");
+        let (wrong, worst) = against_closed_form(&out, &ball, &big);
+        assert_eq!(wrong, 0, "8192x8192");
+        assert!(worst < 1e-3 * grid.h.x, "8192x8192: depth error {worst}");
+    }
+    let over = Camera {
+        width: max + 1,
+        height: 16,
+        ..big
+    };
+    let err = match GpuRenderer::new(&ctx, &spline, &active, exact(), &over).and_then(|mut r| r.render(&over, 1)) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("{}x16 is over the device's {max}", max + 1),
+    };
+    assert!(err.contains("--size") && err.contains(&max.to_string()), "{err}");
+}
+
+/// A spline of the dense coefficients `c(a, b, c)` on an n^3 grid over [-1, 1]^3.
+fn from_coefficients(n: u32, c: impl Fn(u32, u32, u32) -> f32) -> (Spline, ActiveCells) {
+    let e = n + 2;
+    let dense: Vec<f32> = (0..e * e * e).map(|i| c(i / (e * e), i / e % e, i % e)).collect();
+    let grid = unit_grid(n);
+    let spline = Spline::new(grid, CoefficientBricks::from_dense([e; 3], &dense)).unwrap();
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    (spline, active)
+}
+
+/// Renders on the CPU (oracle and sparse) and the GPU where there is one, checks
+/// that none has a NaN, and that they agree.
+fn renders_alike(name: &str, spline: &Spline, active: &ActiveCells, s: RenderSettings, cam: &Camera) -> RenderOutput {
+    let ctx = gpu();
+    let cpu = render_cpu(&CpuScene::Active(active), cam, &s);
+    assert_no_nan(&cpu, name);
+    if s.method == Method::Exact {
+        let sparse = render_sparse(&SparseCells::new(active), cam, &s);
+        assert_no_nan(&sparse, name);
+        let d = compare(&cpu, &sparse);
+        assert_eq!(d.interior + d.silhouette, 0, "{name}: sparse against the oracle {d:?}");
+    }
+    if let Some(g) = on_gpu(&ctx, spline, active, s, cam) {
+        assert_no_nan(&g, name);
+        let d = compare(&cpu, &g);
+        assert_eq!(d.interior, 0, "{name}: gpu against cpu {d:?}");
+        assert!(d.max_depth < 1e-3, "{name}: gpu against cpu {d:?}");
+    }
+    cpu
+}
+
+#[test]
+fn constant_and_one_signed_fields_give_an_empty_image_and_zero_fields_no_nan() {
+    let cam = Camera::framing(DVec3::splat(-1.0), DVec3::splat(1.0), 32, 32);
+    for (name, value) in [("all positive", 1.0f32), ("all negative", -1.0)] {
+        let (spline, active) = from_coefficients(6, |_, _, _| value);
+        assert!(active.is_empty(), "{name}: nothing is active");
+        for method in [Method::Exact, Method::Proposed] {
+            let s = RenderSettings {
+                method,
+                ..Default::default()
+            };
+            let out = renders_alike(name, &spline, &active, s, &cam);
+            assert_eq!(out.hit_count(), 0, "{name} {method:?}: an empty image");
+        }
+    }
+    // Zero on the 2^3 cells whose coefficients all lie in a zero block, negative
+    // (outside) around: rays enter f >= 0 where they reach the zero cells. Zero
+    // everywhere: f >= 0 is the solid, every ray starts inside it and enters
+    // nothing, as from inside any solid.
+    let block = |a: u32| (3..=6).contains(&a);
+    type Coefficients = Box<dyn Fn(u32, u32, u32) -> f32>;
+    let cases: [(&str, Coefficients, bool); 2] = [
+        (
+            "zero on two cells a side",
+            Box::new(move |a, b, c| if block(a) && block(b) && block(c) { 0.0 } else { -1.0 }),
+            true,
+        ),
+        ("zero everywhere", Box::new(|_, _, _| 0.0), false),
+    ];
+    for (name, c, seen) in cases {
+        let (spline, active) = from_coefficients(8, c);
+        assert!(!active.is_empty(), "{name}");
+        for method in [Method::Exact, Method::Proposed] {
+            let s = RenderSettings {
+                method,
+                steps: 2000,
+                ..Default::default()
+            };
+            let out = renders_alike(name, &spline, &active, s, &cam);
+            assert_eq!(
+                out.hit_count() > 0,
+                seen,
+                "{name} {method:?}: {} pixels",
+                out.hit_count()
+            );
+        }
+    }
+}
+
+/// The half-space n . x <= d (positive there) under the plane n . x = d.
+struct Plane {
+    normal: DVec3,
+    offset: f64,
+}
+
+impl Closure for Plane {
+    fn eval(&self, x: DVec3) -> f64 {
+        self.offset - self.normal.dot(x)
+    }
+    fn lipschitz(&self) -> f64 {
+        self.normal.length()
+    }
+}
+
+#[test]
+fn planes_through_cell_edges_and_corners_leave_no_cracks() {
+    // On a grid of 8 cells over [-1, 1] cell faces lie at multiples of 0.25: x + y
+    // = 0.25 runs along cell edges, x + y + z = 0.25 through cell corners.
+    let grid = unit_grid(8);
+    let planes = [
+        ("edges", DVec3::new(1.0, 1.0, 0.0)),
+        ("corners", DVec3::new(1.0, 1.0, 1.0)),
+    ];
+    let cams = [
+        Camera::framing(grid.min, grid.max(), 48, 48),
+        // Head-on, along the plane's normal.
+        Camera {
+            eye: DVec3::splat(3.0),
+            target: DVec3::ZERO,
+            up: DVec3::Y,
+            fov_degrees: 40.0,
+            width: 48,
+            height: 48,
+            host: None,
+        },
+    ];
+    for (name, normal) in planes {
+        let plane = Plane { normal, offset: 0.25 };
+        let spline = fit_closure(&plane, grid, &NoProgress).unwrap();
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        for cam in &cams {
+            for method in [Method::Exact, Method::Proposed] {
+                let s = RenderSettings {
+                    method,
+                    steps: 2000,
+                    bisection: 30,
+                    ..Default::default()
+                };
+                let out = renders_alike(name, &spline, &active, s, cam);
+                let (mut missed, mut seen, mut worst) = (0, 0, 0.0f64);
+                for py in 0..cam.height {
+                    for px in 0..cam.width {
+                        let n = (py * cam.width + px) as usize;
+                        let d = cam.ray(px, py);
+                        let t = (plane.offset - normal.dot(cam.eye)) / normal.dot(d);
+                        let hit = cam.eye + d * t;
+                        // Inside the domain, clear of its boundary (no field beyond it).
+                        let inside = t > 0.0 && hit.abs().max_element() < 1.0 - 1e-3;
+                        if !inside {
+                            continue;
+                        }
+                        seen += 1;
+                        if !out.is_hit(n) {
+                            missed += 1;
+                            continue;
+                        }
+                        let z = t * d.dot(cam.frame().forward);
+                        worst = worst.max((f64::from(out.depth[n]) - z).abs());
+                    }
+                }
+                assert!(seen > 300, "{name}: the plane is in view");
+                assert_eq!(missed, 0, "{name} {method:?}: pixels missed of {seen}");
+                assert!(worst < 1e-3 * grid.h.x, "{name} {method:?}: depth error {worst}");
+            }
+        }
+    }
+}
+
+/// f = delta - (x - a)^2 on [-1, 1]^3 with a = 0.125, a cell centre of the
+/// 8-cell grid: two roots 2 sqrt(delta) apart, a double root at delta = 0.
+struct Touching {
+    delta: f64,
+}
+
+impl Closure for Touching {
+    fn eval(&self, x: DVec3) -> f64 {
+        self.delta - (x.x - 0.125).powi(2)
+    }
+    fn lipschitz(&self) -> f64 {
+        4.0
+    }
+}
+
+#[test]
+fn tangential_and_nearly_tangential_roots() {
+    let grid = unit_grid(8);
+    let cam = Camera {
+        eye: DVec3::new(3.0, 0.4, 0.7),
+        target: DVec3::new(0.125, 0.0, 0.0),
+        up: DVec3::Y,
+        fov_degrees: 30.0,
+        width: 40,
+        height: 40,
+        host: None,
+    };
+    let h2 = grid.h.x * grid.h.x;
+    let mut found = Vec::new();
+    for delta in [1e-2 * h2, 1e-4 * h2, 0.0] {
+        let spline = fit_closure(&Touching { delta }, grid, &NoProgress).unwrap();
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        let out = renders_alike("double root", &spline, &active, exact(), &cam);
+        let (mut missed, mut seen, mut worst) = (0, 0, 0.0f64);
+        for py in 0..cam.height {
+            for px in 0..cam.width {
+                let n = (py * cam.width + px) as usize;
+                let d = cam.ray(px, py);
+                // The nearer root, at x = a + sqrt(delta) (the eye is at larger x).
+                let t = (0.125 + delta.sqrt() - cam.eye.x) / d.x;
+                let hit = cam.eye + d * t;
+                if hit.abs().max_element() >= 1.0 - 1e-3 {
+                    continue;
+                }
+                seen += 1;
+                if !out.is_hit(n) {
+                    missed += 1;
+                    continue;
+                }
+                worst = worst.max((f64::from(out.depth[n]) - t * d.dot(cam.frame().forward)).abs());
+            }
+        }
+        assert!(seen > 300);
+        found.push((delta / h2, seen - missed, seen, worst / grid.h.x));
+    }
+    println!("(delta / h^2, pixels hit, pixels on the plane, depth error in cells): {found:?}");
+    // Roots 0.2 and 0.02 cells apart: every pixel, at the nearer root.
+    for &(delta, hit, seen, error) in &found[..2] {
+        assert_eq!(hit, seen, "delta = {delta} h^2: {found:?}");
+        assert!(error < 1e-3, "delta = {delta} h^2: {found:?}");
+    }
+    // A double root: f32 rounding of the coefficients decides, pixel by pixel,
+    // between a touching root and a hair's miss; where it is found it is in place.
+    let (_, hit, _, error) = found[2];
+    assert!(hit > 0 && error < 1e-2, "{found:?}");
 }

@@ -78,11 +78,17 @@ pub struct Viewer {
     /// Where the panel's save buttons write (the current directory).
     pub save_dir: PathBuf,
     gpu: Option<GpuContext>,
+    /// `gpu` is the viewer's own device, made after eframe's was lost: its frames
+    /// are read back and shown as an egui image.
+    own_device: bool,
     render_state: Option<egui_wgpu::RenderState>,
+    egui_ctx: egui::Context,
     renderer: Option<(GpuRenderer, Upload)>,
     /// Renderers made so far (a new isovalue swaps the cells instead).
     renderers_made: u64,
     texture: Option<egui::TextureId>,
+    /// The read-back frame of the viewer's own device.
+    frame_image: Option<egui::TextureHandle>,
 }
 
 impl Viewer {
@@ -135,10 +141,13 @@ impl Viewer {
             save_dir: PathBuf::from("."),
             full_frame_ms: 0.0,
             gpu,
+            own_device: false,
             render_state,
+            egui_ctx: ctx.clone(),
             renderer: None,
             renderers_made: 0,
             texture: None,
+            frame_image: None,
         }
     }
 
@@ -259,6 +268,7 @@ impl Viewer {
                         super::panel::bytes(available),
                     ));
                 }
+                RenderError::DeviceLost(why) => self.recover_from_loss(&why),
                 e => self.error = Some(e.to_string()),
             }
             self.renderer = None;
@@ -335,7 +345,10 @@ impl Viewer {
             buffers: renderer.buffer_bytes(),
             size: (camera.width, camera.height),
         };
-        if let (Some(rs), Some(view)) = (&self.render_state, renderer.display_view()) {
+        if self.own_device {
+            let frame = renderer.read_frame()?;
+            self.show_read_back(&frame);
+        } else if let (Some(rs), Some(view)) = (&self.render_state, renderer.display_view()) {
             let mut egui_renderer = rs.renderer.write();
             let filter = wgpu::FilterMode::Nearest;
             match self.texture {
@@ -344,6 +357,64 @@ impl Viewer {
             }
         }
         Ok(())
+    }
+
+    /// After the device was lost: a new device of the viewer's own (its frames
+    /// are read back and shown as an image, so that eframe's painter is not
+    /// needed for them), and the scene drawn again on it.
+    fn recover_from_loss(&mut self, why: &str) {
+        self.renderer = None;
+        if let Some(id) = self.texture.take()
+            && !self.own_device
+            && let Some(rs) = &self.render_state
+        {
+            rs.renderer.write().free_texture(&id);
+        }
+        match GpuContext::from_env() {
+            Ok(gpu) => {
+                self.status = Some(format!(
+                    "the device was lost ({why}); rendering on a new device, {}",
+                    gpu.adapter.name
+                ));
+                self.gpu = Some(gpu);
+                self.own_device = true;
+                self.dirty = true;
+                self.egui_ctx.request_repaint();
+            }
+            Err(e) => self.error = Some(format!("the device was lost ({why}) and no new one could be made: {e}")),
+        }
+    }
+
+    /// Shows a frame read back from the viewer's own device.
+    fn show_read_back(&mut self, frame: &cellmarch_render::RenderOutput) {
+        let size = [frame.width as usize, frame.height as usize];
+        let image = egui::ColorImage::from_rgba_unmultiplied(size, frame.color.as_flattened());
+        let options = egui::TextureOptions::NEAREST;
+        let handle = match &mut self.frame_image {
+            Some(handle) => {
+                handle.set(image, options);
+                handle
+            }
+            None => self
+                .frame_image
+                .insert(self.egui_ctx.load_texture("cellmarch frame", image, options)),
+        };
+        self.texture = Some(handle.id());
+    }
+
+    /// Renders from now on with `gpu`, as after a loss (a test's device to lose).
+    #[cfg(test)]
+    pub fn render_with(&mut self, gpu: GpuContext) {
+        self.renderer = None;
+        self.gpu = Some(gpu);
+        self.own_device = true;
+        self.dirty = true;
+    }
+
+    /// Whether the viewer renders on a device of its own (after a loss).
+    #[cfg(test)]
+    pub fn is_on_own_device(&self) -> bool {
+        self.own_device
     }
 
     /// Renderers made so far.

@@ -439,3 +439,29 @@ fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surfac
     assert!(scene.active.len() < cells && hits(&colors(&h)) < hit);
     assert_eq!(h.state().renderers_made(), renderers);
 }
+
+#[test]
+fn a_lost_device_is_replaced_and_the_scene_drawn_again() {
+    let mut h = harness(args(500));
+    settle(&mut h);
+    let before = h.state().read_frame().expect("a frame");
+    // A device of the test's own, lost while the viewer renders on it (losing
+    // eframe's would also take the harness's painter).
+    let doomed = cellmarch_render::GpuContext::from_env().expect("an adapter");
+    let device = doomed.device.clone();
+    h.state_mut().render_with(doomed);
+    settle(&mut h);
+    assert_eq!(colors(&h), before.color, "the test's device draws the same frame");
+    let made = h.state().renderers_made();
+    device.destroy();
+    h.state_mut().dirty = true;
+    settle(&mut h);
+    let viewer = h.state();
+    assert!(viewer.error.is_none(), "{:?}", viewer.error);
+    let status = viewer.status.clone().unwrap_or_default();
+    assert!(status.contains("device was lost"), "{status}");
+    assert!(viewer.is_on_own_device());
+    assert!(viewer.gpu().expect("a device").lost().is_none(), "a new device");
+    assert_eq!(viewer.renderers_made(), made + 1, "one new renderer");
+    assert_eq!(colors(&h), before.color, "the new device draws the same frame");
+}

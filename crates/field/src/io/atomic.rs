@@ -61,11 +61,16 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("out.bin");
         std::fs::write(&path, b"old").unwrap();
+        // A full disk, as the operating system reports it (ENOSPC).
         let r = write_atomically(&path, |w| {
             w.write_all(b"partial")?;
-            Err(std::io::Error::other("disk full"))
+            Err(std::io::Error::from_raw_os_error(28))
         });
-        assert!(r.is_err());
+        let message = r.unwrap_err().to_string();
+        assert!(
+            message.contains("out.bin") && message.contains("No space left"),
+            "{message}"
+        );
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
         assert_eq!(
             std::fs::read_dir(dir.path()).unwrap().count(),

@@ -98,7 +98,12 @@ impl Write for CrcWriter<'_> {
 /// Loads a spline saved by [`save_cmf`], checking magic, version, size, checksum and values.
 pub fn load_cmf(path: &Path) -> Result<Spline, FieldError> {
     let bytes = std::fs::read(path).map_err(|e| FieldError::io(path, e))?;
-    parse_cmf(&bytes).map_err(|m| FieldError::bad_file(path, m))
+    load_cmf_bytes(&bytes, path)
+}
+
+/// [`load_cmf`] of a file's bytes; `path` only names the file in errors.
+pub fn load_cmf_bytes(bytes: &[u8], path: &Path) -> Result<Spline, FieldError> {
+    parse_cmf(bytes).map_err(|m| FieldError::bad_file(path, m))
 }
 
 fn parse_cmf(bytes: &[u8]) -> Result<Spline, String> {

@@ -11,9 +11,15 @@ pub const MAX_EXPORT_BYTES: u64 = 8 << 30;
 
 /// Reads a cell-centred volume: f32 or f64, C order, shape (nx, ny, nz), finite.
 pub fn read_volume_npy(path: &Path) -> Result<Volume, FieldError> {
-    let bad = |m: String| FieldError::bad_file(path, m);
     let bytes = std::fs::read(path).map_err(|e| FieldError::io(path, e))?;
-    let npy = npyz::NpyFile::new(&bytes[..]).map_err(|e| bad(format!("not a .npy file ({e})")))?;
+    read_volume_npy_bytes(&bytes, path)
+}
+
+/// [`read_volume_npy`] of a file's bytes; `path` only names the file in errors.
+pub fn read_volume_npy_bytes(bytes: &[u8], path: &Path) -> Result<Volume, FieldError> {
+    let bad = |m: String| FieldError::bad_file(path, m);
+    check_header(bytes).map_err(|m| bad(format!("not a .npy file ({m})")))?;
+    let npy = npyz::NpyFile::new(bytes).map_err(|e| bad(format!("not a .npy file ({e})")))?;
     if npy.order() != Order::C {
         return Err(bad(
             "Fortran order; expected a C-order array (numpy.ascontiguousarray)".into()
@@ -43,6 +49,79 @@ pub fn read_volume_npy(path: &Path) -> Result<Volume, FieldError> {
     }
     .map_err(|e| bad(format!("data could not be read ({e}); is the file truncated?")))?;
     Volume::new(dims, data).map_err(|e| bad(e.to_string()))
+}
+
+/// The deepest nesting of brackets in a header cellmarch reads: the dict, then
+/// the shape's tuple.
+const MAX_HEADER_NESTING: usize = 2;
+
+/// Checks the header's dict, in one pass, before npyz parses it: its Python
+/// literal parser backtracks exponentially on deeply nested brackets (found by
+/// `cargo fuzz`; a header of a few hundred `{` did not end in 20 minutes). A
+/// volume's header holds quoted strings, `True`/`False`, whole numbers and at
+/// most a tuple inside the dict.
+fn check_header(bytes: &[u8]) -> Result<(), String> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err("no .npy magic bytes at the start".into());
+    }
+    let (start, len) = match bytes[6] {
+        1 => (10usize, usize::from(u16::from_le_bytes([bytes[8], bytes[9]]))),
+        2 | 3 if bytes.len() >= 12 => (
+            12,
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+        ),
+        v => return Err(format!("format version {v}; expected 1, 2 or 3")),
+    };
+    let header = bytes
+        .get(start..start.saturating_add(len))
+        .ok_or_else(|| format!("the header of {len} bytes is cut short"))?;
+    let (mut depth, mut quote) = (0usize, None);
+    for &b in header {
+        match (quote, b) {
+            (Some(q), _) if b == q => quote = None,
+            (Some(_), _) => {}
+            (None, b'\'' | b'"') => quote = Some(b),
+            (None, b'{' | b'(' | b'[') => {
+                depth += 1;
+                if depth > MAX_HEADER_NESTING {
+                    return Err(format!("the header nests brackets deeper than {MAX_HEADER_NESTING}"));
+                }
+            }
+            (None, b'}' | b')' | b']') => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    check_shape(header, bytes.len() - (start + len))
+}
+
+/// Checks that the header's shape (where it can be read as whole numbers) has as
+/// many samples as `data` bytes can hold at 4 bytes or more each: npyz
+/// multiplies the axes without a check (an overflow panic, found by `cargo fuzz`).
+fn check_shape(header: &[u8], data: usize) -> Result<(), String> {
+    let text = String::from_utf8_lossy(header);
+    let Some(tuple) = text
+        .split_once("'shape'")
+        .and_then(|(_, rest)| rest.split_once('('))
+        .and_then(|(_, rest)| rest.split_once(')'))
+        .map(|(tuple, _)| tuple)
+    else {
+        return Ok(());
+    };
+    let axes: Result<Vec<u64>, _> = tuple
+        .split(',')
+        .map(str::trim)
+        .filter(|a| !a.is_empty())
+        .map(str::parse)
+        .collect();
+    let Ok(axes) = axes else { return Ok(()) };
+    let samples = axes.iter().try_fold(1u64, |n, &a| n.checked_mul(a));
+    match samples {
+        Some(n) if n.saturating_mul(4) <= data as u64 => Ok(()),
+        Some(n) => Err(format!(
+            "shape {axes:?} needs {n} samples and the file has {data} bytes of data: truncated?"
+        )),
+        None => Err(format!("shape {axes:?} has more samples than 64 bits count")),
+    }
 }
 
 /// Writes the coefficients as f32 of shape (nx+2, ny+2, nz+2), `C[a,b,c] = c_{a-1,b-1,c-1}`,
@@ -159,6 +238,36 @@ mod tests {
                 "magic",
                 Box::new(|p| std::fs::write(p, b"not numpy at all").unwrap()),
                 "not a .npy",
+            ),
+            (
+                "nested",
+                Box::new(|p| {
+                    // Found by cargo fuzz: npyz's header parser took exponential time on it.
+                    let dict = format!(
+                        "{{'descr': '<f4', 'fortran_order': False, 'shape': {}(2,), }}",
+                        "{".repeat(300)
+                    );
+                    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+                    b.extend_from_slice(&(dict.len() as u16 + 1).to_le_bytes());
+                    b.extend_from_slice(dict.as_bytes());
+                    b.push(b'\n');
+                    b.extend_from_slice(&[0; 8]);
+                    std::fs::write(p, b).unwrap();
+                }),
+                "nests brackets",
+            ),
+            (
+                "overflow",
+                Box::new(|p| {
+                    // Found by cargo fuzz: npyz's product of the axes overflowed.
+                    let dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 4), }";
+                    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+                    b.extend_from_slice(&(dict.len() as u16 + 1).to_le_bytes());
+                    b.extend_from_slice(dict.as_bytes());
+                    b.push(b'\n');
+                    std::fs::write(p, b).unwrap();
+                }),
+                "64 bits",
             ),
             (
                 "truncated",

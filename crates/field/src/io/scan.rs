@@ -26,12 +26,17 @@ pub(crate) fn extension(path: &Path) -> Option<String> {
 /// every vertex has one.
 pub fn read_obj(path: &Path) -> Result<Scan, FieldError> {
     let bytes = std::fs::read(path).map_err(|e| FieldError::io(path, e))?;
+    read_obj_bytes(&bytes, path)
+}
+
+/// [`read_obj`] of a file's bytes; `path` only names the file in errors.
+pub fn read_obj_bytes(bytes: &[u8], path: &Path) -> Result<Scan, FieldError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, _) = tobj::load_obj_buf(&mut &bytes[..], &options, |_| Err(tobj::LoadError::OpenFileFailed))
+    let (models, _) = tobj::load_obj_buf(&mut &*bytes, &options, |_| Err(tobj::LoadError::OpenFileFailed))
         .map_err(|e| FieldError::bad_file(path, format!("not a readable .obj file ({e})")))?;
     let mut positions = Vec::new();
     let mut triangles = Vec::new();
@@ -64,11 +69,15 @@ pub fn read_obj(path: &Path) -> Result<Scan, FieldError> {
 /// Reads a `.ply` (ascii, binary little or big endian): `vertex` with `x y z` and
 /// optionally `nx ny nz`, and optionally `face` with `vertex_indices` (or `vertex_index`).
 pub fn read_ply(path: &Path) -> Result<Scan, FieldError> {
+    let bytes = std::fs::read(path).map_err(|e| FieldError::io(path, e))?;
+    read_ply_bytes(&bytes, path)
+}
+
+/// [`read_ply`] of a file's bytes; `path` only names the file in errors.
+pub fn read_ply_bytes(bytes: &[u8], path: &Path) -> Result<Scan, FieldError> {
     let bad = |m: String| FieldError::bad_file(path, m);
-    let file = std::fs::File::open(path).map_err(|e| FieldError::io(path, e))?;
-    let mut reader = std::io::BufReader::new(file);
     let ply = Parser::<DefaultElement>::new()
-        .read_ply(&mut reader)
+        .read_ply(&mut &*bytes)
         .map_err(|e| bad(format!("not a readable .ply file ({e})")))?;
     let vertices = ply
         .payload
@@ -244,5 +253,8 @@ mod tests {
         let garbage = dir.path().join("g.ply");
         std::fs::write(&garbage, [0u8, 159, 146, 150, 1, 2]).unwrap();
         assert!(read_scan(&garbage).unwrap_err().to_string().contains("g.ply"));
+        let garbage = dir.path().join("g.obj");
+        std::fs::write(&garbage, [0u8, 159, 146, 150, 1, 2, b'\n', b'f', b' ', 0xff]).unwrap();
+        assert!(read_scan(&garbage).unwrap_err().to_string().contains("g.obj"));
     }
 }

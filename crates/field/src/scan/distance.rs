@@ -109,7 +109,7 @@ pub fn fit_distance(scan: &Scan, grid: Grid, progress: &dyn Progress) -> Result<
     let bvh = TriangleBvh::new(scan.positions(), scan.triangles());
     progress.finish();
     progress.start("finding the band", 1);
-    let mut blocks = find_band_blocks(&Unsigned(&bvh), &grid, 1.0);
+    let mut blocks = find_band_blocks(&Unsigned(&bvh), &grid, 1.0)?;
     let holes = hole_boxes(scan, &grid);
     blocks.extend(holes.iter().flat_map(|&(lo, hi)| blocks_in(&grid, lo, hi)));
     blocks.sort_unstable();

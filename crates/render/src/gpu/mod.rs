@@ -414,6 +414,9 @@ impl GpuRenderer {
     pub fn prepare(&mut self, camera: &Camera) -> Result<(), RenderError> {
         self.ctx.check_alive()?;
         camera.validate()?;
+        if !matches!(self.pass, Pass::Conventional(_)) {
+            camera.validate_for_cells()?;
+        }
         let pass = match &self.pass {
             Pass::Conventional(p) => PassWords {
                 cells_per_chunk: p.chunk_cells(),

@@ -1,0 +1,57 @@
+//! The host memory a fit may take: a fit that would need more than the machine
+//! has available is refused up front with the estimate, before it allocates,
+//! instead of by the kernel's out-of-memory killer.
+
+use sysinfo::{MemoryRefreshKind, RefreshKind, System};
+
+use crate::FieldError;
+
+/// Bytes of memory available to a new allocation now (RAM not in use, page
+/// cache included), as the operating system reports it; `u64::MAX` where it
+/// reports nothing.
+pub fn available_memory() -> u64 {
+    let refresh = RefreshKind::nothing().with_memory(MemoryRefreshKind::nothing().with_ram());
+    match System::new_with_specifics(refresh).available_memory() {
+        0 => u64::MAX,
+        bytes => bytes,
+    }
+}
+
+/// Refuses `what` where `needed` bytes exceed the available memory.
+pub(crate) fn check_available(what: impl FnOnce() -> String, needed: u64) -> Result<(), FieldError> {
+    let limit = available_memory();
+    if needed > limit {
+        return Err(FieldError::TooLarge {
+            what: what(),
+            needed,
+            limit,
+        });
+    }
+    Ok(())
+}
+
+/// `bytes` for people: "3.2 GB".
+pub(crate) fn human(bytes: u64) -> String {
+    let b = bytes as f64;
+    match b {
+        _ if b >= 1e12 => format!("{:.1} TB", b / 1e12),
+        _ if b >= 1e9 => format!("{:.1} GB", b / 1e9),
+        _ if b >= 1e6 => format!("{:.1} MB", b / 1e6),
+        _ => format!("{bytes} bytes"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn this_machine_reports_its_memory_and_absurd_requests_are_refused() {
+        let available = available_memory();
+        assert!(available > 1 << 20, "{available}");
+        assert!(check_available(|| "a little".into(), 1 << 10).is_ok());
+        let err = check_available(|| "everything".into(), u64::MAX).unwrap_err();
+        assert!(err.to_string().contains("everything"), "{err}");
+        assert_eq!(human(3_200_000_000), "3.2 GB");
+    }
+}

@@ -1,0 +1,67 @@
+//! Every seed and every input that ever crashed a fuzzer (`fuzz/seeds/TARGET/`,
+//! `fuzz/regressions/TARGET/`) through its target's checks, on stable Rust: CI
+//! runs the regression corpus, not the fuzzer.
+
+use std::path::PathBuf;
+
+use clap::Parser as _;
+
+/// The files of `fuzz/{seeds,regressions}/target`.
+fn corpus(target: &str) -> Vec<PathBuf> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<PathBuf> = ["seeds", "regressions"]
+        .iter()
+        .map(|kind| root.join(kind).join(target))
+        .filter(|dir| dir.is_dir())
+        .flat_map(|dir| std::fs::read_dir(dir).expect("a readable corpus folder"))
+        .map(|entry| entry.expect("a corpus entry").path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    files
+}
+
+/// Runs `check` on every corpus file of `target`, naming the file that fails.
+fn replay(target: &str, check: fn(&[u8])) {
+    let files = corpus(target);
+    assert!(files.len() >= 3, "{target}: only {} corpus files", files.len());
+    for file in files {
+        let data = std::fs::read(&file).expect("a readable corpus file");
+        let outcome = std::panic::catch_unwind(|| check(&data));
+        assert!(outcome.is_ok(), "{target}: {} fails its check", file.display());
+    }
+}
+
+#[test]
+fn npy_corpus_passes() {
+    replay("npy", cellmarch_fuzz::npy);
+}
+
+#[test]
+fn cmf_corpus_passes() {
+    replay("cmf", cellmarch_fuzz::cmf);
+}
+
+#[test]
+fn obj_corpus_passes() {
+    replay("obj", cellmarch_fuzz::obj);
+}
+
+#[test]
+fn ply_corpus_passes() {
+    replay("ply", cellmarch_fuzz::ply);
+}
+
+#[test]
+fn cli_corpus_passes() {
+    replay("cli", cellmarch_fuzz::cli);
+}
+
+#[test]
+fn command_words_split_at_nul_after_the_program_name() {
+    let words = cellmarch_fuzz::command_words(b"render\0--scene\0sphere");
+    assert_eq!(words, ["cellmarch", "render", "--scene", "sphere"]);
+    assert!(cellmarch_fuzz::cli::Cli::try_parse_from(words).is_ok());
+    let bad = cellmarch_fuzz::command_words(b"render\0--size\x000x5");
+    assert!(cellmarch_fuzz::cli::Cli::try_parse_from(bad).is_err());
+}
