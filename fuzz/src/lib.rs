@@ -58,8 +58,20 @@ pub fn npy(data: &[u8]) {
 }
 
 /// `.cmf` fields: an accepted field evaluates finite (or outside its stored
-/// band) and a small one can be searched for its active cells.
+/// band) and a small one can be searched for its active cells. Each input is
+/// also tried with its checksum made right, so that mutations reach the bricks
+/// behind it.
 pub fn cmf(data: &[u8]) {
+    check_cmf(data);
+    if let Some(body) = data.len().checked_sub(4) {
+        let mut fixed = data.to_vec();
+        let crc = crc32fast::hash(&fixed[..body]);
+        fixed[body..].copy_from_slice(&crc.to_le_bytes());
+        check_cmf(&fixed);
+    }
+}
+
+fn check_cmf(data: &[u8]) {
     let read = io::load_cmf_bytes(data, Path::new("fuzz.cmf")).map(|spline| {
         let grid = *spline.grid();
         let centre = grid.min + grid.h * grid.dims_f64() * 0.5;

@@ -32,6 +32,7 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     let spline = input::load(&args.input, progress)?;
     let camera = camera(args, &spline);
     camera.validate()?;
+    check_frame_memory(&camera)?;
     let active = spline.active_cells(search(args.active, args.samples), progress);
     let frame = if args.cpu {
         render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
@@ -60,6 +61,28 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
         frame.timing.frames_ms.len(),
         timing_name(frame.timing.source),
     )?;
+    Ok(())
+}
+
+/// Host bytes per pixel of a rendered frame: colour, depth and normals as read
+/// back, and the encoded image's rows.
+const FRAME_BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4;
+
+/// Refuses an image whose frame would not fit in the host's available memory,
+/// before anything is allocated for it.
+fn check_frame_memory(camera: &Camera) -> Result<()> {
+    let pixels = u64::from(camera.width) * u64::from(camera.height);
+    let needed = pixels.saturating_mul(FRAME_BYTES_PER_PIXEL);
+    let available = cellmarch_field::available_memory();
+    if needed > available {
+        bail!(
+            "--size {}x{}: the frame needs about {:.1} GB of memory and {:.1} GB are available",
+            camera.width,
+            camera.height,
+            needed as f64 / 1e9,
+            available as f64 / 1e9
+        );
+    }
     Ok(())
 }
 

@@ -316,6 +316,23 @@ fn a_grid_over_the_host_memory_is_refused_up_front_with_the_estimate() {
     let err = fails(&["info", "--scene", "sphere", "--res", "1000000"]);
     assert!(err.contains("available memory") && err.contains("TB"), "{err}");
     assert_eq!(err.lines().count(), 1, "one message: {err}");
+    let err = fails(&[
+        "render",
+        "--scene",
+        "sphere",
+        "--res",
+        "8",
+        "--cpu",
+        "--size",
+        "1000000x1000000",
+        "-o",
+        "never.png",
+    ]);
+    assert!(
+        err.contains("--size 1000000x1000000") && err.contains("GB are available"),
+        "{err}"
+    );
+    assert!(!std::path::Path::new("never.png").exists());
 }
 
 #[test]

@@ -1,6 +1,7 @@
-//! Numerical extremes (issue 7's first list, in part). Each case renders on the
-//! GPU (lavapipe in CI) and on the CPU and checks that they agree and that no
-//! pixel holds a NaN:
+//! Numerical extremes and device limits. Each case renders on the GPU
+//! (lavapipe in CI) and on the CPU and checks that they agree and that no pixel
+//! holds a NaN; where a closed form exists, against it. The whole table of
+//! robustness cases, with the tests elsewhere, is `tests/README.md`.
 //!
 //! | case | test | checks |
 //! |---|---|---|
@@ -8,6 +9,12 @@
 //! | M = 1, 10, 100, 1000, 10000 and the largest M | `step_counts_from_one_to_the_largest_render_and_converge` | a 0.6-cell shell: pixels missed never grow with M, none at M = 10000, some at M = 10; the largest M renders (bounded per fragment) with exactly the exact method's hits |
 //! | grids of 1^3, 2^3 and 1 x 64 x 3 cells | `grids_of_one_two_and_flat_cells_render_alike_everywhere` | exact, proposed and conventional, GPU against CPU |
 //! | a camera inside the domain on two cell faces, looking along an axis | `a_camera_on_a_cell_face_looking_along_an_axis_sees_the_same_everywhere` | exact on the GPU, the CPU oracle and the sparse CPU renderer agree |
+//! | planes through cell edges and corners | `planes_through_cell_edges_and_corners_leave_no_cracks` | no pixel missed against the closed form, exact and proposed |
+//! | zero on whole cells, zero everywhere, all positive, all negative | `constant_and_one_signed_fields_give_an_empty_image_and_zero_fields_no_nan` | the zero cells seen; nothing active gives an empty image |
+//! | tangential and nearly tangential roots | `tangential_and_nearly_tangential_roots` | roots 0.2 and 0.02 cells apart found at every pixel; a double root found in place where rounding leaves it |
+//! | a camera in a cavity and inside the solid | `a_camera_inside_a_cavity_sees_its_walls_and_inside_the_solid_sees_nothing` | the walls all around at the closed-form depth; nothing from inside the solid |
+//! | fov 0.01 and 179.9 degrees, 1x1 images | `fields_of_view_near_0_and_180_degrees_and_one_pixel_images_render` | the closed form on the CPU renderers; the GPU where a pixel spans at most its depth, else refused naming `--fov` |
+//! | 8192 x 8192, and one pixel over the device's limit | `an_image_of_8192_pixels_a_side_renders_and_one_over_the_device_limit_is_refused` | the closed form; `--size` and the limit named |
 //! | `conventional` on a grid over the device's storage (172^3 cells on lavapipe: more than four 128 MiB bindings) | `a_field_over_the_device_limits_is_a_typed_error_and_the_device_still_works` | `TooLarge` with the bytes needed and offered, no wgpu panic; the same context renders next |
 
 mod common;

@@ -94,9 +94,9 @@ fn check_header(bytes: &[u8]) -> Result<(), String> {
     check_shape(header, bytes.len() - (start + len))
 }
 
-/// Checks that the header's shape (where it can be read as whole numbers) has as
-/// many samples as `data` bytes can hold at 4 bytes or more each: npyz
-/// multiplies the axes without a check (an overflow panic, found by `cargo fuzz`).
+/// Checks that the header's shape is a tuple of whole numbers with as many
+/// samples as `data` bytes can hold at 4 bytes or more each: npyz multiplies
+/// the axes without a check (an overflow panic, found by `cargo fuzz`).
 fn check_shape(header: &[u8], data: usize) -> Result<(), String> {
     let text = String::from_utf8_lossy(header);
     let Some(tuple) = text
@@ -107,13 +107,14 @@ fn check_shape(header: &[u8], data: usize) -> Result<(), String> {
     else {
         return Ok(());
     };
-    let axes: Result<Vec<u64>, _> = tuple
-        .split(',')
-        .map(str::trim)
-        .filter(|a| !a.is_empty())
-        .map(str::parse)
+    // Whole numbers only (Python 2 wrote a trailing L): npyz also evaluates
+    // sums and differences there, such as 777777777777777777-77776.
+    let axes: Result<Vec<u64>, _> = (tuple.split(',').map(str::trim).filter(|a| !a.is_empty()))
+        .map(|a| a.strip_suffix('L').unwrap_or(a).parse::<u64>())
         .collect();
-    let Ok(axes) = axes else { return Ok(()) };
+    let Ok(axes) = axes else {
+        return Err(format!("shape ({tuple}) is not a tuple of whole numbers"));
+    };
     let samples = axes.iter().try_fold(1u64, |n, &a| n.checked_mul(a));
     match samples {
         Some(n) if n.saturating_mul(4) <= data as u64 => Ok(()),
@@ -204,6 +205,16 @@ mod tests {
         assert_eq!(read_volume_npy(&p32).unwrap(), v);
     }
 
+    /// A version 1 `.npy` of the header `dict` (as written) and `data`.
+    fn write_raw_npy(path: &Path, dict: &str, data: &[u8]) {
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend_from_slice(&(dict.len() as u16 + 1).to_le_bytes());
+        b.extend_from_slice(dict.as_bytes());
+        b.push(b'\n');
+        b.extend_from_slice(data);
+        std::fs::write(path, b).unwrap();
+    }
+
     #[test]
     fn refuses_bad_volumes_with_a_reason() {
         let dir = tempfile::tempdir().unwrap();
@@ -247,12 +258,7 @@ mod tests {
                         "{{'descr': '<f4', 'fortran_order': False, 'shape': {}(2,), }}",
                         "{".repeat(300)
                     );
-                    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-                    b.extend_from_slice(&(dict.len() as u16 + 1).to_le_bytes());
-                    b.extend_from_slice(dict.as_bytes());
-                    b.push(b'\n');
-                    b.extend_from_slice(&[0; 8]);
-                    std::fs::write(p, b).unwrap();
+                    write_raw_npy(p, &dict, &[0; 8]);
                 }),
                 "nests brackets",
             ),
@@ -261,13 +267,18 @@ mod tests {
                 Box::new(|p| {
                     // Found by cargo fuzz: npyz's product of the axes overflowed.
                     let dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 4), }";
-                    let mut b = b"\x93NUMPY\x01\x00".to_vec();
-                    b.extend_from_slice(&(dict.len() as u16 + 1).to_le_bytes());
-                    b.extend_from_slice(dict.as_bytes());
-                    b.push(b'\n');
-                    std::fs::write(p, b).unwrap();
+                    write_raw_npy(p, &dict, &[]);
                 }),
                 "64 bits",
+            ),
+            (
+                "expression",
+                Box::new(|p| {
+                    // Found by cargo fuzz: npyz evaluates the difference, then overflows.
+                    let dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (777777777777777777-77776, 6, 6), }";
+                    write_raw_npy(p, &dict, &[]);
+                }),
+                "whole numbers",
             ),
             (
                 "truncated",

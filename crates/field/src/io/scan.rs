@@ -31,6 +31,7 @@ pub fn read_obj(path: &Path) -> Result<Scan, FieldError> {
 
 /// [`read_obj`] of a file's bytes; `path` only names the file in errors.
 pub fn read_obj_bytes(bytes: &[u8], path: &Path) -> Result<Scan, FieldError> {
+    check_obj_indices(bytes).map_err(|m| FieldError::bad_file(path, m))?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -64,6 +65,33 @@ pub fn read_obj_bytes(bytes: &[u8], path: &Path) -> Result<Scan, FieldError> {
     }
     let normals = (all_normals && !normals.is_empty()).then_some(normals);
     Scan::new(positions, triangles, normals).map_err(|e| FieldError::bad_file(path, e.to_string()))
+}
+
+/// Checks that every index of a face, line or point element fits in 32 bits
+/// before tobj reads them: it multiplies them unchecked (an overflow panic on a
+/// 20-digit index, found by `cargo fuzz`).
+fn check_obj_indices(bytes: &[u8]) -> Result<(), String> {
+    for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = String::from_utf8_lossy(line);
+        let mut words = line.split_whitespace();
+        if !matches!(words.next(), Some("f" | "l" | "p")) {
+            continue;
+        }
+        for part in words.flat_map(|w| w.split('/')).filter(|p| !p.is_empty()) {
+            let out_of_range = match part.parse::<i64>() {
+                Ok(i) => i.unsigned_abs() > u64::from(u32::MAX),
+                Err(_) => part.bytes().all(|b| b.is_ascii_digit() || b == b'-'),
+            };
+            if out_of_range {
+                return Err(format!(
+                    "line {}: index {part} is out of range; expected at most {}",
+                    n + 1,
+                    u32::MAX
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Reads a `.ply` (ascii, binary little or big endian): `vertex` with `x y z` and
@@ -256,5 +284,17 @@ mod tests {
         let garbage = dir.path().join("g.obj");
         std::fs::write(&garbage, [0u8, 159, 146, 150, 1, 2, b'\n', b'f', b' ', 0xff]).unwrap();
         assert!(read_scan(&garbage).unwrap_err().to_string().contains("g.obj"));
+        // Found by cargo fuzz: tobj multiplied a 20-digit index with overflow.
+        let huge = dir.path().join("huge.obj");
+        std::fs::write(
+            &huge,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//99999999999999999999\n",
+        )
+        .unwrap();
+        let e = read_scan(&huge).unwrap_err().to_string();
+        assert!(
+            e.contains("huge.obj") && e.contains("line 5") && e.contains("out of range"),
+            "{e}"
+        );
     }
 }
