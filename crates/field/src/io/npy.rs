@@ -267,7 +267,7 @@ mod tests {
                 Box::new(|p| {
                     // Found by cargo fuzz: npyz's product of the axes overflowed.
                     let dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 4), }";
-                    write_raw_npy(p, &dict, &[]);
+                    write_raw_npy(p, dict, &[]);
                 }),
                 "64 bits",
             ),
@@ -276,7 +276,7 @@ mod tests {
                 Box::new(|p| {
                     // Found by cargo fuzz: npyz evaluates the difference, then overflows.
                     let dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (777777777777777777-77776, 6, 6), }";
-                    write_raw_npy(p, &dict, &[]);
+                    write_raw_npy(p, dict, &[]);
                 }),
                 "whole numbers",
             ),
