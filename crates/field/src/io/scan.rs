@@ -67,31 +67,107 @@ pub fn read_obj_bytes(bytes: &[u8], path: &Path) -> Result<Scan, FieldError> {
     Scan::new(positions, triangles, normals).map_err(|e| FieldError::bad_file(path, e.to_string()))
 }
 
-/// Checks that every index of a face, line or point element fits in 32 bits
-/// before tobj reads them: it multiplies them unchecked (an overflow panic on a
-/// 20-digit index, found by `cargo fuzz`).
+/// Checks every index of a face, line or point element before tobj reads
+/// them: it multiplies them unchecked, so a 20-digit index, or a relative
+/// (negative) one reaching before the first vertex, overflowed (found by
+/// `cargo fuzz`). Indices must fit in 32 bits, relative ones within the
+/// positions, texture coordinates or normals given so far.
 fn check_obj_indices(bytes: &[u8]) -> Result<(), String> {
+    const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    let mut seen = [0u64; 3];
     for (n, line) in bytes.split(|&b| b == b'\n').enumerate() {
         let line = String::from_utf8_lossy(line);
         let mut words = line.split_whitespace();
-        if !matches!(words.next(), Some("f" | "l" | "p")) {
-            continue;
-        }
-        for part in words.flat_map(|w| w.split('/')).filter(|p| !p.is_empty()) {
-            let out_of_range = match part.parse::<i64>() {
-                Ok(i) => i.unsigned_abs() > u64::from(u32::MAX),
-                Err(_) => part.bytes().all(|b| b.is_ascii_digit() || b == b'-'),
-            };
-            if out_of_range {
-                return Err(format!(
-                    "line {}: index {part} is out of range; expected at most {}",
-                    n + 1,
-                    u32::MAX
-                ));
+        match words.next() {
+            Some("v") => seen[0] += 1,
+            Some("vt") => seen[1] += 1,
+            Some("vn") => seen[2] += 1,
+            Some("f" | "l" | "p") => {
+                for (kind, part) in words.flat_map(|w| w.split('/').enumerate()) {
+                    check_obj_index(part, seen[kind.min(2)])
+                        .map_err(|why| format!("line {}: {} index {part} {why}", n + 1, KINDS[kind.min(2)]))?;
+                }
             }
+            _ => {}
         }
     }
     Ok(())
+}
+
+/// Why the index `part` of an element with `seen` given so far is refused.
+fn check_obj_index(part: &str, seen: u64) -> Result<(), String> {
+    let Ok(i) = part.parse::<i64>() else {
+        if !part.is_empty() && part.bytes().all(|b| b.is_ascii_digit() || b == b'-') {
+            return Err(format!("is out of range; expected at most {}", u32::MAX));
+        }
+        // Empty (f 1//1) or not a number: tobj's to judge.
+        return Ok(());
+    };
+    if i.unsigned_abs() > u64::from(u32::MAX) {
+        return Err(format!("is out of range; expected at most {}", u32::MAX));
+    }
+    if i < 0 && i.unsigned_abs() > seen {
+        return Err(format!("counts back past the first of the {seen} given before it"));
+    }
+    Ok(())
+}
+
+/// Checks that the elements a `.ply` header declares fit in the data after it
+/// (at the least bytes each can take) before ply-rs reads them: it reads as
+/// many as declared, so a count of 10^17 never ended (found by `cargo fuzz`).
+fn check_ply_counts(bytes: &[u8]) -> Result<(), String> {
+    let Some(end) = bytes.windows(10).position(|w| w == b"end_header") else {
+        return Ok(());
+    };
+    let data = (bytes.len() - end - 10) as u64;
+    let header = String::from_utf8_lossy(&bytes[..end]);
+    let ascii = header.lines().any(|l| l.split_whitespace().nth(1) == Some("ascii"));
+    // (name, count, least bytes of one element)
+    let mut elements: Vec<(String, u64, u64)> = Vec::new();
+    for line in header.lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.as_slice() {
+            ["element", name, count] => {
+                let Ok(count) = count.parse::<u64>() else { return Ok(()) };
+                elements.push(((*name).to_string(), count, 0));
+            }
+            ["property", kind, ..] => {
+                // A list takes at least its count; ascii at least a digit and a space.
+                let kind = if *kind == "list" {
+                    words.get(2).copied().unwrap_or("")
+                } else {
+                    kind
+                };
+                let least = if ascii { 2 } else { ply_type_bytes(kind) };
+                if let Some(last) = elements.last_mut() {
+                    last.2 += least;
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut needed = 0u64;
+    for (name, count, least) in &elements {
+        // An element of no properties still takes a line, or (binary) a byte to be honest about.
+        needed = count
+            .checked_mul((*least).max(1))
+            .and_then(|b| needed.checked_add(b))
+            .filter(|&b| b <= data)
+            .ok_or_else(|| {
+                format!("element '{name}' declares {count}, more than the {data} bytes after the header can hold")
+            })?;
+    }
+    Ok(())
+}
+
+/// Bytes of a `.ply` scalar type (1 for an unknown name: ply-rs judges those).
+fn ply_type_bytes(kind: &str) -> u64 {
+    match kind {
+        "short" | "int16" | "ushort" | "uint16" => 2,
+        "int" | "int32" | "uint" | "uint32" | "float" | "float32" => 4,
+        "double" | "float64" => 8,
+        _ => 1,
+    }
 }
 
 /// Reads a `.ply` (ascii, binary little or big endian): `vertex` with `x y z` and
@@ -104,6 +180,7 @@ pub fn read_ply(path: &Path) -> Result<Scan, FieldError> {
 /// [`read_ply`] of a file's bytes; `path` only names the file in errors.
 pub fn read_ply_bytes(bytes: &[u8], path: &Path) -> Result<Scan, FieldError> {
     let bad = |m: String| FieldError::bad_file(path, m);
+    check_ply_counts(bytes).map_err(bad)?;
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut &*bytes)
         .map_err(|e| bad(format!("not a readable .ply file ({e})")))?;
