@@ -72,6 +72,10 @@ fn bern_d(u: f32) -> vec3<f32> {
     return vec3<f32>(-2.0 * (1.0 - u), 2.0 - 4.0 * u, 2.0 * u);
 }
 
+// FACE_OVERLAP_CELLS of exact.rs: per-cell segments (exact's and the compact
+// proposed's) start and end this many cells past their box's faces.
+const FACE_OVERLAP: f32 = 1e-4;
+
 // The ray's parameters at the faces lo and hi of each axis, the nearer first.
 // A ray parallel to an axis's faces (where 0 * inf would be NaN) lies in that
 // slab all along where it is between them, faces included, and nowhere else.
@@ -161,6 +165,25 @@ fn march(length: f32) -> f32 {
         }
         a = b;
         fa = fb;
+    }
+    return -1.0;
+}
+
+// `march` over one cell's segment with one more sample pair at each face, on
+// the cell's own polynomial: (-overlap, 0) and (length, length + overlap), so
+// that a crossing on a face is seen by one of its two cells whichever way each
+// cell's f32 value there rounds (`march_cell` of march.rs). A crossing in the
+// entry pair is put at 0.
+fn march_cell(length: f32, overlap: f32) -> f32 {
+    if field_at(-overlap) < 0.0 && field_at(0.0) >= 0.0 {
+        return 0.0;
+    }
+    let s = march(length);
+    if s >= 0.0 {
+        return s;
+    }
+    if field_at(length) < 0.0 && field_at(length + overlap) >= 0.0 {
+        return bisect(length, length + overlap);
     }
     return -1.0;
 }

@@ -6,8 +6,6 @@
 const MAX_DEPTH: u32 = 12u;
 const MAX_PIECES: u32 = 64u;  // as MAX_PIECES of exact.rs
 const MAX_REFINE: u32 = 40u;
-// FACE_OVERLAP_CELLS of exact.rs: segments start and end this far past the box's faces.
-const FACE_OVERLAP: f32 = 1e-4;
 
 // Per drawn cell, the box within it where its surface can lie (`SurfaceBox::pack`):
 // low corner x, y, z and high x in the bytes of the first word, high y, z in the second.

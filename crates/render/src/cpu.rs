@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::camera::Camera;
 use crate::dense::linear_index;
-use crate::march::{march_segment, ray_box, shade, to_srgb8};
+use crate::march::{march_cell, march_segment, ray_box, shade, to_srgb8};
 use crate::output::RenderOutput;
 use crate::settings::{Method, RenderSettings};
 
@@ -139,7 +139,10 @@ pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, solver: SegmentSol
         let lo = DVec3::new(f64::from(cell[0]), f64::from(cell[1]), f64::from(cell[2])) * grid.h;
         let local = |t: f64| (o + d * t - lo) / grid.h;
         let hit = match solver {
-            SegmentSolver::March { step, bisection } => march_segment(|t| poly.eval(local(t)), t0, t1, step, bisection),
+            SegmentSolver::March { step, bisection } => {
+                let overlap = crate::exact::FACE_OVERLAP_CELLS * grid.h.min_element();
+                march_cell(|t| poly.eval(local(t)), t0, t1, step, bisection, overlap)
+            }
             SegmentSolver::Exact { tolerance } => {
                 // As the GPU draws it: the part of the ray in the cell's surface box.
                 let Some(b) = poly.surface_box() else { return false };

@@ -27,6 +27,29 @@ pub fn march_segment(f: impl Fn(f64) -> f64, t0: f64, t1: f64, dd: f64, bisectio
     None
 }
 
+/// [`march_segment`] over one cell's part of a ray, with one more sample pair
+/// at each face on the cell's own polynomial, (t0 - overlap, t0) and (t1, t1 +
+/// overlap): a crossing on a face is then seen by one of its two cells,
+/// whichever way each cell's value there rounds. A crossing in the entry pair
+/// is put at t0. The GPU's twin is `march_cell` in `shaders/common.wgsl`.
+pub(crate) fn march_cell(
+    f: impl Fn(f64) -> f64,
+    t0: f64,
+    t1: f64,
+    dd: f64,
+    bisection: u32,
+    overlap: f64,
+) -> Option<f64> {
+    if t0.is_nan() || t1.is_nan() || t1 <= t0 {
+        return None;
+    }
+    if f(t0 - overlap) < 0.0 && f(t0) >= 0.0 {
+        return Some(t0);
+    }
+    march_segment(&f, t0, t1, dd, bisection)
+        .or_else(|| (f(t1) < 0.0 && f(t1 + overlap) >= 0.0).then(|| bisect(&f, t1, t1 + overlap, bisection)))
+}
+
 fn bisect(f: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, iterations: u32) -> f64 {
     for _ in 0..iterations {
         let mid = 0.5 * (lo + hi);
@@ -102,6 +125,23 @@ mod tests {
         let f = |t: f64| 0.01 - (t - 0.52).abs();
         assert!(march_segment(f, 0.0, 1.0, 0.1, 10).is_none());
         assert!(march_segment(f, 0.0, 1.0, 0.001, 10).is_some());
+    }
+
+    #[test]
+    fn a_crossing_just_past_either_face_is_seen_by_the_cell() {
+        // Rounded to the other side at the face: f(t0) >= 0 already, f(t1) < 0 still.
+        let entry = |t: f64| t + 1e-9;
+        assert_eq!(march_segment(entry, 0.0, 1.0, 0.1, 10), None);
+        assert_eq!(march_cell(entry, 0.0, 1.0, 0.1, 10, 1e-4), Some(0.0));
+        let exit = |t: f64| t - 1.0 - 1e-9;
+        assert_eq!(march_segment(exit, 0.0, 1.0, 0.1, 10), None);
+        let t = march_cell(exit, 0.0, 1.0, 0.1, 20, 1e-4).unwrap();
+        assert!((t - 1.0).abs() < 1e-6, "{t}");
+        // Inside, as march_segment.
+        assert_eq!(
+            march_cell(|t| t - 0.5, 0.0, 1.0, 0.1, 10, 1e-4),
+            march_segment(|t| t - 0.5, 0.0, 1.0, 0.1, 10)
+        );
     }
 
     #[test]

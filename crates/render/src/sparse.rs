@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use crate::camera::Camera;
 use crate::cpu::{PixelHit, SegmentSolver, exact_segment, outward, render_pixels};
-use crate::march::march_segment;
+use crate::march::march_cell;
 use crate::output::RenderOutput;
 use crate::settings::RenderSettings;
 
@@ -220,7 +220,10 @@ fn solve_cell(
     let poly = &cell.poly;
     let local = |t: f64| (o + d * t - lo) / h;
     let t = match solver {
-        SegmentSolver::March { step, bisection } => march_segment(|t| poly.eval(local(t)), t0, t1, step, bisection)?,
+        SegmentSolver::March { step, bisection } => {
+            let overlap = crate::exact::FACE_OVERLAP_CELLS * h.min_element();
+            march_cell(|t| poly.eval(local(t)), t0, t1, step, bisection, overlap)?
+        }
         SegmentSolver::Exact { tolerance } => {
             let (blo, bhi) = cell.surface?;
             let (b0, b1) = ray.box_range(lo + blo * h, lo + bhi * h);

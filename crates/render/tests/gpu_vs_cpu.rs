@@ -45,6 +45,27 @@ fn gpu_proposed_matches_the_cpu_reference() {
 }
 
 #[test]
+fn proposed_sees_a_crossing_on_a_cell_face_as_the_cpu_does() {
+    let Some(ctx) = gpu() else { return };
+    // The README's main job: the holey sphere at 128^3, 512x512, M = 500. One
+    // pixel on the sphere's front (214, 213) crossed f = 0 on a cell face, where
+    // each of the two cells' f32 values rounded to the other side: the GPU
+    // marched past it to the shell's back (1.1 units deeper) until each cell's
+    // march began and ended a little past its faces, as exact's segments do.
+    let (spline, active) = scene(Scene::HoleySphere, 128);
+    let cam = camera(&spline, 512, 512);
+    let s = RenderSettings::default();
+    let (g, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)
+        .unwrap()
+        .render(&cam, 1)
+        .unwrap();
+    let c = cellmarch_render::render_sparse(&cellmarch_render::SparseCells::new(&active), &cam, &s);
+    let d = compare(&c, &g);
+    assert_eq!(d.interior + d.silhouette, 0, "{d:?}");
+    assert!(d.max_depth < 1e-3, "a pixel's depth differs: {d:?}");
+}
+
+#[test]
 fn gpu_conventional_matches_the_cpu_reference_and_proposed_at_high_m() {
     let Some(ctx) = gpu() else { return };
     let (spline, active) = scene(Scene::Torus, 24);

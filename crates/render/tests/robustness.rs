@@ -581,19 +581,32 @@ fn constant_and_one_signed_fields_give_an_empty_image_and_zero_fields_no_nan() {
     for (name, c, seen) in cases {
         let (spline, active) = from_coefficients(8, c);
         assert!(!active.is_empty(), "{name}");
-        for method in [Method::Exact, Method::Proposed] {
-            let s = RenderSettings {
-                method,
-                steps: 2000,
-                ..Default::default()
-            };
-            let out = renders_alike(name, &spline, &active, s, &cam);
-            assert_eq!(
-                out.hit_count() > 0,
-                seen,
-                "{name} {method:?}: {} pixels",
-                out.hit_count()
-            );
+        let out = renders_alike(name, &spline, &active, exact(), &cam);
+        assert_eq!(out.hit_count() > 0, seen, "{name}: {} pixels", out.hit_count());
+        // The march decides on values that are zero exactly, so f32 and f64
+        // rounding may enter the zero cells at different depths: on the GPU
+        // and the CPU alike it sees them, and every hit lies in them (where f
+        // = 0), as exact's do.
+        let proposed = RenderSettings {
+            steps: 2000,
+            ..Default::default()
+        };
+        let cpu = render_cpu(&CpuScene::Active(&active), &cam, &proposed);
+        let mut renders = vec![("exact", out), ("proposed on cpu", cpu)];
+        renders.extend(on_gpu(&gpu(), &spline, &active, proposed, &cam).map(|g| ("proposed on gpu", g)));
+        for (on, render) in renders {
+            assert_no_nan(&render, name);
+            assert_eq!(render.hit_count() > 0, seen, "{name} {on}");
+            for n in (0..render.depth.len()).filter(|&n| render.is_hit(n)) {
+                let (px, py) = (n as u32 % cam.width, n as u32 / cam.width);
+                let d = cam.ray(px, py);
+                let hit = cam.eye + d * (f64::from(render.depth[n]) / d.dot(cam.frame().forward));
+                // The zero cells, 3 and 4 of 8 along each axis: [-0.25, 0.25]^3.
+                assert!(
+                    hit.abs().max_element() < 0.25 + 1e-3,
+                    "{name} {on}: pixel {n} hits {hit}"
+                );
+            }
         }
     }
 }
