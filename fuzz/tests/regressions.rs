@@ -33,28 +33,17 @@ fn replay(target: &str, check: fn(&[u8])) {
 }
 
 #[test]
-fn npy_corpus_passes() {
-    replay("npy", cellmarch_fuzz::npy);
-}
-
-#[test]
-fn cmf_corpus_passes() {
-    replay("cmf", cellmarch_fuzz::cmf);
-}
-
-#[test]
-fn obj_corpus_passes() {
-    replay("obj", cellmarch_fuzz::obj);
-}
-
-#[test]
-fn ply_corpus_passes() {
-    replay("ply", cellmarch_fuzz::ply);
-}
-
-#[test]
-fn cli_corpus_passes() {
-    replay("cli", cellmarch_fuzz::cli);
+fn every_targets_corpus_passes() {
+    let targets: [(&str, fn(&[u8])); 5] = [
+        ("npy", cellmarch_fuzz::npy),
+        ("cmf", cellmarch_fuzz::cmf),
+        ("obj", cellmarch_fuzz::obj),
+        ("ply", cellmarch_fuzz::ply),
+        ("cli", cellmarch_fuzz::cli),
+    ];
+    for (target, check) in targets {
+        replay(target, check);
+    }
 }
 
 #[test]

@@ -29,10 +29,11 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     if args.cpu && (args.outlines || args.color_by == ColorByArg::Work) {
         bail!("--outlines and --color-by work are drawn on the GPU only, not with --cpu");
     }
+    // Before the fit, which can take long: the image's size does not depend on it.
+    check_frame_memory(args.size)?;
     let spline = input::load(&args.input, progress)?;
     let camera = camera(args, &spline);
     camera.validate()?;
-    check_frame_memory(&camera)?;
     let active = spline.active_cells(search(args.active, args.samples), progress);
     let frame = if args.cpu {
         render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
@@ -70,15 +71,13 @@ const FRAME_BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4;
 
 /// Refuses an image whose frame would not fit in the host's available memory,
 /// before anything is allocated for it.
-fn check_frame_memory(camera: &Camera) -> Result<()> {
-    let pixels = u64::from(camera.width) * u64::from(camera.height);
+fn check_frame_memory((width, height): (u32, u32)) -> Result<()> {
+    let pixels = u64::from(width) * u64::from(height);
     let needed = pixels.saturating_mul(FRAME_BYTES_PER_PIXEL);
     let available = cellmarch_field::available_memory();
     if needed > available {
         bail!(
-            "--size {}x{}: the frame needs about {:.1} GB of memory and {:.1} GB are available",
-            camera.width,
-            camera.height,
+            "--size {width}x{height}: the frame needs about {:.1} GB of memory and {:.1} GB are available",
             needed as f64 / 1e9,
             available as f64 / 1e9
         );

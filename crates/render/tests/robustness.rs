@@ -626,6 +626,31 @@ impl Closure for Plane {
     }
 }
 
+/// Against the plane n . x = d, over the pixels whose ray meets it inside the
+/// domain [-1, 1]^3, clear of its boundary (no field beyond it): those pixels,
+/// how many `out` misses, and the largest depth error where it hits.
+fn against_plane(out: &RenderOutput, cam: &Camera, normal: DVec3, offset: f64) -> (usize, usize, f64) {
+    let (mut seen, mut missed, mut worst) = (0, 0, 0.0f64);
+    for py in 0..cam.height {
+        for px in 0..cam.width {
+            let n = (py * cam.width + px) as usize;
+            let d = cam.ray(px, py);
+            let t = (offset - normal.dot(cam.eye)) / normal.dot(d);
+            let hit = cam.eye + d * t;
+            if !(t > 0.0 && hit.abs().max_element() < 1.0 - 1e-3) {
+                continue;
+            }
+            seen += 1;
+            if !out.is_hit(n) {
+                missed += 1;
+                continue;
+            }
+            worst = worst.max((f64::from(out.depth[n]) - t * d.dot(cam.frame().forward)).abs());
+        }
+    }
+    (seen, missed, worst)
+}
+
 #[test]
 fn planes_through_cell_edges_and_corners_leave_no_cracks() {
     // On a grid of 8 cells over [-1, 1] cell faces lie at multiples of 0.25: x + y
@@ -661,27 +686,7 @@ fn planes_through_cell_edges_and_corners_leave_no_cracks() {
                     ..Default::default()
                 };
                 let out = renders_alike(name, &spline, &active, s, cam);
-                let (mut missed, mut seen, mut worst) = (0, 0, 0.0f64);
-                for py in 0..cam.height {
-                    for px in 0..cam.width {
-                        let n = (py * cam.width + px) as usize;
-                        let d = cam.ray(px, py);
-                        let t = (plane.offset - normal.dot(cam.eye)) / normal.dot(d);
-                        let hit = cam.eye + d * t;
-                        // Inside the domain, clear of its boundary (no field beyond it).
-                        let inside = t > 0.0 && hit.abs().max_element() < 1.0 - 1e-3;
-                        if !inside {
-                            continue;
-                        }
-                        seen += 1;
-                        if !out.is_hit(n) {
-                            missed += 1;
-                            continue;
-                        }
-                        let z = t * d.dot(cam.frame().forward);
-                        worst = worst.max((f64::from(out.depth[n]) - z).abs());
-                    }
-                }
+                let (seen, missed, worst) = against_plane(&out, cam, normal, plane.offset);
                 assert!(seen > 300, "{name}: the plane is in view");
                 assert_eq!(missed, 0, "{name} {method:?}: pixels missed of {seen}");
                 assert!(worst < 1e-3 * grid.h.x, "{name} {method:?}: depth error {worst}");
@@ -723,25 +728,8 @@ fn tangential_and_nearly_tangential_roots() {
         let spline = fit_closure(&Touching { delta }, grid, &NoProgress).unwrap();
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
         let out = renders_alike("double root", &spline, &active, exact(), &cam);
-        let (mut missed, mut seen, mut worst) = (0, 0, 0.0f64);
-        for py in 0..cam.height {
-            for px in 0..cam.width {
-                let n = (py * cam.width + px) as usize;
-                let d = cam.ray(px, py);
-                // The nearer root, at x = a + sqrt(delta) (the eye is at larger x).
-                let t = (0.125 + delta.sqrt() - cam.eye.x) / d.x;
-                let hit = cam.eye + d * t;
-                if hit.abs().max_element() >= 1.0 - 1e-3 {
-                    continue;
-                }
-                seen += 1;
-                if !out.is_hit(n) {
-                    missed += 1;
-                    continue;
-                }
-                worst = worst.max((f64::from(out.depth[n]) - t * d.dot(cam.frame().forward)).abs());
-            }
-        }
+        // The nearer root, at x = a + sqrt(delta) (the eye is at larger x).
+        let (seen, missed, worst) = against_plane(&out, &cam, DVec3::X, 0.125 + delta.sqrt());
         assert!(seen > 300);
         found.push((delta / h2, seen - missed, seen, worst / grid.h.x));
     }
