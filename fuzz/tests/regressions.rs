@@ -34,7 +34,8 @@ fn replay(target: &str, check: fn(&[u8])) {
 
 #[test]
 fn every_targets_corpus_passes() {
-    let targets: [(&str, fn(&[u8])); 5] = [
+    type Check = fn(&[u8]);
+    let targets: [(&str, Check); 5] = [
         ("npy", cellmarch_fuzz::npy),
         ("cmf", cellmarch_fuzz::cmf),
         ("obj", cellmarch_fuzz::obj),
