@@ -64,8 +64,14 @@ impl BernsteinCell {
     }
 
     /// The control values in double precision.
+    #[inline]
     pub fn to_f64(&self) -> [f64; 27] {
-        self.0.map(f64::from)
+        // A loop, not `map`: it inlines and vectorizes where `map` stays a call.
+        let mut c = [0.0; 27];
+        for (d, &v) in c.iter_mut().zip(&self.0) {
+            *d = f64::from(v);
+        }
+        c
     }
 
     /// f at local coordinates u, in double precision.

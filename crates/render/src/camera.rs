@@ -306,6 +306,65 @@ impl Camera {
         let far = far.max(1e-6) * 1.01;
         (far * 1e-5, far)
     }
+
+    /// Every pixel of the image.
+    pub fn all_pixels(&self) -> PixelRect {
+        PixelRect {
+            x: 0..self.width,
+            y: 0..self.height,
+        }
+    }
+
+    /// The pixels whose rays can meet the box `min`..`max` (world space): the
+    /// rectangle around its corners' projections, a pixel wider on each side;
+    /// the whole image where a corner is not in front of the eye.
+    pub fn box_pixels(&self, min: DVec3, max: DVec3) -> PixelRect {
+        let whole = self.all_pixels();
+        let (f, t) = (self.frame(), (self.fov_degrees.to_radians() * 0.5).tan());
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for n in 0..8 {
+            let c = DVec3::new(
+                if n & 1 == 0 { min.x } else { max.x },
+                if n & 2 == 0 { min.y } else { max.y },
+                if n & 4 == 0 { min.z } else { max.z },
+            );
+            let v = c - self.eye;
+            let z = v.dot(f.forward);
+            if z.is_nan() || z <= 1e-9 * v.length() {
+                return whole;
+            }
+            // The inverse of `PixelRays::ray`: pixel centres px + 0.5, py + 0.5.
+            let x = v.dot(f.right) / z * h / (2.0 * t) + 0.5 * w;
+            let y = (1.0 - v.dot(f.up) / z / t) * 0.5 * h;
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+        if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
+            return whole;
+        }
+        // Pixel p's centre is at p + 0.5: keep p from floor(lo - 0.5) - 1 to ceil(hi - 0.5) + 1.
+        let clamp = |v: f64, n: u32| v.clamp(0.0, f64::from(n)) as u32;
+        PixelRect {
+            x: clamp((x0 - 1.5).floor(), self.width)..clamp((x1 + 0.5).ceil() + 1.0, self.width),
+            y: clamp((y0 - 1.5).floor(), self.height)..clamp((y1 + 0.5).ceil() + 1.0, self.height),
+        }
+    }
+}
+
+/// A rectangle of pixels, columns `x` and rows `y` (half-open ranges).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PixelRect {
+    /// The columns.
+    pub x: std::ops::Range<u32>,
+    /// The rows.
+    pub y: std::ops::Range<u32>,
+}
+
+impl PixelRect {
+    /// Whether pixel (px, py) is inside.
+    pub fn contains(&self, px: u32, py: u32) -> bool {
+        self.x.contains(&px) && self.y.contains(&py)
+    }
 }
 
 #[cfg(test)]
@@ -322,6 +381,58 @@ mod tests {
             height: 64,
             host: None,
         }
+    }
+
+    proptest::proptest! {
+        /// Every pixel whose ray meets a box lies in the box's pixel rectangle,
+        /// and the rectangle is not the whole image where the box is small and
+        /// in front.
+        #[test]
+        fn the_box_pixels_hold_every_pixel_whose_ray_meets_the_box(
+            eye in proptest::array::uniform3(-3.0f64..3.0),
+            target in proptest::array::uniform3(-0.5f64..0.5),
+            lo in proptest::array::uniform3(-1.0f64..1.0),
+            size in proptest::array::uniform3(0.0f64..0.8),
+            fov in 5.0f64..150.0,
+            width in 1u32..40,
+            height in 1u32..40,
+        ) {
+            let cam = Camera {
+                eye: DVec3::from_array(eye),
+                target: DVec3::from_array(target),
+                fov_degrees: fov,
+                width,
+                height,
+                ..camera()
+            };
+            proptest::prop_assume!(cam.validate().is_ok());
+            let (min, max) = (DVec3::from_array(lo), DVec3::from_array(lo) + DVec3::from_array(size));
+            let rect = cam.box_pixels(min, max);
+            let rays = cam.pixel_rays();
+            for py in 0..height {
+                for px in 0..width {
+                    let (t0, t1) = crate::march::ray_box(cam.eye, rays.ray(px, py), min, max);
+                    if t0.max(0.0) <= t1 {
+                        proptest::prop_assert!(rect.contains(px, py), "({px}, {py}) outside {rect:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_small_box_ahead_covers_few_pixels() {
+        let cam = Camera {
+            eye: DVec3::new(0.0, 0.0, 10.0),
+            target: DVec3::ZERO,
+            ..camera()
+        };
+        let rect = cam.box_pixels(DVec3::splat(-0.1), DVec3::splat(0.1));
+        assert!(rect.x.len() < 12 && rect.y.len() < 12, "{rect:?}");
+        assert!(rect.contains(48, 32), "{rect:?}");
+        let behind = cam.box_pixels(DVec3::new(-0.1, -0.1, 10.5), DVec3::new(0.1, 0.1, 11.0));
+        assert_eq!(behind.x, 0..96);
+        assert_eq!(behind.y, 0..64);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use cellmarch_field::{ActiveCells, BernsteinCell, Grid};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::camera::Camera;
+use crate::camera::{Camera, PixelRect};
 use crate::dense::linear_index;
 use crate::march::{march_cell, march_segment, ray_box, shade, to_srgb8};
 use crate::output::RenderOutput;
@@ -85,7 +85,7 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
         (settings.method, scene),
         (Method::Proposed | Method::Exact, CpuScene::Active(_)) | (Method::Conventional, CpuScene::Dense { .. })
     ));
-    render_pixels(camera, settings, |d| match scene {
+    render_pixels(camera, settings, camera.all_pixels(), |d| match scene {
         CpuScene::Active(active) => trace_active(active, o, d, solver),
         CpuScene::Dense { cells, .. } => trace_dense(&grid, cells, o, d, dd, settings.bisection),
     })
@@ -93,10 +93,11 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
 
 /// The image of `trace`'s hit (or none) along each pixel's ray direction, rows
 /// in parallel: colour, depth along the view axis and normals, as the GPU
-/// writes them.
+/// writes them. Pixels outside `rect` show the background untraced.
 pub(crate) fn render_pixels(
     camera: &Camera,
     settings: &RenderSettings,
+    rect: PixelRect,
     trace: impl Fn(DVec3) -> Option<PixelHit> + Sync,
 ) -> RenderOutput {
     let frame = camera.frame();
@@ -116,7 +117,10 @@ pub(crate) fn render_pixels(
         .zip(out.normals.par_chunks_mut(w))
         .enumerate()
         .for_each(|(py, ((color, depth), normals))| {
-            for px in 0..w {
+            if !rect.y.contains(&(py as u32)) {
+                return;
+            }
+            for px in rect.x.start as usize..rect.x.end as usize {
                 let d = rays.ray(px as u32, py as u32);
                 let Some(hit) = trace(d) else { continue };
                 depth[px] = (hit.t * d.dot(frame.forward)) as f32;
@@ -171,6 +175,7 @@ pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, solver: SegmentSol
 
 /// The first crossing along the segment from local point `p` to `q` of a cell,
 /// as a fraction of the segment, to `tolerance` cells.
+#[inline(always)]
 pub(crate) fn exact_segment(poly: &BernsteinCell, p: DVec3, q: DVec3, tolerance: f64) -> Option<f64> {
     if !(p.is_finite() && q.is_finite()) {
         return None;

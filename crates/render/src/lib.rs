@@ -24,7 +24,7 @@ mod sparse;
 mod test_fields;
 
 pub use accuracy::{Accuracy, MISMATCH_CELLS};
-pub use camera::{Camera, Frame, HostMatrices, LinearRays, MAX_PIXEL_SPAN, PixelRays};
+pub use camera::{Camera, Frame, HostMatrices, LinearRays, MAX_PIXEL_SPAN, PixelRays, PixelRect};
 pub use cellmarch_field as field;
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{dense_cells, linear_index};

@@ -94,8 +94,56 @@ pub fn shade(normal: DVec3, light: DVec3, ambient: f64, color: [f64; 3]) -> [f64
     color.map(|c| c * k)
 }
 
-/// Linear to 8-bit sRGB, as an `Rgba8UnormSrgb` target stores it.
+/// Linear to 8-bit sRGB, as an `Rgba8UnormSrgb` target stores it: the code
+/// of [`srgb8_formula`], looked up instead of computed (a power per channel
+/// was a twentieth of a CPU frame).
 pub fn to_srgb8(linear: f64) -> u8 {
+    let table = srgb8_table();
+    let c = linear.clamp(0.0, 1.0);
+    // NaN goes to bucket 0 and code 0, as the formula gives it.
+    let mut code = table.bucket_start[((c * SRGB_BUCKETS as f64) as usize).min(SRGB_BUCKETS - 1)];
+    while code < 255 && c >= table.steps[usize::from(code)] {
+        code += 1;
+    }
+    code
+}
+
+/// Buckets of the linear range in [`SrgbTable`]: the formula's slope is at
+/// most 12.92, so a bucket spans under one code and the lookup takes at most
+/// one step.
+const SRGB_BUCKETS: usize = 4096;
+
+/// Where the sRGB code steps up, and the code at the start of each bucket.
+struct SrgbTable {
+    /// `steps[k]`: the least linear value whose code is above k.
+    steps: [f64; 255],
+    bucket_start: [u8; SRGB_BUCKETS],
+}
+
+fn srgb8_table() -> &'static SrgbTable {
+    static TABLE: std::sync::OnceLock<Box<SrgbTable>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let steps: [f64; 255] = std::array::from_fn(|k| {
+            // Bisection over the doubles in [0, 1], whose bits are ordered as
+            // they are: `hi` ends as the least one whose code is above k.
+            let (mut lo, mut hi) = (0u64, 1.0f64.to_bits());
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if srgb8_formula(f64::from_bits(mid)) > k as u8 {
+                    hi = mid
+                } else {
+                    lo = mid
+                }
+            }
+            f64::from_bits(hi)
+        });
+        let bucket_start = std::array::from_fn(|b| srgb8_formula(b as f64 / SRGB_BUCKETS as f64));
+        Box::new(SrgbTable { steps, bucket_start })
+    })
+}
+
+/// Linear to 8-bit sRGB by the sRGB transfer function.
+fn srgb8_formula(linear: f64) -> u8 {
     let c = linear.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 {
         12.92 * c
@@ -173,5 +221,24 @@ mod tests {
         assert_eq!(to_srgb8(0.0), 0);
         assert_eq!(to_srgb8(1.0), 255);
         assert_eq!(to_srgb8(0.5), 188);
+        assert_eq!(to_srgb8(f64::NAN), 0);
+        assert_eq!(to_srgb8(-1.0), 0);
+        assert_eq!(to_srgb8(7.0), 255);
+    }
+
+    #[test]
+    fn the_srgb_table_gives_the_formulas_code() {
+        let n = 1 << 20;
+        for k in 0..=n {
+            let c = f64::from(k) / f64::from(n);
+            assert_eq!(to_srgb8(c), srgb8_formula(c), "{c}");
+        }
+        // At each step and a few doubles either side of it.
+        for &step in &srgb8_table().steps {
+            for ulps in -3i64..=3 {
+                let c = f64::from_bits((step.to_bits() as i64 + ulps) as u64);
+                assert_eq!(to_srgb8(c), srgb8_formula(c), "{c} near the step {step}");
+            }
+        }
     }
 }

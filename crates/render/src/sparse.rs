@@ -69,7 +69,7 @@ pub struct SparseCells {
     table: Vec<u32>,
     bricks: Vec<Brick>,
     cells: Vec<Cell>,
-    /// The box around the active cells, relative to the grid's min corner.
+    /// The box around the active cells, in cells from the grid's min corner.
     bounds: (DVec3, DVec3),
 }
 
@@ -133,7 +133,7 @@ impl SparseCells {
             table,
             bricks,
             cells,
-            bounds: (lo * grid.h, hi * grid.h),
+            bounds: (lo, hi),
         }
     }
 
@@ -165,39 +165,40 @@ impl SparseCells {
     }
 
     /// The first hit of the ray o + t d (o relative to the grid's min corner).
+    #[inline(always)]
     pub fn trace(&self, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
-        let ray = Ray::new(o, d);
+        let ray = Ray::new(o, d, self.grid.h);
         let (t0, t1) = ray.box_range(self.bounds.0, self.bounds.1);
         let t0 = t0.max(0.0);
-        if t0.is_nan() || t1.is_nan() || t0 >= t1 {
+        if !meets(t0, t1) || t0 == t1 {
             return None;
         }
-        let h = self.grid.h;
-        let brick_size = h * f64::from(BRICK);
-        let brick_dims = self.brick_dims.map(|n| n as i32);
-        let mut bricks = Dda::for_ray(&ray, t0, t1, DVec3::ZERO, brick_size, brick_dims);
-        while let Some((b, tb0, tb1)) = bricks.next() {
-            let slot = self.table[((b[2] * brick_dims[1] + b[1]) * brick_dims[0] + b[0]) as usize];
+        let [nx, ny, nz] = self.brick_dims;
+        let brick_dims = [nx as i32, ny as i32, nz as i32];
+        let strides = [1, brick_dims[0], brick_dims[0] * brick_dims[1]];
+        let brick = f64::from(BRICK);
+        let mut bricks = Dda::new(&ray, t0, t1, DVec3::ZERO, brick, brick_dims, strides);
+        while let Some(b) = bricks.next() {
+            let slot = self.table[b.index as usize];
             if slot == EMPTY {
                 continue;
             }
-            let origin = DVec3::from_array(b.map(f64::from)) * brick_size;
-            let brick = &self.bricks[slot as usize];
+            let record = &self.bricks[slot as usize];
+            let origin = b.corner() * brick;
             // Only the part of the brick around its active cells.
-            let corner = |c: [u8; 3]| origin + DVec3::from_array(c.map(f64::from)) * h;
-            let (c0, c1) = ray.box_range(corner(brick.lo), corner(brick.hi));
-            let (c0, c1) = (c0.max(tb0), c1.min(tb1));
-            if c0.is_nan() || c1.is_nan() || c0 > c1 {
+            let corner = |c: [u8; 3]| origin + DVec3::new(f64::from(c[0]), f64::from(c[1]), f64::from(c[2]));
+            let (c0, c1) = ray.box_range(corner(record.lo), corner(record.hi));
+            let (c0, c1) = (c0.max(b.t0), c1.min(b.t1));
+            if !meets(c0, c1) {
                 continue;
             }
-            let mut cells = Dda::for_ray(&ray, c0, c1, origin, h, [BRICK as i32; 3]);
-            while let Some((c, tc0, tc1)) = cells.next() {
-                let Some(n) = brick.cell((c[0] + 8 * c[1] + 64 * c[2]) as u32) else {
+            let n = BRICK as i32;
+            let mut cells = Dda::new(&ray, c0, c1, origin, 1.0, [n; 3], [1, n, n * n]);
+            while let Some(c) = cells.next() {
+                let Some(at) = record.cell(c.index as u32) else {
                     continue;
                 };
-                let cell = &self.cells[n];
-                let lo = origin + DVec3::from_array(c.map(f64::from)) * h;
-                if let Some(hit) = solve_cell(cell, lo, h, &ray, tc0, tc1, solver) {
+                if let Some(hit) = solve_cell(&self.cells[at], origin + c.corner(), &ray, c.t0, c.t1, solver) {
                     return Some(hit);
                 }
             }
@@ -206,32 +207,23 @@ impl SparseCells {
     }
 }
 
-/// The first crossing in one cell whose min corner is `lo`, on [t0, t1].
-fn solve_cell(
-    cell: &Cell,
-    lo: DVec3,
-    h: DVec3,
-    ray: &Ray,
-    t0: f64,
-    t1: f64,
-    solver: SegmentSolver,
-) -> Option<PixelHit> {
-    let (o, d) = (ray.o, ray.d);
+/// The first crossing in the cell whose min corner is `lo` (in cells), on [t0, t1].
+#[inline(always)]
+fn solve_cell(cell: &Cell, lo: DVec3, ray: &Ray, t0: f64, t1: f64, solver: SegmentSolver) -> Option<PixelHit> {
     let poly = &cell.poly;
-    let local = |t: f64| (o + d * t - lo) / h;
+    let local = |t: f64| ray.o + ray.d * t - lo;
+    let overlap = crate::exact::FACE_OVERLAP_CELLS * ray.h.min_element();
     let t = match solver {
         SegmentSolver::March { step, bisection } => {
-            let overlap = crate::exact::FACE_OVERLAP_CELLS * h.min_element();
             march_cell(|t| poly.eval(local(t)), t0, t1, step, bisection, overlap)?
         }
         SegmentSolver::Exact { tolerance } => {
             let (blo, bhi) = cell.surface?;
-            let (b0, b1) = ray.box_range(lo + blo * h, lo + bhi * h);
+            let (b0, b1) = ray.box_range(lo + blo, lo + bhi);
             let (b0, b1) = (b0.max(t0), b1.min(t1));
-            if b0.is_nan() || b1.is_nan() || b0 > b1 {
+            if !meets(b0, b1) {
                 return None;
             }
-            let overlap = crate::exact::FACE_OVERLAP_CELLS * h.min_element();
             let (start, end) = (b0 - overlap, b1 + overlap);
             let s = exact_segment(poly, local(start), local(end), tolerance)?;
             start + s * (end - start)
@@ -239,107 +231,179 @@ fn solve_cell(
     };
     Some(PixelHit {
         t,
-        normal: outward(poly.gradient_local(local(t)) / h, d),
+        normal: outward(poly.gradient_local(local(t)) / ray.h, ray.world_d),
     })
 }
 
-/// A ray o + t d with its reciprocal directions and step signs.
+/// A ray o + t d in cell units (o and d divided by the cell size, so that t is
+/// the world ray's parameter), with its reciprocal directions and step signs.
 struct Ray {
     o: DVec3,
     d: DVec3,
     inv: DVec3,
     step: [i32; 3],
+    /// Some direction is zero (parallel to a pair of faces).
+    parallel: bool,
+    /// The cell size and the world direction (for normals).
+    h: DVec3,
+    world_d: DVec3,
 }
 
 impl Ray {
-    fn new(o: DVec3, d: DVec3) -> Self {
+    #[inline(always)]
+    fn new(o: DVec3, d: DVec3, h: DVec3) -> Self {
+        let d_cells = d / h;
         Self {
-            o,
-            d,
-            inv: d.recip(),
-            step: [0, 1, 2].map(|a| if d[a] > 0.0 { 1 } else { -1 }),
+            o: o / h,
+            d: d_cells,
+            inv: d_cells.recip(),
+            step: [sign(d.x), sign(d.y), sign(d.z)],
+            parallel: d.cmpeq(DVec3::ZERO).any(),
+            h,
+            world_d: d,
         }
     }
 
     /// The range of t inside the box lo..hi (as `march::ray_box` gives it).
+    #[inline(always)]
     fn box_range(&self, lo: DVec3, hi: DVec3) -> (f64, f64) {
-        crate::march::ray_box_inv(self.o, self.d, self.inv, lo, hi)
+        if self.parallel {
+            return crate::march::ray_box_inv(self.o, self.d, self.inv, lo, hi);
+        }
+        // No NaN can arise here (inv is finite), so plain comparisons do.
+        let a = (lo - self.o) * self.inv;
+        let b = (hi - self.o) * self.inv;
+        let near = max(max(min(a.x, b.x), min(a.y, b.y)), min(a.z, b.z));
+        let far = min(min(max(a.x, b.x), max(a.y, b.y)), max(a.z, b.z));
+        (near, far)
     }
 }
 
-/// A 3D DDA (Amanatides & Woo) over voxels of size `size` from `origin`,
-/// `dims` voxels per axis, along o + t d for t in [t_start, t_end]. The first
-/// crossings are computed from the voxel index, later ones by adding the
-/// crossing interval (within a brick or across the brick grid, a few dozen
-/// steps at most, so the sum does not drift).
+/// Whether the range [t0, t1] holds a point (false where either is NaN).
+#[inline(always)]
+fn meets(t0: f64, t1: f64) -> bool {
+    t0 <= t1
+}
+
+/// The DDA's step along an axis: +1 for a positive direction, else -1.
+#[inline(always)]
+fn sign(v: f64) -> i32 {
+    if v > 0.0 { 1 } else { -1 }
+}
+
+#[inline(always)]
+fn min(x: f64, y: f64) -> f64 {
+    if x < y { x } else { y }
+}
+
+#[inline(always)]
+fn max(x: f64, y: f64) -> f64 {
+    if x > y { x } else { y }
+}
+
+/// A 3D DDA (Amanatides & Woo) over voxels of edge `size` (in cells) from
+/// `origin`, `dims` voxels per axis, along the ray for t in [t_start, t_end].
+/// It keeps each voxel's linear index (`strides` per axis) and how many steps
+/// are left before each axis leaves the grid, so that a step is an add and a
+/// count. The first crossings are computed from the voxel index, later ones by
+/// adding the crossing interval (within a brick or across the brick grid, a
+/// few dozen steps at most, so the sum does not drift).
 struct Dda {
     cell: [i32; 3],
+    index: i32,
+    /// Per axis: the voxel step (+-1), the index step, the steps left.
     step: [i32; 3],
+    index_step: [i32; 3],
+    left: [i32; 3],
     t_next: [f64; 3],
     t_delta: [f64; 3],
-    dims: [i32; 3],
     t: f64,
     t_end: f64,
     done: bool,
 }
 
-impl Dda {
-    #[cfg(test)]
-    fn new(o: DVec3, d: DVec3, t_start: f64, t_end: f64, origin: DVec3, size: DVec3, dims: [i32; 3]) -> Self {
-        Self::for_ray(&Ray::new(o, d), t_start, t_end, origin, size, dims)
-    }
+/// One voxel of a [`Dda`]: its coordinates, linear index and [enter, exit] range.
+struct Voxel {
+    cell: [i32; 3],
+    index: i32,
+    t0: f64,
+    t1: f64,
+}
 
-    /// As [`Dda::new`] with the ray's reciprocals computed once.
-    fn for_ray(ray: &Ray, t_start: f64, t_end: f64, origin: DVec3, size: DVec3, dims: [i32; 3]) -> Self {
-        let p = (ray.o + ray.d * t_start - origin) / size;
-        let mut cell = [0; 3];
-        let mut t_next = [f64::INFINITY; 3];
-        let mut t_delta = [f64::INFINITY; 3];
-        for a in 0..3 {
-            // Truncation is the floor wherever the clamp does not decide.
-            cell[a] = (p[a] as i32).clamp(0, dims[a] - 1);
-            if ray.d[a] != 0.0 {
-                let face = cell[a] + i32::from(ray.step[a] > 0);
-                t_next[a] = (origin[a] + f64::from(face) * size[a] - ray.o[a]) * ray.inv[a];
-                t_delta[a] = size[a] * ray.inv[a].abs();
-            }
-        }
-        Self {
-            cell,
+impl Voxel {
+    /// The voxel's min corner, in voxels.
+    #[inline(always)]
+    fn corner(&self) -> DVec3 {
+        DVec3::new(
+            f64::from(self.cell[0]),
+            f64::from(self.cell[1]),
+            f64::from(self.cell[2]),
+        )
+    }
+}
+
+impl Dda {
+    #[inline(always)]
+    fn new(ray: &Ray, t_start: f64, t_end: f64, origin: DVec3, size: f64, dims: [i32; 3], strides: [i32; 3]) -> Self {
+        // size is a power of two, so this is the division exactly.
+        let p = (ray.o + ray.d * t_start - origin) * size.recip();
+        let mut dda = Self {
+            cell: [0; 3],
+            index: 0,
             step: ray.step,
-            t_next,
-            t_delta,
-            dims,
+            index_step: [0; 3],
+            left: [0; 3],
+            t_next: [f64::INFINITY; 3],
+            t_delta: [f64::INFINITY; 3],
             t: t_start,
             t_end,
-            done: t_start.is_nan() || t_end.is_nan() || t_start > t_end,
+            done: !meets(t_start, t_end),
+        };
+        for a in 0..3 {
+            // Truncation is the floor wherever the clamp does not decide.
+            let cell = (p[a] as i32).clamp(0, dims[a] - 1);
+            dda.cell[a] = cell;
+            dda.index += cell * strides[a];
+            let up = ray.step[a] > 0;
+            dda.index_step[a] = ray.step[a] * strides[a];
+            dda.left[a] = if up { dims[a] - 1 - cell } else { cell };
+            if ray.d[a] != 0.0 {
+                let face = cell + i32::from(up);
+                dda.t_next[a] = (origin[a] + f64::from(face) * size - ray.o[a]) * ray.inv[a];
+                dda.t_delta[a] = size * ray.inv[a].abs();
+            }
         }
+        dda
     }
 
-    /// The current voxel and its [enter, exit] range; then steps to the next.
-    fn next(&mut self) -> Option<([i32; 3], f64, f64)> {
+    /// The current voxel; then steps to the next.
+    #[inline(always)]
+    fn next(&mut self) -> Option<Voxel> {
         if self.done {
             return None;
         }
         let n = &self.t_next;
-        let a = if n[0] <= n[1] && n[0] <= n[2] {
-            0
-        } else if n[1] <= n[2] {
-            1
-        } else {
-            2
-        };
+        // The axis of the nearest crossing, without branches.
+        let y_first = n[1] < n[0];
+        let nearer = if y_first { n[1] } else { n[0] };
+        let a = if n[2] < nearer { 2 } else { usize::from(y_first) };
         let exit = n[a];
-        let out = (self.cell, self.t, exit.min(self.t_end));
-        if exit >= self.t_end {
+        let voxel = Voxel {
+            cell: self.cell,
+            index: self.index,
+            t0: self.t,
+            t1: min(exit, self.t_end),
+        };
+        if exit >= self.t_end || self.left[a] == 0 {
             self.done = true;
         } else {
-            self.t = exit.max(self.t);
+            self.t = max(exit, self.t);
             self.cell[a] += self.step[a];
+            self.index += self.index_step[a];
+            self.left[a] -= 1;
             self.t_next[a] += self.t_delta[a];
-            self.done = self.cell[a] < 0 || self.cell[a] >= self.dims[a];
         }
-        Some(out)
+        Some(voxel)
     }
 }
 
@@ -349,7 +413,18 @@ pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSett
     let grid = *cells.grid();
     let solver = SegmentSolver::of(settings, &grid);
     let o = camera.eye - grid.min;
-    render_pixels(camera, settings, |d| cells.trace(o, d, solver))
+    // Only the pixels whose rays can meet the box around the active cells.
+    let (lo, hi) = cells.bounds;
+    let rect = camera.box_pixels(grid.min + lo * grid.h, grid.min + hi * grid.h);
+    render_pixels(camera, settings, rect, |d| trace_ray(cells, o, d, solver))
+}
+
+/// [`SparseCells::trace`], compiled also for AVX2 and chosen at run time
+/// where the processor has it (the segment's coefficients then take 4-wide
+/// vector operations).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn trace_ray(cells: &SparseCells, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
+    cells.trace(o, d, solver)
 }
 
 #[cfg(test)]
@@ -425,9 +500,11 @@ mod tests {
     fn the_dda_visits_voxels_in_order_without_gaps() {
         let d = DVec3::new(0.3, -0.5, 0.81).normalize();
         let o = DVec3::new(0.1, 7.9, 0.2);
-        let mut dda = Dda::new(o, d, 0.0, 20.0, DVec3::ZERO, DVec3::ONE, [8, 8, 8]);
+        let ray = Ray::new(o, d, DVec3::ONE);
+        let mut dda = Dda::new(&ray, 0.0, 20.0, DVec3::ZERO, 1.0, [8, 8, 8], [1, 8, 64]);
         let (mut last, mut t_last) = (None::<[i32; 3]>, 0.0);
-        while let Some((c, t0, t1)) = dda.next() {
+        while let Some(Voxel { cell: c, index, t0, t1 }) = dda.next() {
+            assert_eq!(index, c[0] + 8 * c[1] + 64 * c[2]);
             assert!(t0 <= t1 && (t0 - t_last).abs() < 1e-12, "{t0} after {t_last}");
             if let Some(p) = last {
                 let moved: i32 = (0..3).map(|a| (c[a] - p[a]).abs()).sum();
