@@ -91,8 +91,11 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
     })
 }
 
-/// The image of `trace`'s hit (or none) along each pixel's ray direction, rows
-/// in parallel: colour, depth along the view axis and normals, as the GPU
+/// Pixels per side of the square tiles the CPU renderers trace in turn.
+const TILE: usize = 8;
+
+/// The image of `trace`'s hit (or none) along each pixel's ray direction, bands
+/// of [`TILE`] rows in parallel, tile by tile: colour, depth along the view axis and normals, as the GPU
 /// writes them. Pixels outside `rect` show the background untraced.
 pub(crate) fn render_pixels(
     camera: &Camera,
@@ -111,22 +114,29 @@ pub(crate) fn render_pixels(
         [background[0], background[1], background[2], 255],
     );
     let w = camera.width as usize;
+    let band = TILE * w;
     out.color
-        .par_chunks_mut(w)
-        .zip(out.depth.par_chunks_mut(w))
-        .zip(out.normals.par_chunks_mut(w))
+        .par_chunks_mut(band)
+        .zip(out.depth.par_chunks_mut(band))
+        .zip(out.normals.par_chunks_mut(band))
         .enumerate()
-        .for_each(|(py, ((color, depth), normals))| {
-            if !rect.y.contains(&(py as u32)) {
-                return;
-            }
-            for px in rect.x.start as usize..rect.x.end as usize {
-                let d = rays.ray(px as u32, py as u32);
-                let Some(hit) = trace(d) else { continue };
-                depth[px] = (hit.t * d.dot(frame.forward)) as f32;
-                normals[px] = hit.normal.as_vec3().to_array();
-                let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
-                color[px] = [c[0], c[1], c[2], 255];
+        .for_each(|(n, ((color, depth), normals))| {
+            let rows = (n * TILE) as u32..(n * TILE) as u32 + (color.len() / w) as u32;
+            let rows = rows.start.max(rect.y.start)..rows.end.min(rect.y.end);
+            // Tile by tile, so that neighbouring rays meet cells still in the cache.
+            for x0 in (rect.x.start..rect.x.end).step_by(TILE) {
+                for py in rows.clone() {
+                    let row = (py as usize - n * TILE) * w;
+                    for px in x0..(x0 + TILE as u32).min(rect.x.end) {
+                        let d = rays.ray(px, py);
+                        let Some(hit) = trace(d) else { continue };
+                        let at = row + px as usize;
+                        depth[at] = (hit.t * d.dot(frame.forward)) as f32;
+                        normals[at] = hit.normal.as_vec3().to_array();
+                        let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
+                        color[at] = [c[0], c[1], c[2], 255];
+                    }
+                }
             }
         });
     out

@@ -2,13 +2,18 @@
 //! a two-level sparse grid, and the first cell with a root ends it.
 //!
 //! The grid is cut into bricks of [`BRICK`]^3 cells. A dense table holds, per
-//! brick, the index of its record or [`EMPTY`]; a record holds a 512-bit mask
+//! brick, the index of its record or, for an empty brick, how far the nearest
+//! occupied one is; a record holds a 512-bit mask
 //! of its active cells and the position of its first cell in one array where
 //! the cells of a brick lie together, in mask order (so a cell's position is
 //! the record's plus the set bits below its own). A ray is clipped to the box
-//! around the active cells, then a 3D DDA steps from brick to brick (an empty
-//! brick costs one table lookup) and, inside an occupied one, from cell to cell
-//! (an empty cell costs one bit test), as NanoVDB's hierarchical DDA does.
+//! around the active cells, then a 3D DDA steps from brick to brick and, inside
+//! an occupied one, from cell to cell (an empty cell costs one bit test), as
+//! NanoVDB's hierarchical DDA does. An empty brick d bricks (Chebyshev
+//! distance) from the nearest occupied one lies in a cube of empty bricks
+//! 2 d - 1 wide, which the ray leaves in one jump (proximity clouds, Cohen &
+//! Sheffer 1994): at 512^3 most rays would otherwise step through dozens of
+//! empty bricks.
 //! In each active cell the segment is solved as by [`crate::trace_active`], the
 //! simple per-cell oracle: `exact` inside the cell's surface box, or the
 //! `proposed` march over the whole cell. Rows of pixels run in parallel (rayon).
@@ -26,8 +31,13 @@ use crate::settings::RenderSettings;
 /// Cells per brick edge.
 pub const BRICK: u32 = 8;
 
-/// The table entry of a brick without active cells.
-pub const EMPTY: u32 = u32::MAX;
+/// Table entries from here up are empty bricks: `EMPTY + d` for one whose
+/// nearest occupied brick is d >= 1 bricks away (Chebyshev distance, counted up
+/// to [`MAX_SKIP`]); entries below are indices of brick records.
+const EMPTY: u32 = u32::MAX - MAX_SKIP;
+
+/// The largest distance an empty brick's table entry holds.
+const MAX_SKIP: u32 = 255;
 
 /// One brick with active cells.
 #[derive(Debug, Clone, Copy)]
@@ -53,13 +63,28 @@ impl Brick {
     }
 }
 
-/// One active cell: its polynomial and its surface box (cell-local; `None`
-/// when clipping shows it holds no zero).
+/// One active cell as the traversal reads it: its surface box and its
+/// polynomial in one record of two cache lines (aligned), so that the box's
+/// test and the solve that follows read adjacent lines.
 #[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
 struct Cell {
+    /// The surface box, lo x, y, z then hi x, y, z, in 1/255 of the cell edge
+    /// ([`SurfaceBox`]); `None` when clipping shows the cell holds no zero.
+    surface: Option<[u8; 6]>,
     poly: BernsteinCell,
-    surface: Option<(DVec3, DVec3)>,
 }
+
+/// `v / 255` for each byte, as [`SurfaceBox::lo`] computes it.
+static STEPS_255: [f64; 256] = {
+    let mut t = [0.0; 256];
+    let mut v = 0;
+    while v < 256 {
+        t[v] = v as f64 / 255.0;
+        v += 1;
+    }
+    t
+};
 
 /// The active cells of a grid in bricks, ready for ray traversal.
 #[derive(Debug, Clone)]
@@ -68,6 +93,7 @@ pub struct SparseCells {
     brick_dims: [u32; 3],
     table: Vec<u32>,
     bricks: Vec<Brick>,
+    /// The active cells' polynomials and surface boxes, in brick and mask order.
     cells: Vec<Cell>,
     /// The box around the active cells, in cells from the grid's min corner.
     bounds: (DVec3, DVec3),
@@ -93,14 +119,17 @@ impl SparseCells {
             .par_iter()
             .map(|&(_, _, n)| {
                 let poly = active.cells()[n as usize];
-                let surface = poly.surface_box().map(|b: SurfaceBox| (b.lo(), b.hi()));
-                Cell { poly, surface }
+                let surface = poly.surface_box().map(|b: SurfaceBox| {
+                    let (lo, hi) = (b.lo, b.hi);
+                    [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]]
+                });
+                Cell { surface, poly }
             })
             .collect();
         let mut table = vec![EMPTY; brick_dims.iter().map(|&n| n as usize).product()];
         let mut bricks: Vec<Brick> = Vec::new();
         for (position, &(brick, bit, _)) in order.iter().enumerate() {
-            if table[brick as usize] == EMPTY {
+            if table[brick as usize] >= EMPTY {
                 table[brick as usize] = bricks.len() as u32;
                 bricks.push(Brick {
                     mask: [0; 8],
@@ -121,6 +150,7 @@ impl SparseCells {
                 record.hi[a] = record.hi[a].max(v + 1);
             }
         }
+        mark_distances(&mut table, brick_dims);
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for n in 0..active.len() {
             let c = DVec3::from_array(active.cell_index(n).map(f64::from));
@@ -156,12 +186,12 @@ impl SparseCells {
 
     /// The active cell `cell` (grid indices), if any.
     #[cfg(test)]
-    fn find(&self, cell: [u32; 3]) -> Option<&Cell> {
+    fn find(&self, cell: [u32; 3]) -> Option<&BernsteinCell> {
         let b = cell.map(|v| v / BRICK);
         let slot = self.table[((b[2] * self.brick_dims[1] + b[1]) * self.brick_dims[0] + b[0]) as usize];
         let brick = self.bricks.get(slot as usize)?;
         let bit = cell[0] % BRICK + BRICK * (cell[1] % BRICK) + BRICK * BRICK * (cell[2] % BRICK);
-        brick.cell(bit).map(|n| &self.cells[n])
+        brick.cell(bit).map(|n| &self.cells[n].poly)
     }
 
     /// The first hit of the ray o + t d (o relative to the grid's min corner).
@@ -180,7 +210,16 @@ impl SparseCells {
         let mut bricks = Dda::new(&ray, t0, t1, DVec3::ZERO, brick, brick_dims, strides);
         while let Some(b) = bricks.next() {
             let slot = self.table[b.index as usize];
-            if slot == EMPTY {
+            if slot >= EMPTY {
+                // Leave the cube of empty bricks around this one.
+                let reach = f64::from(slot - EMPTY - 1) * brick;
+                if reach > 0.0 {
+                    let corner = b.corner() * brick;
+                    let (_, exit) = ray.box_range(corner - reach, corner + brick + reach);
+                    if exit > b.t1 {
+                        bricks = Dda::new(&ray, exit, t1, DVec3::ZERO, brick, brick_dims, strides);
+                    }
+                }
                 continue;
             }
             let record = &self.bricks[slot as usize];
@@ -198,7 +237,7 @@ impl SparseCells {
                 let Some(at) = record.cell(c.index as u32) else {
                     continue;
                 };
-                if let Some(hit) = solve_cell(&self.cells[at], origin + c.corner(), &ray, c.t0, c.t1, solver) {
+                if let Some(hit) = self.solve_cell(at, origin + c.corner(), &ray, c.t0, c.t1, solver) {
                     return Some(hit);
                 }
             }
@@ -207,32 +246,78 @@ impl SparseCells {
     }
 }
 
-/// The first crossing in the cell whose min corner is `lo` (in cells), on [t0, t1].
-#[inline(always)]
-fn solve_cell(cell: &Cell, lo: DVec3, ray: &Ray, t0: f64, t1: f64, solver: SegmentSolver) -> Option<PixelHit> {
-    let poly = &cell.poly;
-    let local = |t: f64| ray.o + ray.d * t - lo;
-    let overlap = crate::exact::FACE_OVERLAP_CELLS * ray.h.min_element();
-    let t = match solver {
-        SegmentSolver::March { step, bisection } => {
-            march_cell(|t| poly.eval(local(t)), t0, t1, step, bisection, overlap)?
-        }
-        SegmentSolver::Exact { tolerance } => {
-            let (blo, bhi) = cell.surface?;
-            let (b0, b1) = ray.box_range(lo + blo, lo + bhi);
-            let (b0, b1) = (b0.max(t0), b1.min(t1));
-            if !meets(b0, b1) {
-                return None;
+impl SparseCells {
+    /// The first crossing in active cell `at`, whose min corner is `lo` (in
+    /// cells), on [t0, t1].
+    #[inline(always)]
+    fn solve_cell(&self, at: usize, lo: DVec3, ray: &Ray, t0: f64, t1: f64, solver: SegmentSolver) -> Option<PixelHit> {
+        let local = |t: f64| ray.o + ray.d * t - lo;
+        let overlap = crate::exact::FACE_OVERLAP_CELLS * ray.h.min_element();
+        let t = match solver {
+            SegmentSolver::March { step, bisection } => {
+                let poly = &self.cells[at].poly;
+                march_cell(|t| poly.eval(local(t)), t0, t1, step, bisection, overlap)?
             }
-            let (start, end) = (b0 - overlap, b1 + overlap);
-            let s = exact_segment(poly, local(start), local(end), tolerance)?;
-            start + s * (end - start)
+            SegmentSolver::Exact { tolerance } => {
+                let b = self.cells[at].surface?;
+                let corner = |v: [u8; 3]| {
+                    let step = |v: u8| STEPS_255[usize::from(v)];
+                    lo + DVec3::new(step(v[0]), step(v[1]), step(v[2]))
+                };
+                let (b0, b1) = ray.box_range(corner([b[0], b[1], b[2]]), corner([b[3], b[4], b[5]]));
+                let (b0, b1) = (b0.max(t0), b1.min(t1));
+                if !meets(b0, b1) {
+                    return None;
+                }
+                let (start, end) = (b0 - overlap, b1 + overlap);
+                let s = exact_segment(&self.cells[at].poly, local(start), local(end), tolerance)?;
+                start + s * (end - start)
+            }
+        };
+        Some(PixelHit {
+            t,
+            normal: outward(self.cells[at].poly.gradient_local(local(t)) / ray.h, ray.world_d),
+        })
+    }
+}
+
+/// Writes into each empty brick's entry of `table` its Chebyshev distance to
+/// the nearest occupied brick (capped at [`MAX_SKIP`]): a breadth-first search
+/// from the occupied bricks over the 26 neighbours, whose layers are exactly
+/// the distances.
+fn mark_distances(table: &mut [u32], dims: [u32; 3]) {
+    let [nx, ny, nz] = dims.map(|n| n as usize);
+    let mut frontier: Vec<usize> = (0..table.len()).filter(|&i| table[i] < EMPTY).collect();
+    let mut reached: Vec<bool> = table.iter().map(|&e| e < EMPTY).collect();
+    for distance in 1..=MAX_SKIP {
+        let mut next = Vec::new();
+        for &i in &frontier {
+            let (x, y, z) = (i % nx, i / nx % ny, i / (nx * ny));
+            for z2 in z.saturating_sub(1)..(z + 2).min(nz) {
+                for y2 in y.saturating_sub(1)..(y + 2).min(ny) {
+                    for x2 in x.saturating_sub(1)..(x + 2).min(nx) {
+                        let j = (z2 * ny + y2) * nx + x2;
+                        if !reached[j] {
+                            reached[j] = true;
+                            table[j] = EMPTY + distance;
+                            next.push(j);
+                        }
+                    }
+                }
+            }
         }
-    };
-    Some(PixelHit {
-        t,
-        normal: outward(poly.gradient_local(local(t)) / ray.h, ray.world_d),
-    })
+        if next.is_empty() {
+            break;
+        }
+        frontier = next;
+    }
+    // Beyond the cap (or with no occupied brick at all): the largest distance
+    // counted, which still holds.
+    for (entry, &seen) in table.iter_mut().zip(&reached) {
+        if !seen {
+            *entry = EMPTY + MAX_SKIP;
+        }
+    }
 }
 
 /// A ray o + t d in cell units (o and d divided by the cell size, so that t is
@@ -438,8 +523,8 @@ mod tests {
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
         let sparse = SparseCells::new(&active);
         for n in 0..active.len() {
-            let cell = sparse.find(active.cell_index(n)).expect("active");
-            assert_eq!(cell.poly, active.cells()[n]);
+            let poly = sparse.find(active.cell_index(n)).expect("active");
+            assert_eq!(*poly, active.cells()[n]);
         }
         let g = active.grid();
         let inactive = (0..g.dims[0])
@@ -492,6 +577,83 @@ mod tests {
                 ),
                 (None, None) => {}
                 (a, b) => proptest::prop_assert!(false, "oracle {a:?}, sparse {b:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn empty_bricks_hold_their_chebyshev_distance_to_the_nearest_occupied_one() {
+        let dims = [9u32, 7, 11];
+        let len = dims.iter().product::<u32>() as usize;
+        let at = |i: usize| [i % 9, i / 9 % 7, i / 63].map(|v| v as i64);
+        for (seed, occupied) in [(1u64, 1usize), (2, 3), (3, 12), (4, 0)] {
+            let mut s = seed;
+            let mut table = vec![EMPTY; len];
+            for n in 0..occupied {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                table[(s >> 33) as usize % len] = n as u32;
+            }
+            mark_distances(&mut table, dims);
+            let full: Vec<usize> = (0..len).filter(|&i| table[i] < EMPTY).collect();
+            for (i, &entry) in table.iter().enumerate() {
+                let nearest = full
+                    .iter()
+                    .map(|&j| (0..3).map(|a| (at(i)[a] - at(j)[a]).abs()).max().unwrap() as u32)
+                    .min();
+                match nearest {
+                    Some(0) => assert!(entry < EMPTY),
+                    Some(d) => assert_eq!(entry, EMPTY + d.min(MAX_SKIP), "brick {i}"),
+                    None => assert_eq!(entry, EMPTY + MAX_SKIP),
+                }
+            }
+        }
+    }
+
+    /// Balls of a few cells scattered over a grid of many bricks.
+    struct Balls(Vec<(DVec3, f64)>);
+
+    impl cellmarch_field::Closure for Balls {
+        fn eval(&self, x: DVec3) -> f64 {
+            self.0
+                .iter()
+                .map(|&(c, r)| r - (x - c).length())
+                .fold(f64::NEG_INFINITY, f64::max)
+        }
+        fn lipschitz(&self) -> f64 {
+            1.0
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(12))]
+        /// Over wide empty space (rays jump across cubes of empty bricks), from
+        /// outside and inside the domain: the oracle's hits, ray for ray.
+        #[test]
+        fn rays_across_scattered_balls_find_the_oracles_hits(
+            balls in proptest::collection::vec((proptest::array::uniform3(0.05f64..0.95), 1.0f64..3.5), 1..5),
+            rays in proptest::collection::vec((proptest::array::uniform3(-0.5f64..1.5), proptest::array::uniform3(0.0f64..1.0)), 24),
+        ) {
+            let size = DVec3::new(90.0, 50.0, 70.0);
+            let grid = Grid::new([90, 50, 70], DVec3::ZERO, size).unwrap();
+            let balls = Balls(balls.iter().map(|&(c, r)| (DVec3::from_array(c) * size, r)).collect());
+            let spline = cellmarch_field::fit_closure(&balls, grid, &NoProgress).unwrap();
+            let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+            let sparse = SparseCells::new(&active);
+            let solver = SegmentSolver::Exact { tolerance: 1e-6 };
+            for (from, towards) in rays {
+                // Aimed at a ball's box, so that most rays hit.
+                let o = DVec3::from_array(from) * size;
+                let (c, r) = balls.0[(towards[0] * balls.0.len() as f64) as usize % balls.0.len()];
+                let aim = c + (DVec3::new(towards[1], towards[2], towards[0]) - 0.5) * 2.0 * r;
+                proptest::prop_assume!((aim - o).length() > 1e-3);
+                let d = (aim - o).normalize();
+                let oracle = crate::trace_active(&active, o, d, solver);
+                let fast = sparse.trace(o, d, solver);
+                match (oracle, fast) {
+                    (Some(a), Some(b)) => proptest::prop_assert!((a.t - b.t).abs() < 1e-5, "t {} against {}", a.t, b.t),
+                    (None, None) => {}
+                    (a, b) => proptest::prop_assert!(false, "oracle {a:?}, sparse {b:?}"),
+                }
             }
         }
     }
