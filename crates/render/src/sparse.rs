@@ -22,7 +22,7 @@ use cellmarch_field::{ActiveCells, BernsteinCell, Grid, SurfaceBox};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::camera::Camera;
+use crate::camera::{Camera, PixelRect};
 use crate::cpu::{PixelHit, SegmentSolver, exact_segment, outward, render_pixels};
 use crate::march::march_cell;
 use crate::output::RenderOutput;
@@ -197,10 +197,13 @@ impl SparseCells {
     /// The first hit of the ray o + t d (o relative to the grid's min corner).
     #[inline(always)]
     pub fn trace(&self, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
+        if self.cells.is_empty() {
+            return None;
+        }
         let ray = Ray::new(o, d, self.grid.h);
         let (t0, t1) = ray.box_range(self.bounds.0, self.bounds.1);
         let t0 = t0.max(0.0);
-        if !meets(t0, t1) || t0 == t1 {
+        if !meets(t0, t1) || t0 == t1 || !t1.is_finite() {
             return None;
         }
         let [nx, ny, nz] = self.brick_dims;
@@ -208,7 +211,11 @@ impl SparseCells {
         let strides = [1, brick_dims[0], brick_dims[0] * brick_dims[1]];
         let brick = f64::from(BRICK);
         let mut bricks = Dda::new(&ray, t0, t1, DVec3::ZERO, brick, brick_dims, strides);
+        // A bound on the loop: the DDA visits at most nx + ny + nz bricks, and
+        // each jump starts it further on than the brick it leaves.
+        let mut budget = 2 * (nx + ny + nz) + 2;
         while let Some(b) = bricks.next() {
+            budget = budget.checked_sub(1)?;
             let slot = self.table[b.index as usize];
             if slot >= EMPTY {
                 // Leave the cube of empty bricks around this one.
@@ -500,7 +507,10 @@ pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSett
     let o = camera.eye - grid.min;
     // Only the pixels whose rays can meet the box around the active cells.
     let (lo, hi) = cells.bounds;
-    let rect = camera.box_pixels(grid.min + lo * grid.h, grid.min + hi * grid.h);
+    let rect = match cells.cells.is_empty() {
+        true => PixelRect { x: 0..0, y: 0..0 },
+        false => camera.box_pixels(grid.min + lo * grid.h, grid.min + hi * grid.h),
+    };
     render_pixels(camera, settings, rect, |d| trace_ray(cells, o, d, solver))
 }
 
