@@ -3,8 +3,12 @@
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
-use cellmarch_render::{BufferBytes, Camera, GpuContext, GpuRenderer, RenderError, TimingSource};
+use cellmarch_render::{
+    BufferBytes, Camera, CpuScene, GpuContext, GpuRenderer, RenderError, RenderOutput, SparseCells, TimingSource,
+    dense_cells, render_cpu, render_sparse,
+};
 use glam::DVec3;
 
 use super::loader::{Loader, Scene, SceneRequest};
@@ -87,8 +91,69 @@ pub struct Viewer {
     /// Renderers made so far (a new isovalue swaps the cells instead).
     renderers_made: u64,
     texture: Option<egui::TextureId>,
-    /// The read-back frame of the viewer's own device.
+    /// The read-back frame of the viewer's own device, or the CPU's frame.
     frame_image: Option<egui::TextureHandle>,
+    /// The scene's cells as the CPU renderer reads them.
+    cpu_cells: Option<CpuCells>,
+    /// The last frame drawn on the CPU (none while the GPU draws).
+    cpu_frame: Option<RenderOutput>,
+    /// The scene, method and layout the device refused as too large: drawn on
+    /// the CPU instead until one of them changes.
+    refused: Option<(u64, MethodArg, crate::cli::LayoutArg)>,
+}
+
+/// A scene's cells for the CPU renderer: the sparse traversal's bricks, or
+/// every cell for `conventional`'s march of the whole domain.
+struct CpuCells {
+    scene: u64,
+    cells: CpuCellsKind,
+}
+
+enum CpuCellsKind {
+    Sparse(SparseCells),
+    Dense(Vec<cellmarch_field::BernsteinCell>),
+}
+
+impl CpuCells {
+    fn new(scene: &Scene, method: MethodArg) -> Self {
+        let cells = match method {
+            MethodArg::Conventional => CpuCellsKind::Dense(dense_cells(&scene.spline)),
+            _ => CpuCellsKind::Sparse(SparseCells::new(&scene.active)),
+        };
+        Self { scene: scene.id, cells }
+    }
+
+    /// Whether these are the cells `method` needs for `scene`.
+    fn serve(&self, scene: &Scene, method: MethodArg) -> bool {
+        let dense = matches!(self.cells, CpuCellsKind::Dense(_));
+        self.scene == scene.id && dense == (method == MethodArg::Conventional)
+    }
+
+    fn render(&self, scene: &Scene, camera: &Camera, settings: &cellmarch_render::RenderSettings) -> RenderOutput {
+        match &self.cells {
+            CpuCellsKind::Sparse(cells) => render_sparse(cells, camera, settings),
+            CpuCellsKind::Dense(cells) => {
+                let dense = CpuScene::Dense {
+                    grid: *scene.spline.grid(),
+                    cells,
+                };
+                render_cpu(&dense, camera, settings)
+            }
+        }
+    }
+
+    fn bytes(&self) -> BufferBytes {
+        match &self.cells {
+            CpuCellsKind::Sparse(cells) => BufferBytes {
+                name: "sparse cells (brick table, bricks, cells with surface boxes)",
+                bytes: cells.bytes(),
+            },
+            CpuCellsKind::Dense(cells) => BufferBytes {
+                name: "dense cells",
+                bytes: size_of_val(cells.as_slice()) as u64,
+            },
+        }
+    }
 }
 
 impl Viewer {
@@ -148,6 +213,9 @@ impl Viewer {
             renderers_made: 0,
             texture: None,
             frame_image: None,
+            cpu_cells: None,
+            cpu_frame: None,
+            refused: None,
         }
     }
 
@@ -156,12 +224,26 @@ impl Viewer {
         self.gpu.as_ref()
     }
 
-    /// The adapter's name and backend.
+    /// The adapter's name and backend, or the CPU where it draws.
     pub fn adapter(&self) -> String {
+        if self.on_cpu() {
+            return format!("CPU ({} threads)", rayon::current_num_threads());
+        }
         match self.gpu() {
             Some(g) => format!("{} ({:?})", g.adapter.name, g.adapter.backend),
             None => "none".into(),
         }
+    }
+
+    /// Whether frames are drawn on the CPU: asked for, or the device refused
+    /// the scene and method on screen as too large, or there is no device.
+    pub fn on_cpu(&self) -> bool {
+        self.args.cpu || self.gpu.is_none() || (self.refused.is_some() && self.refused == self.refusal_key())
+    }
+
+    /// What a refusal of the device is remembered by.
+    fn refusal_key(&self) -> Option<(u64, MethodArg, crate::cli::LayoutArg)> {
+        self.scene.as_ref().map(|s| (s.id, self.args.method, self.args.layout))
     }
 
     /// Whether nothing is loading.
@@ -255,6 +337,7 @@ impl Viewer {
         }
         self.dirty = false;
         if let Err(e) = self.draw() {
+            self.renderer = None;
             match e {
                 RenderError::TooLarge {
                     what,
@@ -262,34 +345,51 @@ impl Viewer {
                     available,
                 } => {
                     self.does_not_fit = Some(format!(
-                        "{} does not fit this device: {what} needs {}, the device allows {}",
+                        "{} does not fit this device: {what} needs {}, the device allows {}; drawn on the CPU instead",
                         method_label(self.args.method),
                         super::panel::bytes(needed),
                         super::panel::bytes(available),
                     ));
+                    self.refused = self.refusal_key();
+                    return match self.draw() {
+                        Ok(()) => self.texture,
+                        Err(e) => {
+                            self.error = Some(e.to_string());
+                            None
+                        }
+                    };
                 }
                 RenderError::DeviceLost(why) => self.recover_from_loss(&why),
                 e => self.error = Some(e.to_string()),
             }
-            self.renderer = None;
             return None;
         }
-        self.does_not_fit = None;
+        if !self.on_cpu() || self.args.cpu {
+            self.does_not_fit = None;
+        }
         self.texture
     }
 
     fn draw(&mut self) -> Result<(), RenderError> {
-        let (Some(gpu), Some(scene)) = (&self.gpu, &self.scene) else {
+        let Some(scene) = &self.scene else {
             return Ok(());
         };
         let mut camera = camera(&self.args, &scene.spline);
         if self.dragging {
             // A coarser preview while the camera moves, so that a slow device
-            // (lavapipe) keeps up; the full frame follows when it stops.
+            // (lavapipe, the CPU) keeps up; the full frame follows when it stops.
             let shrink = preview_shrink(self.full_frame_ms);
             camera.width = camera.width.div_ceil(shrink);
             camera.height = camera.height.div_ceil(shrink);
         }
+        if self.on_cpu() {
+            self.draw_on_cpu(&camera);
+            return Ok(());
+        }
+        self.cpu_frame = None;
+        let (Some(gpu), Some(scene)) = (&self.gpu, &self.scene) else {
+            return Ok(());
+        };
         let wanted = Upload {
             scene: scene.id,
             base: scene.base_id,
@@ -359,6 +459,38 @@ impl Viewer {
         Ok(())
     }
 
+    /// Draws the view with the CPU renderer (the sparse traversal; the whole
+    /// domain's march for `conventional`) and shows it as an image. Outlines
+    /// and work colours are the GPU's only; the CPU draws the shaded surface.
+    fn draw_on_cpu(&mut self, camera: &Camera) {
+        let Some(scene) = &self.scene else { return };
+        self.renderer = None;
+        if !self
+            .cpu_cells
+            .as_ref()
+            .is_some_and(|c| c.serve(scene, self.args.method))
+        {
+            // The old cells go first: a dense grid can be large.
+            self.cpu_cells = None;
+            self.cpu_cells = Some(CpuCells::new(scene, self.args.method));
+        }
+        let cells = self.cpu_cells.as_ref().expect("made above");
+        let started = Instant::now();
+        let frame = cells.render(scene, camera, &settings(&self.args));
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        if camera.width == self.args.size.0 {
+            self.full_frame_ms = ms;
+        }
+        self.figures = FrameFigures {
+            ms,
+            source: Some(TimingSource::WallClock),
+            buffers: vec![cells.bytes()],
+            size: (camera.width, camera.height),
+        };
+        self.show_read_back(&frame);
+        self.cpu_frame = Some(frame);
+    }
+
     /// After the device was lost: a new device of the viewer's own (its frames
     /// are read back and shown as an image, so that eframe's painter is not
     /// needed for them), and the scene drawn again on it.
@@ -381,7 +513,14 @@ impl Viewer {
                 self.dirty = true;
                 self.egui_ctx.request_repaint();
             }
-            Err(e) => self.error = Some(format!("the device was lost ({why}) and no new one could be made: {e}")),
+            Err(e) => {
+                self.status = Some(format!(
+                    "the device was lost ({why}) and no new one could be made ({e}): drawing on the CPU"
+                ));
+                self.gpu = None;
+                self.dirty = true;
+                self.egui_ctx.request_repaint();
+            }
         }
     }
 
@@ -429,8 +568,11 @@ impl Viewer {
         self.renderer.as_ref().map(|(r, _)| (*r.settings(), r.buffer_bytes()))
     }
 
-    /// The last frame read back (colour, depth, normals).
+    /// The last frame read back (colour, depth, normals), or the CPU's.
     pub fn read_frame(&self) -> Result<cellmarch_render::RenderOutput, RenderError> {
+        if let Some(frame) = &self.cpu_frame {
+            return Ok(frame.clone());
+        }
         match &self.renderer {
             Some((r, _)) => r.read_frame(),
             None => Err(RenderError::BadSetting {

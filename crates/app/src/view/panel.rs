@@ -124,6 +124,13 @@ fn method_section(ui: &mut Ui, v: &mut Viewer) {
             ui.radio_value(&mut a.method, m, method_label(m));
         }
     });
+    ui.horizontal(|ui| {
+        ui.label("renderer");
+        ui.radio_value(&mut a.cpu, false, "GPU");
+        ui.radio_value(&mut a.cpu, true, "CPU");
+    })
+    .response
+    .on_hover_text("CPU: the sparse traversal on all cores (conventional: the march of the whole domain)");
     if a.method == MethodArg::Proposed {
         ui.horizontal(|ui| {
             ui.label("layout");
@@ -181,6 +188,9 @@ fn look_section(ui: &mut Ui, v: &mut Viewer) {
         ui.radio_value(&mut v.args.color_by, ColorByArg::Surface, "surface");
         ui.radio_value(&mut v.args.color_by, ColorByArg::Work, "work (steps)");
     });
+    if v.on_cpu() && (v.args.outlines || v.args.color_by == ColorByArg::Work) {
+        ui.small("outlines and work colours are drawn on the GPU only");
+    }
     if v.args != before {
         v.dirty = true;
     }
@@ -234,7 +244,8 @@ fn figures_section(ui: &mut Ui, v: &mut Viewer) {
                 );
             }
             if !f.buffers.is_empty() {
-                row(ui, "device bytes", bytes(f.buffers.iter().map(|b| b.bytes).sum()));
+                let on = if v.on_cpu() { "host bytes" } else { "device bytes" };
+                row(ui, on, bytes(f.buffers.iter().map(|b| b.bytes).sum()));
             }
             row(ui, "adapter", v.adapter());
         });

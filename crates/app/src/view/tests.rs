@@ -107,6 +107,41 @@ fn toggling_the_method_changes_the_picture() {
 }
 
 #[test]
+fn the_cpu_renderer_draws_what_the_gpu_draws() {
+    let mut a = args(500);
+    a.method = MethodArg::Exact;
+    let mut h = harness(a);
+    settle(&mut h);
+    let gpu = h.state().read_frame().expect("a frame");
+    assert!(!h.state().on_cpu());
+    h.get_by_label("CPU").click();
+    settle(&mut h);
+    let v = h.state();
+    assert!(v.on_cpu() && v.adapter().starts_with("CPU"), "{}", v.adapter());
+    assert_eq!(v.figures.source, Some(cellmarch_render::TimingSource::WallClock));
+    let _ = h.get_by_label("host bytes");
+    let cpu = v.read_frame().expect("the CPU's frame");
+    assert_eq!((cpu.width, cpu.height), (gpu.width, gpu.height));
+    assert!(gpu.hit_count() > 1000, "the surface is in view");
+    // Pixels at silhouettes and hole rims may go either way between the
+    // GPU's f32 and the CPU's f64; everywhere else the same surface.
+    let differ = (0..gpu.depth.len())
+        .filter(|&n| match (gpu.is_hit(n), cpu.is_hit(n)) {
+            (true, true) => (gpu.depth[n] - cpu.depth[n]).abs() > 1e-4 * gpu.depth[n],
+            (a, b) => a != b,
+        })
+        .count();
+    assert!(
+        differ * 200 < gpu.hit_count(),
+        "{differ} of {} pixels differ",
+        gpu.hit_count()
+    );
+    h.get_by_label("GPU").click();
+    settle(&mut h);
+    assert!(!h.state().on_cpu() && h.state().renderer_state().is_some());
+}
+
+#[test]
 fn a_bad_file_shows_its_error_and_keeps_the_scene() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("broken.npy");
@@ -268,6 +303,16 @@ fn a_refit_runs_in_the_background_and_keeps_the_last_field_on_screen() {
             "{message}"
         );
         let _ = h.get_by_label_contains("does not fit this device");
+        // ... and draws it on the CPU instead (the march of the whole domain).
+        let v = h.state();
+        assert!(v.on_cpu() && message.contains("drawn on the CPU instead"), "{message}");
+        assert_eq!(v.figures.source, Some(cellmarch_render::TimingSource::WallClock));
+        assert!(v.read_frame().expect("the CPU's frame").hit_count() > 1000);
+        // Another method fits again, on the device.
+        h.get_by_label("exact").click();
+        settle(&mut h);
+        assert!(!h.state().on_cpu() && h.state().renderer_state().is_some());
+        assert!(h.state().does_not_fit.is_none());
     } else {
         assert!(h.state().does_not_fit.is_none() && h.state().renderer_state().is_some());
     }
