@@ -18,8 +18,6 @@
 //! coefficients still change sign is taken as a hit (a tangential double root
 //! counts as a hit within the tolerance).
 
-use glam::DVec4;
-
 /// Subdivision levels at most (a piece of 2^-12 of the segment is then narrower
 /// than any tolerance above 3e-4 of a cell).
 pub const MAX_DEPTH: u32 = 12;
@@ -45,7 +43,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-5;
 /// The quadratic Bernstein basis of x(t) = x0 + t (x1 - x0), as Bernstein
 /// coefficients in t, each column a scaled by C(2, a) (1, 2, 1): row i is
 /// B_i^2(x(t)) = sum_a beta[i][a] B_a^2(t) / C(2, a).
-#[inline(always)]
+#[inline]
 fn blossom_basis(x0: f64, x1: f64) -> [[f64; 3]; 3] {
     // B_0 = (1-x)^2, B_1 = 2 x (1-x), B_2 = x^2; blossoms at (x0,x0), (x0,x1), (x1,x1).
     let b0 = |a: f64, b: f64| (1.0 - a) * (1.0 - b);
@@ -63,43 +61,45 @@ fn blossom_basis(x0: f64, x1: f64) -> [[f64; 3]; 3] {
 /// and local points `p`, `q`.
 ///
 /// The binomial weights C(2,a) C(2,b) C(2,c) of the product rule are folded
-/// into the three bases (exact: they are powers of two). The z degree c of
-/// the contraction runs across the lanes of a 4-vector, so that each step is
-/// 27 vector multiply-adds (81 + 81 + 81 multiplies in all) which the compiler
-/// maps onto SIMD; the 9 vectors of the x and y degrees (a, b) are then summed
-/// into the 7 coefficients by a + b + c.
-#[inline(always)]
+/// into the three bases (exact: they are powers of two), and the y and z
+/// degrees are summed before x is contracted: 81 + 81 + 45 multiplies in
+/// fixed-size loops. Measured in the sparse renderer's frame (holey sphere,
+/// 128^3, 512x512, best of 15), SIMD did not pay: 4-wide vectors over the z
+/// degree took 13.0 ms against 12.6 ms so; the traversal compiled for AVX2 and
+/// chosen at run time, 12.5 and 12.9 ms against 12.0 and 12.6 ms (two runs).
+/// The frame is bound by the traversal's branches and memory, not by these
+/// multiplies.
+#[inline]
 pub fn segment_bernstein(c: &[f64; 27], p: [f64; 3], q: [f64; 3]) -> [f64; 7] {
     let bx = blossom_basis(p[0], q[0]);
     let by = blossom_basis(p[1], q[1]);
     let bz = blossom_basis(p[2], q[2]);
-    let lanes = |row: [f64; 3]| DVec4::new(row[0], row[1], row[2], 0.0);
-    let bz = bz.map(lanes);
-    // Per x index i: contract z (tz[j], lanes c), then y (ty[i][b], lanes c).
-    let mut ty = [[DVec4::ZERO; 3]; 3];
-    for (i, ty_i) in ty.iter_mut().enumerate() {
-        let z_row = |j: usize| {
-            let k = i * 9 + j * 3;
-            bz[0] * c[k] + bz[1] * c[k + 1] + bz[2] * c[k + 2]
-        };
-        let tz = [z_row(0), z_row(1), z_row(2)];
-        for (b, t) in ty_i.iter_mut().enumerate() {
-            *t = tz[0] * by[0][b] + tz[1] * by[1][b] + tz[2] * by[2][b];
+    // Contract z: tz[i][j][c].
+    let mut tz = [[[0.0; 3]; 3]; 3];
+    for (i, tz_i) in tz.iter_mut().enumerate() {
+        for (j, tz_ij) in tz_i.iter_mut().enumerate() {
+            let row = &c[i * 9 + j * 3..i * 9 + j * 3 + 3];
+            for (cc, t) in tz_ij.iter_mut().enumerate() {
+                *t = row[0] * bz[0][cc] + row[1] * bz[1][cc] + row[2] * bz[2][cc];
+            }
         }
     }
-    // Contract x and sum by a + b: by_degree[a + b], lanes c.
-    let mut by_degree = [DVec4::ZERO; 5];
-    for a in 0..3 {
+    // Contract y and sum the y and z degrees: u[i][b + c].
+    let mut u = [[0.0; 5]; 3];
+    for (tz_i, u_i) in tz.iter().zip(&mut u) {
         for b in 0..3 {
-            by_degree[a + b] += ty[0][b] * bx[0][a] + ty[1][b] * bx[1][a] + ty[2][b] * bx[2][a];
+            for cc in 0..3 {
+                u_i[b + cc] += tz_i[0][cc] * by[0][b] + tz_i[1][cc] * by[1][b] + tz_i[2][cc] * by[2][b];
+            }
         }
     }
+    // Contract x into the degree-6 coefficients, then divide by C(6, m).
     const C6: [f64; 7] = [1.0, 6.0, 15.0, 20.0, 15.0, 6.0, 1.0];
     let mut g = [0.0; 7];
-    for (s, v) in by_degree.iter().enumerate() {
-        g[s] += v.x;
-        g[s + 1] += v.y;
-        g[s + 2] += v.z;
+    for a in 0..3 {
+        for n in 0..5 {
+            g[a + n] += u[0][n] * bx[0][a] + u[1][n] * bx[1][a] + u[2][n] * bx[2][a];
+        }
     }
     for (m, v) in g.iter_mut().enumerate() {
         *v /= C6[m];

@@ -511,15 +511,7 @@ pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSett
         true => PixelRect { x: 0..0, y: 0..0 },
         false => camera.box_pixels(grid.min + lo * grid.h, grid.min + hi * grid.h),
     };
-    render_pixels(camera, settings, rect, |d| trace_ray(cells, o, d, solver))
-}
-
-/// [`SparseCells::trace`], compiled also for AVX2 and chosen at run time
-/// where the processor has it (the segment's coefficients then take 4-wide
-/// vector operations).
-#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
-fn trace_ray(cells: &SparseCells, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
-    cells.trace(o, d, solver)
+    render_pixels(camera, settings, rect, |d| cells.trace(o, d, solver))
 }
 
 #[cfg(test)]
