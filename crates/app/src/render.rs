@@ -4,7 +4,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use cellmarch_field::{ActiveCells, Spline};
+use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
 use cellmarch_render::{
     BufferBytes, Camera, ColorBy, CpuScene, DepthMode, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer,
     Layout, Method, RenderOutput, RenderSettings, Shading, SparseCells, TimingSource, dense_cells, render_cpu,
@@ -218,16 +218,7 @@ fn render_on_cpu(
         });
         times.push(started.elapsed().as_secs_f64() * 1e3);
     }
-    let buffers = match &sparse {
-        Some(cells) => vec![BufferBytes {
-            name: "sparse cells (brick table, bricks, cells with surface boxes)",
-            bytes: cells.bytes(),
-        }],
-        None => vec![BufferBytes {
-            name: "dense cells",
-            bytes: dense.len() as u64 * 108,
-        }],
-    };
+    let buffers = vec![cpu_cell_bytes(sparse.as_ref(), &dense)];
     Ok(Rendered {
         output: output.context("at least one frame")?,
         timing: FrameTiming::of(times, TimingSource::WallClock),
@@ -236,6 +227,21 @@ fn render_on_cpu(
         buffers,
         fragments: None,
     })
+}
+
+/// The host bytes of the CPU renderer's cells: the sparse traversal's, else
+/// the dense cells of `conventional`.
+pub(crate) fn cpu_cell_bytes(sparse: Option<&SparseCells>, dense: &[BernsteinCell]) -> BufferBytes {
+    match sparse {
+        Some(cells) => BufferBytes {
+            name: "sparse cells (brick table, bricks, cells with surface boxes)",
+            bytes: cells.bytes(),
+        },
+        None => BufferBytes {
+            name: "dense cells",
+            bytes: size_of_val(dense) as u64,
+        },
+    }
 }
 
 fn write_outputs(args: &RenderArgs, out: &RenderOutput) -> Result<()> {

@@ -95,8 +95,9 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
 const TILE: usize = 8;
 
 /// The image of `trace`'s hit (or none) along each pixel's ray direction, bands
-/// of [`TILE`] rows in parallel, tile by tile: colour, depth along the view axis and normals, as the GPU
-/// writes them. Pixels outside `rect` show the background untraced.
+/// of [`TILE`] rows in parallel, tile by tile: colour, depth along the view
+/// axis and normals, as the GPU writes them. Pixels outside `rect` show the
+/// background untraced.
 pub(crate) fn render_pixels(
     camera: &Camera,
     settings: &RenderSettings,

@@ -3,20 +3,21 @@
 //!
 //! The grid is cut into bricks of [`BRICK`]^3 cells. A dense table holds, per
 //! brick, the index of its record or, for an empty brick, how far the nearest
-//! occupied one is; a record holds a 512-bit mask
-//! of its active cells and the position of its first cell in one array where
-//! the cells of a brick lie together, in mask order (so a cell's position is
-//! the record's plus the set bits below its own). A ray is clipped to the box
-//! around the active cells, then a 3D DDA steps from brick to brick and, inside
-//! an occupied one, from cell to cell (an empty cell costs one bit test), as
-//! NanoVDB's hierarchical DDA does. An empty brick d bricks (Chebyshev
-//! distance) from the nearest occupied one lies in a cube of empty bricks
-//! 2 d - 1 wide, which the ray leaves in one jump (proximity clouds, Cohen &
-//! Sheffer 1994): at 512^3 most rays would otherwise step through dozens of
-//! empty bricks.
-//! In each active cell the segment is solved as by [`crate::trace_active`], the
-//! simple per-cell oracle: `exact` inside the cell's surface box, or the
-//! `proposed` march over the whole cell. Rows of pixels run in parallel (rayon).
+//! occupied one is; a record holds a 512-bit mask of its active cells and the
+//! position of its first cell in one array where the cells of a brick lie
+//! together, in mask order (so a cell's position is the record's plus the set
+//! bits below its own), each cell's surface box and coefficients in one record.
+//! Only the pixels whose rays can meet the box around the active cells are
+//! traced. A ray is clipped to that box, then a 3D DDA in cell units steps from
+//! brick to brick and, inside an occupied one, from cell to cell (an empty cell
+//! costs one bit test), as NanoVDB's hierarchical DDA does. An empty brick d
+//! bricks (Chebyshev distance) from the nearest occupied one lies in a cube of
+//! empty bricks 2 d - 1 wide, which the ray leaves in one jump (proximity
+//! clouds, Cohen & Sheffer 1994): at 512^3 most rays would otherwise step
+//! through dozens of empty bricks. In each active cell the segment is solved as
+//! by [`crate::trace_active`], the simple per-cell oracle: `exact` inside the
+//! cell's surface box, or the `proposed` march over the whole cell. Tiles of
+//! pixels run in parallel (rayon, [`crate::cpu`]'s `render_pixels`).
 
 use cellmarch_field::{ActiveCells, BernsteinCell, Grid, SurfaceBox};
 use glam::DVec3;

@@ -14,7 +14,7 @@ use glam::DVec3;
 use super::loader::{Loader, Scene, SceneRequest};
 use super::orbit::Pose;
 use crate::cli::{MethodArg, OrderArg, RenderArgs};
-use crate::render::{camera, gpu_renderer, settings};
+use crate::render::{camera, cpu_cell_bytes, gpu_renderer, settings};
 
 /// What the uploaded renderer was made for: a change of any of these uploads again.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,14 +144,8 @@ impl CpuCells {
 
     fn bytes(&self) -> BufferBytes {
         match &self.cells {
-            CpuCellsKind::Sparse(cells) => BufferBytes {
-                name: "sparse cells (brick table, bricks, cells with surface boxes)",
-                bytes: cells.bytes(),
-            },
-            CpuCellsKind::Dense(cells) => BufferBytes {
-                name: "dense cells",
-                bytes: size_of_val(cells.as_slice()) as u64,
-            },
+            CpuCellsKind::Sparse(cells) => cpu_cell_bytes(Some(cells), &[]),
+            CpuCellsKind::Dense(cells) => cpu_cell_bytes(None, cells),
         }
     }
 }
