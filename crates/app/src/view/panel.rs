@@ -131,7 +131,8 @@ fn method_section(ui: &mut Ui, v: &mut Viewer) {
     })
     .response
     .on_hover_text("CPU: the sparse traversal on all cores (conventional: the march of the whole domain)");
-    if a.method == MethodArg::Proposed {
+    // The layout and the draw order are the GPU's (the CPU traverses cells).
+    if a.method == MethodArg::Proposed && !a.cpu {
         ui.horizontal(|ui| {
             ui.label("layout");
             ui.radio_value(&mut a.layout, LayoutArg::Compact, "compact");
@@ -152,7 +153,7 @@ fn method_section(ui: &mut Ui, v: &mut Viewer) {
         );
         ui.add(egui::Slider::new(&mut a.bisection, 0..=30).text("bisection"));
     }
-    if a.method != MethodArg::Conventional {
+    if a.method != MethodArg::Conventional && !a.cpu {
         ui.horizontal(|ui| {
             ui.label("draw order");
             ui.radio_value(&mut a.order, OrderArg::FrontToBack, "front to back");
