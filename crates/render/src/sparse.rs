@@ -252,9 +252,7 @@ impl SparseCells {
         }
         None
     }
-}
 
-impl SparseCells {
     /// The first crossing in active cell `at`, whose min corner is `lo` (in
     /// cells), on [t0, t1].
     #[inline(always)]
