@@ -91,6 +91,9 @@ pub struct Viewer {
     /// Renderers made so far (a new isovalue swaps the cells instead).
     renderers_made: u64,
     texture: Option<egui::TextureId>,
+    /// The renderer's colour texture registered with eframe's painter (frames
+    /// drawn on eframe's device); `frame_image` holds the others.
+    native_texture: Option<egui::TextureId>,
     /// The read-back frame of the viewer's own device, or the CPU's frame.
     frame_image: Option<egui::TextureHandle>,
     /// The scene's cells as the CPU renderer reads them.
@@ -115,12 +118,29 @@ enum CpuCellsKind {
 }
 
 impl CpuCells {
-    fn new(scene: &Scene, method: MethodArg) -> Self {
+    /// The cells `method` needs for `scene`; the dense cells of `conventional`
+    /// only where they fit in the host's available memory.
+    fn new(scene: &Scene, method: MethodArg) -> Result<Self, String> {
         let cells = match method {
-            MethodArg::Conventional => CpuCellsKind::Dense(dense_cells(&scene.spline)),
+            MethodArg::Conventional => {
+                let needed = scene
+                    .spline
+                    .grid()
+                    .cell_count()
+                    .saturating_mul(size_of::<cellmarch_field::BernsteinCell>() as u64);
+                let available = cellmarch_field::available_memory();
+                if needed > available {
+                    return Err(format!(
+                        "conventional on the CPU needs {} for every cell, and {} of memory are available",
+                        super::panel::bytes(needed),
+                        super::panel::bytes(available)
+                    ));
+                }
+                CpuCellsKind::Dense(dense_cells(&scene.spline))
+            }
             _ => CpuCellsKind::Sparse(SparseCells::new(&scene.active)),
         };
-        Self { scene: scene.id, cells }
+        Ok(Self { scene: scene.id, cells })
     }
 
     /// Whether these are the cells `method` needs for `scene`.
@@ -206,6 +226,7 @@ impl Viewer {
             renderer: None,
             renderers_made: 0,
             texture: None,
+            native_texture: None,
             frame_image: None,
             cpu_cells: None,
             cpu_frame: None,
@@ -445,10 +466,11 @@ impl Viewer {
         } else if let (Some(rs), Some(view)) = (&self.render_state, renderer.display_view()) {
             let mut egui_renderer = rs.renderer.write();
             let filter = wgpu::FilterMode::Nearest;
-            match self.texture {
+            match self.native_texture {
                 Some(id) => egui_renderer.update_egui_texture_from_wgpu_texture(&rs.device, &view, filter, id),
-                None => self.texture = Some(egui_renderer.register_native_texture(&rs.device, &view, filter)),
+                None => self.native_texture = Some(egui_renderer.register_native_texture(&rs.device, &view, filter)),
             }
+            self.texture = self.native_texture;
         }
         Ok(())
     }
@@ -466,7 +488,13 @@ impl Viewer {
         {
             // The old cells go first: a dense grid can be large.
             self.cpu_cells = None;
-            self.cpu_cells = Some(CpuCells::new(scene, self.args.method));
+            match CpuCells::new(scene, self.args.method) {
+                Ok(cells) => self.cpu_cells = Some(cells),
+                Err(message) => {
+                    self.error = Some(message);
+                    return;
+                }
+            }
         }
         let cells = self.cpu_cells.as_ref().expect("made above");
         let started = Instant::now();
@@ -490,8 +518,8 @@ impl Viewer {
     /// needed for them), and the scene drawn again on it.
     fn recover_from_loss(&mut self, why: &str) {
         self.renderer = None;
-        if let Some(id) = self.texture.take()
-            && !self.own_device
+        self.texture = None;
+        if let Some(id) = self.native_texture.take()
             && let Some(rs) = &self.render_state
         {
             rs.renderer.write().free_texture(&id);

@@ -141,6 +141,41 @@ fn the_cpu_renderer_draws_what_the_gpu_draws() {
     assert!(!h.state().on_cpu() && h.state().renderer_state().is_some());
 }
 
+/// Window pixels that differ between two renders of the window.
+fn differing(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    a.pixels().zip(b.pixels()).filter(|(x, y)| x != y).count()
+}
+
+#[test]
+fn switching_between_gpu_and_cpu_shows_each_renderers_frame() {
+    // At M = 20 `conventional` steps over the thin shell that `proposed`
+    // finds: the two pictures differ.
+    let mut h = harness(args(20));
+    settle(&mut h);
+    h.get_by_label("CPU").click();
+    settle(&mut h);
+    let cpu_proposed = h.render().expect("the window renders");
+    h.get_by_label("GPU").click();
+    settle(&mut h);
+    h.get_by_label("conventional").click();
+    settle(&mut h);
+    assert!(!h.state().on_cpu());
+    let gpu_conventional = h.render().expect("the window renders");
+    let apart = differing(&cpu_proposed, &gpu_conventional);
+    assert!(apart > 2000, "{apart} window pixels differ");
+    // Straight from the device's frame to the CPU's: the CPU's is on screen,
+    // not the device's texture.
+    h.get_by_label("proposed").click();
+    h.get_by_label("CPU").click();
+    settle(&mut h);
+    assert!(h.state().on_cpu() && h.state().args.method == MethodArg::Proposed);
+    let cpu_again = differing(&cpu_proposed, &h.render().expect("the window renders"));
+    assert!(
+        cpu_again * 10 < apart,
+        "{cpu_again} window pixels differ from the CPU's first frame"
+    );
+}
+
 #[test]
 fn a_bad_file_shows_its_error_and_keeps_the_scene() {
     let dir = tempfile::tempdir().unwrap();
