@@ -1,14 +1,16 @@
 //! Fit a built-in scene, render it headless, and write the image and its depth:
 //! `cargo run --release --example headless [OUT_DIR]`.
 //!
-//! On the GPU where wgpu finds an adapter (Mesa's lavapipe counts), else on the
-//! CPU; both give the same surface. Built without the `gpu` feature
-//! (`--no-default-features`, no wgpu at all) it renders on the CPU.
+//! On the renderer `auto` takes: the GPU on a hardware adapter, the CPU where
+//! the only adapter is a software rasterizer (Mesa's lavapipe) or none can run
+//! the passes; both give the same surface. `CELLMARCH_RENDERER=gpu` insists on
+//! the GPU. Built without the `gpu` feature (`--no-default-features`, no wgpu
+//! at all) it renders on the CPU.
 
 use std::path::PathBuf;
 
 use cellmarch::field::{ActiveSearch, NoProgress, Scene, fit_scene};
-use cellmarch::render::{Camera, RenderSettings, SparseCells, render_sparse};
+use cellmarch::render::{Camera, RenderSettings, RendererKind, SparseCells, choose_renderer, render_sparse};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
@@ -17,17 +19,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let grid = spline.grid();
     let camera = Camera::framing(grid.min, grid.max(), 256, 256);
     let settings = RenderSettings::default();
+    let kind = match std::env::var("CELLMARCH_RENDERER").as_deref() {
+        Ok("gpu") => RendererKind::Gpu,
+        Ok("cpu") => RendererKind::Cpu,
+        _ => RendererKind::Auto,
+    };
+    let choice = choose_renderer(kind, None)?;
+    eprintln!("renderer: {}", choice.reason);
     #[cfg(feature = "gpu")]
-    let frame = match cellmarch::render::GpuContext::from_env() {
-        Ok(gpu) => {
-            cellmarch::render::GpuRenderer::new(&gpu, &spline, &active, settings, &camera)?
+    let frame = match &choice.gpu {
+        Some(gpu) => {
+            cellmarch::render::GpuRenderer::new(gpu, &spline, &active, settings, &camera)?
                 .render(&camera, 1)?
                 .0
         }
-        Err(e) => {
-            eprintln!("{e}: rendering on the CPU");
-            render_sparse(&SparseCells::new(&active), &camera, &settings)
-        }
+        None => render_sparse(&SparseCells::new(&active), &camera, &settings),
     };
     #[cfg(not(feature = "gpu"))]
     let frame = render_sparse(&SparseCells::new(&active), &camera, &settings);

@@ -9,15 +9,17 @@ if ! command -v cargo >/dev/null 2>&1; then
   exit 1
 fi
 
+# The build compiles C and C++ (rustup installs no C toolchain).
+if ! command -v cc >/dev/null 2>&1 || ! command -v c++ >/dev/null 2>&1; then
+  bash scripts/need-packages.sh "a C toolchain for the build" build-essential
+fi
 # The GPU tests run on Mesa's lavapipe (a Vulkan driver on the CPU) where there is no GPU.
 if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-    echo "installing Mesa's Vulkan drivers (mesa-vulkan-drivers) for the GPU tests"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq mesa-vulkan-drivers >/dev/null
-  else
-    echo "Mesa's Vulkan driver is missing: run 'sudo apt-get install -y mesa-vulkan-drivers', then this again." >&2
-    exit 1
-  fi
+  bash scripts/need-packages.sh "Mesa's Vulkan driver, for the GPU tests" libvulkan1 mesa-vulkan-drivers
+fi
+# A test forces wgpu's GL backend, whose llvmpipe adapter comes from Mesa's EGL.
+if ! ldconfig -p | grep -q "libEGL_mesa.so.0"; then
+  bash scripts/need-packages.sh "Mesa's EGL, for the GL adapter's test" libegl1 libegl-mesa0
 fi
 export WGPU_BACKEND="${WGPU_BACKEND:-vulkan}"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"

@@ -1,19 +1,18 @@
 #!/usr/bin/env bash
 # Runs a command with an X display: the one in DISPLAY, else a private Xvfb
-# (installed with apt-get where missing, as root), stopped afterwards.
+# (installed with apt-get where missing, as root, with the libraries winit
+# opens), stopped afterwards.
 # Usage: scripts/with-display.sh COMMAND [ARGS...]
 set -euo pipefail
 if [ -n "${DISPLAY:-}" ]; then
   exec "$@"
 fi
-if ! command -v Xvfb >/dev/null 2>&1; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-    echo "installing Xvfb (xvfb) for a window without a display" >&2
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb >/dev/null
-  else
-    echo "no DISPLAY and no Xvfb: run 'sudo apt-get install -y xvfb', then this again." >&2
-    exit 1
-  fi
+# A window needs, besides an X server, the libraries winit opens at run time
+# (found missing on a bare Debian 12: libXcursor, libXi, libxkbcommon-x11).
+if ! command -v Xvfb >/dev/null 2>&1 || ! ldconfig -p | grep -q "libxkbcommon-x11.so.0" ||
+  ! ldconfig -p | grep -q "libXcursor.so.1" || ! ldconfig -p | grep -q "libXi.so.6"; then
+  bash "$(dirname "$0")/need-packages.sh" "a window without a display" \
+    xvfb libxcursor1 libxi6 libxkbcommon-x11-0
 fi
 # A display number no other X server holds.
 display=97

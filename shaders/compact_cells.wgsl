@@ -2,31 +2,60 @@
 // the cube of each active cell (or for `exact` its surface box) is made from the
 // vertex and instance index, and the fragment loads its cell's 27 Bernstein values.
 
-// Per active cell, in draw order: 27 Bernstein values, and the cell's linear
-// index packed in 24 bits (4 cells per 3 words; grids of up to 2^24 cells) or,
-// when `frame.limits.z` is 32, one word each.
-@group(0) @binding(1) var<storage, read> bernstein: array<f32>;
-@group(0) @binding(2) var<storage, read> cell_ids: array<u32>;
+// The active cells lie in draw order in one or more storage buffers ("chunks",
+// `chunk0`, `chunk1`, ..., declared with `chunk_word` before this file by
+// `shaders::compact_chunks`), `frame.limits.x` cells each. Chunk k holds the
+// cells k * per .. (k + 1) * per, at their local slot m: the 27 Bernstein values
+// at words 27 m .. 27 m + 26 (f32 bits), then from word 27 per the cells'
+// indices (`frame.limits.z` bits each: linear indices packed in 24 bits, 4 cells
+// per 3 words, on grids of up to 2^24 cells; one word each up to 2^32 cells;
+// else (i, j, k) in two words); `exact.wgsl` reads the surface boxes after them.
 
-fn cell_id(n: u32) -> u32 {
+// The chunk of draw slot n, and n's slot within it.
+fn chunk_of(n: u32) -> vec2<u32> {
+    let per = frame.limits.x;
+    return vec2<u32>(n / per, n % per);
+}
+
+// Words of a chunk's cell indices: 24 bits each, one word each, or two words
+// each (x | y << 16, then z) on grids of more than 2^32 cells.
+fn id_words() -> u32 {
+    let per = frame.limits.x;
+    if frame.limits.z == 64u {
+        return 2u * per;
+    }
     if frame.limits.z == 32u {
-        return cell_ids[n];
+        return per;
     }
-    let bit = n * 24u;
-    let word = bit / 32u;
+    return (per * 3u + 3u) / 4u;
+}
+
+// The cell (i, j, k) of draw slot n.
+fn cell_of_slot(n: u32) -> vec3<u32> {
+    let at = chunk_of(n);
+    let base = 27u * frame.limits.x;
+    if frame.limits.z == 64u {
+        let xy = chunk_word(at.x, base + 2u * at.y);
+        return vec3<u32>(xy & 0xffffu, xy >> 16u, chunk_word(at.x, base + 2u * at.y + 1u));
+    }
+    if frame.limits.z == 32u {
+        return cell_of_index(chunk_word(at.x, base + at.y));
+    }
+    let bit = at.y * 24u;
+    let word = base + bit / 32u;
     let shift = bit % 32u;
-    var v = cell_ids[word] >> shift;
+    var v = chunk_word(at.x, word) >> shift;
     if shift > 8u {
-        v = v | (cell_ids[word + 1u] << (32u - shift));
+        v = v | (chunk_word(at.x, word + 1u) << (32u - shift));
     }
-    return v & 0xffffffu;
+    return cell_of_index(v & 0xffffffu);
 }
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) position: vec3<f32>,
     @location(1) @interpolate(flat) cell: u32,
-    @location(2) @interpolate(flat) id: u32,
+    @location(2) @interpolate(flat) cell_ijk: vec3<u32>,
 };
 
 // The box is drawn this many pixels larger on each side than it is, so that the
@@ -47,16 +76,16 @@ fn pixel_length(p: vec3<f32>, pixels: f32) -> f32 {
 // Corner `corner` (bits x = 1, y = 2, z = 4) of the box lo..hi (cell-local) of
 // the cell of draw slot `instance`, moved out by `DILATION_PIXELS`.
 fn cell_vertex(instance: u32, corner: u32, lo: vec3<f32>, hi: vec3<f32>) -> VsOut {
-    let id = cell_id(instance);
+    let ijk = cell_of_slot(instance);
     let bits = vec3<f32>(f32(corner & 1u), f32((corner >> 1u) & 1u), f32((corner >> 2u) & 1u));
-    let cell = vec3<f32>(cell_of_index(id));
+    let cell = vec3<f32>(ijk);
     let margin = pixel_length((cell + 0.5 * (lo + hi)) * frame.h.xyz, DILATION_PIXELS);
     let p = (cell + mix(lo, hi, bits)) * frame.h.xyz + (2.0 * bits - 1.0) * margin;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
     out.position = p;
     out.cell = instance;
-    out.id = id;
+    out.cell_ijk = ijk;
     return out;
 }
 
@@ -152,7 +181,7 @@ fn gradient_at(s: f32) -> vec3<f32> {
 // a pixel then marches the same ray, so that no crack opens between two. Sets
 // `cell_lo` and `ray_dir`.
 fn pixel_span(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
-    cell_lo = vec3<f32>(cell_of_index(in.id)) * frame.h.xyz;
+    cell_lo = vec3<f32>(in.cell_ijk) * frame.h.xyz;
     ray_dir = pixel_ray(in.clip.xy);
     let eye = frame.eye.xyz - cell_lo;
     return vec2<f32>(
@@ -169,8 +198,9 @@ fn begin_fragment(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
     if span.y <= span.x {
         return -1.0;
     }
+    let at = chunk_of(in.cell);
     for (var n = 0u; n < 27u; n++) {
-        coef[n] = bernstein[in.cell * 27u + n];
+        coef[n] = bitcast<f32>(chunk_word(at.x, at.y * 27u + n));
     }
     ray_start = frame.eye.xyz + ray_dir * span.x;
     return span.y - span.x;

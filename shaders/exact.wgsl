@@ -8,13 +8,15 @@ const MAX_PIECES: u32 = 64u;  // as MAX_PIECES of exact.rs
 const MAX_REFINE: u32 = 40u;
 
 // Per drawn cell, the box within it where its surface can lie (`SurfaceBox::pack`):
-// low corner x, y, z and high x in the bytes of the first word, high y, z in the second.
-@group(0) @binding(3) var<storage, read> boxes: array<u32>;
+// low corner x, y, z and high x in the bytes of the first word, high y, z in the
+// second; in each chunk two words per cell after the cell indices.
 
 // The surface box of draw slot n, cell-local: low corner, high corner.
 fn surface_box(n: u32) -> array<vec3<f32>, 2> {
-    let a = boxes[2u * n];
-    let b = boxes[2u * n + 1u];
+    let at = chunk_of(n);
+    let base = 27u * frame.limits.x + id_words() + 2u * at.y;
+    let a = chunk_word(at.x, base);
+    let b = chunk_word(at.x, base + 1u);
     let lo = vec3<f32>(f32(a & 255u), f32((a >> 8u) & 255u), f32((a >> 16u) & 255u));
     let hi = vec3<f32>(f32(a >> 24u), f32(b & 255u), f32((b >> 8u) & 255u));
     return array<vec3<f32>, 2>(lo / 255.0, hi / 255.0);

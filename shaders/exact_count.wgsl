@@ -5,8 +5,11 @@
 // it is rejected before it runs; one that runs and whose ray meets its cell's
 // box is counted, and a hit moves `nearest`. `frame.limits.w` is the image width.
 
-@group(0) @binding(4) var<storage, read_write> fragments: array<atomic<u32>>;
-@group(0) @binding(5) var<storage, read_write> nearest: array<atomic<u32>>;
+// At bindings 1 and 2, before the cells' chunks (`exact_count.rs`):
+// lavapipe (Mesa 22.3) lost the atomic adds to a writable buffer bound after
+// eight read-only ones.
+@group(0) @binding(1) var<storage, read_write> fragments: array<atomic<u32>>;
+@group(0) @binding(2) var<storage, read_write> nearest: array<atomic<u32>>;
 
 @fragment
 fn fs_count(in: VsOut) -> Shaded {

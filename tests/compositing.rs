@@ -22,10 +22,7 @@ fn gpu() -> Option<GpuContext> {
     match GpuContext::from_env() {
         Ok(ctx) => Some(ctx),
         Err(e) => {
-            assert!(
-                std::env::var_os("CELLMARCH_REQUIRE_GPU").is_none(),
-                "CELLMARCH_REQUIRE_GPU is set: {e}"
-            );
+            assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}");
             eprintln!("note: no GPU adapter ({e}); install mesa-vulkan-drivers to run this test");
             None
         }

@@ -39,10 +39,7 @@ fn the_headless_path_renders_and_writes_image_and_depth_on_gpu_and_cpu() {
             assert!(differ * 200 < frame.depth.len(), "{differ} pixels hit on one side only");
             frame.write_png(&dir.join("gpu.png")).unwrap();
         }
-        Err(e) => assert!(
-            std::env::var_os("CELLMARCH_REQUIRE_GPU").is_none(),
-            "CELLMARCH_REQUIRE_GPU is set: {e}"
-        ),
+        Err(e) => assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}"),
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

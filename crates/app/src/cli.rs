@@ -165,9 +165,59 @@ pub struct RenderArgs {
     /// Frames to render; the frame time is their median.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10000), allow_negative_numbers = true)]
     pub frames: u32,
-    /// Render on the CPU instead of the GPU.
-    #[arg(long)]
+    /// Where frames are drawn: `auto` takes the GPU on a hardware adapter and
+    /// the CPU where the only adapter is a software rasterizer (faster there),
+    /// where none can run the passes, or where the device refuses the field;
+    /// `gpu` insists and fails with a clear error where it cannot run.
+    #[arg(long, value_enum, default_value_t = RendererArg::Auto)]
+    pub renderer: RendererArg,
+    /// The same as `--renderer cpu`.
+    #[arg(long, conflicts_with = "renderer")]
     pub cpu: bool,
+}
+
+impl RenderArgs {
+    /// The renderer asked for, `--cpu` read as `--renderer cpu`.
+    pub fn renderer_kind(&self) -> cellmarch_render::RendererKind {
+        if self.cpu {
+            return cellmarch_render::RendererKind::Cpu;
+        }
+        match self.renderer {
+            RendererArg::Auto => cellmarch_render::RendererKind::Auto,
+            RendererArg::Gpu => cellmarch_render::RendererKind::Gpu,
+            RendererArg::Cpu => cellmarch_render::RendererKind::Cpu,
+        }
+    }
+
+    /// `--cpu` folded into `--renderer`, so that one field holds the choice.
+    pub fn fold_cpu_flag(&mut self) {
+        if self.cpu {
+            self.renderer = RendererArg::Cpu;
+            self.cpu = false;
+        }
+    }
+
+    /// A setting only the GPU draws, named as its flag.
+    pub fn gpu_only_setting(&self) -> Option<&'static str> {
+        if self.outlines {
+            Some("--outlines")
+        } else if self.color_by == ColorByArg::Work {
+            Some("--color-by work")
+        } else {
+            None
+        }
+    }
+}
+
+/// `--renderer`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RendererArg {
+    /// The GPU on a hardware adapter, else the CPU.
+    Auto,
+    /// The GPU, or an error.
+    Gpu,
+    /// The CPU renderers.
+    Cpu,
 }
 
 /// `--color-by`.

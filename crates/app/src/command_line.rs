@@ -54,7 +54,12 @@ pub fn render_words(args: &RenderArgs, output: &Path) -> Vec<String> {
     w.value_if("--background", &vec3(args.background), args.background != d.background);
     w.value_if("--color-by", &enum_name(args.color_by), args.color_by != d.color_by);
     w.flag_if("--outlines", args.outlines);
-    w.flag_if("--cpu", args.cpu);
+    let renderer = if args.cpu {
+        crate::cli::RendererArg::Cpu
+    } else {
+        args.renderer
+    };
+    w.value_if("--renderer", &enum_name(renderer), renderer != d.renderer);
     w.value_if("-o", &output.display().to_string(), true);
     w.0
 }

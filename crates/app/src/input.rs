@@ -67,6 +67,17 @@ fn load_at_zero(args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, Op
     }
 }
 
+/// The grid a built-in scene will be fitted on, known before the fit (`None`
+/// for files, whose grid comes from reading them).
+pub fn scene_grid(args: &InputArgs) -> Option<Grid> {
+    let scene = Scene::from_name(args.scene.as_deref()?)?;
+    let (min, max) = match args.bounds {
+        None => scene.domain(),
+        Some(b) => (DVec3::new(b[0], b[1], b[2]), DVec3::new(b[3], b[4], b[5])),
+    };
+    Grid::cubic(args.res, min, max).ok()
+}
+
 fn load_scene(name: &str, args: &InputArgs, progress: &dyn Progress) -> Result<Spline> {
     let scene = Scene::from_name(name).with_context(|| format!("--scene {name}: no such scene"))?;
     if args.inside_negative {

@@ -21,7 +21,10 @@ use clap::Parser;
 
 fn main() -> std::process::ExitCode {
     quiet_vulkan_loader();
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    // wgpu-hal logs its probing of backends that are not there (EGL without a
+    // driver, say) as errors; cellmarch says itself which adapters it passed
+    // over. `RUST_LOG` shows them again.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,wgpu_hal=off")).init();
     let cli = cli::Cli::parse();
     match commands::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,

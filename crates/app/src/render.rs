@@ -4,11 +4,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use cellmarch_field::human_bytes;
 use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
 use cellmarch_render::{
     BufferBytes, Camera, ColorBy, CpuScene, DepthMode, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer,
-    Layout, Method, RenderOutput, RenderSettings, Shading, SparseCells, TimingSource, dense_cells, render_cpu,
-    render_sparse,
+    Layout, Method, RenderError, RenderOutput, RenderSettings, RendererChoice, RendererKind, Shading, SparseCells,
+    TimingSource, adapter_label, check_dense_memory, choose_renderer, dense_cells_checked, render_cpu, render_sparse,
 };
 use glam::DVec3;
 use serde::Serialize;
@@ -26,26 +27,30 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     }
     let settings = settings(args);
     settings.validate()?;
-    if args.cpu && (args.outlines || args.color_by == ColorByArg::Work) {
-        bail!("--outlines and --color-by work are drawn on the GPU only, not with --cpu");
-    }
+    let kind = args.renderer_kind();
+    let gpu_only = args.gpu_only_setting();
     // Before the fit, which can take long: the image's size does not depend on it.
     check_frame_memory(args.size)?;
+    let choice = choose_renderer(kind, gpu_only).context("--renderer gpu")?;
+    for line in &choice.skipped {
+        eprintln!("note: {line}");
+    }
+    if choice.on_cpu() {
+        if let Some(setting) = gpu_only {
+            bail!(
+                "{setting} is drawn on the GPU only, and the renderer is the CPU: {}",
+                choice.reason
+            );
+        }
+        if let (Method::Conventional, Some(grid)) = (settings.method, input::scene_grid(&args.input)) {
+            check_dense_memory(&grid).with_context(|| format!("--res {}", args.input.res))?;
+        }
+    }
     let spline = input::load(&args.input, progress)?;
     let camera = camera(args, &spline);
     camera.validate()?;
     let active = spline.active_cells(search(args.active, args.samples), progress);
-    let frame = if args.cpu {
-        render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
-    } else {
-        match GpuContext::from_env() {
-            Ok(ctx) => render_on_gpu(&ctx, &spline, &active, &camera, args)?,
-            Err(e) => {
-                eprintln!("note: {e}; rendering on the CPU");
-                render_on_cpu(&spline, &active, &camera, &settings, args.frames)?
-            }
-        }
-    };
+    let frame = render_frame(choice, args, &spline, &active, &camera)?;
     write_outputs(args, &frame.output)?;
     if let Some(path) = &args.stats {
         let stats = Stats::new(args, &spline, &active, &camera, &frame);
@@ -65,6 +70,48 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     Ok(())
 }
 
+/// The frame of `args` on `choice`'s renderer, with a note line on standard
+/// error saying which renderer runs and why, and under `auto` the CPU's taking
+/// over where the device refuses the field.
+fn render_frame(
+    choice: RendererChoice,
+    args: &RenderArgs,
+    spline: &Spline,
+    active: &ActiveCells,
+    camera: &Camera,
+) -> Result<Rendered> {
+    let settings = settings(args);
+    let Some(ctx) = &choice.gpu else {
+        eprintln!("note: renderer cpu: {}", choice.reason);
+        return render_on_cpu(spline, active, camera, &settings, args, choice.reason);
+    };
+    eprintln!("note: renderer gpu: {}", choice.reason);
+    let fall_back = args.renderer_kind() == RendererKind::Auto && args.gpu_only_setting().is_none();
+    match render_on_gpu(ctx, spline, active, camera, args, choice.reason.clone()) {
+        Err(e) if fall_back && device_refusal(&e) => {
+            let reason = format!("the device refused the field: {e:#}");
+            eprintln!("note: renderer cpu instead: {reason}");
+            render_on_cpu(spline, active, camera, &settings, args, reason)
+        }
+        other => other,
+    }
+}
+
+/// Whether `e` is the device refusing what the CPU can draw: a field or image
+/// beyond its limits, or pixels wider than the cells' drawing allows.
+fn device_refusal(e: &anyhow::Error) -> bool {
+    matches!(
+        e.downcast_ref::<RenderError>(),
+        Some(RenderError::TooLarge { .. })
+            | Some(RenderError::BadSetting { what: "--size", .. })
+            | Some(RenderError::BadCamera { what: "--fov", .. })
+            | Some(RenderError::BadSetting {
+                what: "--layout compact",
+                ..
+            })
+    )
+}
+
 /// Host bytes per pixel of a rendered frame: colour, depth and normals as read
 /// back, and the encoded image's rows.
 const FRAME_BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4;
@@ -77,9 +124,9 @@ fn check_frame_memory((width, height): (u32, u32)) -> Result<()> {
     let available = cellmarch_field::available_memory();
     if needed > available {
         bail!(
-            "--size {width}x{height}: the frame needs about {:.1} GB of memory and {:.1} GB are available",
-            needed as f64 / 1e9,
-            available as f64 / 1e9
+            "--size {width}x{height}: the frame needs about {} of memory and {} are available",
+            human_bytes(needed),
+            human_bytes(available)
         );
     }
     Ok(())
@@ -91,6 +138,8 @@ pub struct Rendered {
     timing: FrameTiming,
     adapter: String,
     renderer: &'static str,
+    /// Why this renderer drew the frame.
+    reason: String,
     buffers: Vec<BufferBytes>,
     fragments: Option<FragmentCount>,
 }
@@ -168,6 +217,7 @@ fn render_on_gpu(
     active: &ActiveCells,
     camera: &Camera,
     args: &RenderArgs,
+    reason: String,
 ) -> Result<Rendered> {
     let mut renderer = gpu_renderer(ctx, spline, active, camera, args)?;
     let (output, timing) = renderer.render(camera, args.frames)?;
@@ -180,8 +230,9 @@ fn render_on_gpu(
     Ok(Rendered {
         output,
         timing,
-        adapter: format!("{} ({:?})", ctx.adapter.name, ctx.adapter.backend),
+        adapter: adapter_label(&ctx.adapter),
         renderer: "gpu",
+        reason,
         buffers: renderer.buffer_bytes(),
         fragments,
     })
@@ -192,12 +243,14 @@ fn render_on_cpu(
     active: &ActiveCells,
     camera: &Camera,
     settings: &RenderSettings,
-    frames: u32,
+    args: &RenderArgs,
+    reason: String,
 ) -> Result<Rendered> {
-    // `conventional` marches the dense cells; the active-cell methods run on
-    // the fast sparse traversal (the same hits as `render_cpu`'s per-cell oracle).
+    // `conventional` marches the dense cells, where they fit in memory; the
+    // active-cell methods run on the fast sparse traversal (the same hits as
+    // `render_cpu`'s per-cell oracle).
     let dense = match settings.method {
-        Method::Conventional => dense_cells(spline),
+        Method::Conventional => dense_cells_checked(spline).with_context(|| format!("--res {}", args.input.res))?,
         _ => Vec::new(),
     };
     let sparse = match settings.method {
@@ -210,7 +263,7 @@ fn render_on_cpu(
     };
     let mut times = Vec::new();
     let mut output = None;
-    for _ in 0..frames {
+    for _ in 0..args.frames {
         let started = Instant::now();
         output = Some(match &sparse {
             Some(cells) => render_sparse(cells, camera, settings),
@@ -224,6 +277,7 @@ fn render_on_cpu(
         timing: FrameTiming::of(times, TimingSource::WallClock),
         adapter: format!("CPU ({} threads)", rayon::current_num_threads()),
         renderer: "cpu",
+        reason,
         buffers,
         fragments: None,
     })
@@ -301,6 +355,8 @@ struct Stats<'a> {
     size: [u32; 2],
     hit_pixels: usize,
     renderer: &'static str,
+    /// Why that renderer drew the frame.
+    renderer_reason: &'a str,
     adapter: &'a str,
     buffers: &'a [BufferBytes],
     device_bytes: u64,
@@ -327,6 +383,7 @@ impl<'a> Stats<'a> {
             size: [camera.width, camera.height],
             hit_pixels: f.output.hit_count(),
             renderer: f.renderer,
+            renderer_reason: &f.reason,
             adapter: &f.adapter,
             buffers: &f.buffers,
             device_bytes: f.buffers.iter().map(|b| b.bytes).sum(),
@@ -336,5 +393,65 @@ impl<'a> Stats<'a> {
             frames_ms: &f.timing.frames_ms,
             timing: f.timing.source,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+    use crate::cli::{Cli, Command, RendererArg};
+
+    fn render_args(words: &[&str]) -> RenderArgs {
+        let words = ["cellmarch", "render"].iter().chain(words);
+        match Cli::try_parse_from(words).expect("the flags parse").command {
+            Command::Render(args) => *args,
+            _ => unreachable!("a render command"),
+        }
+    }
+
+    /// A device whose storage bindings hold 1 KiB: too small for any field but the tiniest.
+    fn cramped_gpu() -> Option<GpuContext> {
+        let choice = match GpuContext::adapter_from_env() {
+            Ok(choice) => choice,
+            Err(e) => {
+                assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}");
+                return None;
+            }
+        };
+        Some(GpuContext::from_choice_with_binding_size(choice, 1024).expect("a device"))
+    }
+
+    #[test]
+    fn auto_draws_on_the_cpu_where_the_device_refuses_the_field_and_gpu_keeps_the_error() {
+        let Some(ctx) = cramped_gpu() else { return };
+        let mut args = render_args(&["--scene", "sphere", "--res", "12", "--size", "24x24", "-o", "never.png"]);
+        let spline = input::load(&args.input, &cellmarch_field::NoProgress).unwrap();
+        let camera = camera(&args, &spline);
+        let active = spline.active_cells(search(args.active, args.samples), &cellmarch_field::NoProgress);
+        let choice = |ctx: &GpuContext| RendererChoice {
+            gpu: Some(ctx.clone()),
+            reason: "a hardware adapter (the test's)".into(),
+            skipped: Vec::new(),
+        };
+        let frame = render_frame(choice(&ctx), &args, &spline, &active, &camera).expect("auto falls back");
+        assert_eq!(frame.renderer, "cpu");
+        assert!(
+            frame.reason.contains("the device refused the field"),
+            "{}",
+            frame.reason
+        );
+        assert!(frame.output.hit_count() > 50);
+        let on_cpu = render_on_cpu(&spline, &active, &camera, &settings(&args), &args, String::new()).unwrap();
+        assert_eq!(frame.output.color, on_cpu.output.color, "the CPU's picture");
+        args.renderer = RendererArg::Gpu;
+        let err = render_frame(choice(&ctx), &args, &spline, &active, &camera)
+            .err()
+            .expect("--renderer gpu keeps the error");
+        assert!(
+            matches!(err.downcast_ref::<RenderError>(), Some(RenderError::TooLarge { .. })),
+            "{err:#}"
+        );
     }
 }

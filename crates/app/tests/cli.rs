@@ -178,6 +178,23 @@ fn failed_export_leaves_the_old_file_untouched() {
     assert_eq!(std::fs::read(&target).unwrap(), b"previous");
 }
 
+/// `gpu` where the GPU tests must run on a GPU ([`cellmarch_testkit::gpu_required`]),
+/// else `auto`.
+fn renderer_under_test() -> &'static str {
+    if cellmarch_testkit::gpu_required() {
+        "gpu"
+    } else {
+        "auto"
+    }
+}
+
+/// Fails where the GPU was required and the statistics say another renderer ran.
+fn assert_ran_where_required(stats: &serde_json::Value) {
+    if cellmarch_testkit::gpu_required() {
+        assert_eq!(stats["renderer"], "gpu", "CELLMARCH_REQUIRE_GPU is set: {stats}");
+    }
+}
+
 fn cellmarch_env(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_cellmarch"));
     c.args(args);
@@ -212,6 +229,8 @@ fn render_writes_every_output() {
         &stats,
         "--frames",
         "2",
+        "--renderer",
+        renderer_under_test(),
     ];
     let out = cellmarch_env(&args, &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -229,6 +248,7 @@ fn render_writes_every_output() {
     assert!(s["adapter"].as_str().unwrap().len() > 3);
     assert!(["gpu-timestamps", "wall-clock"].contains(&s["timing"].as_str().unwrap()));
     let active = s["active_cells"].as_u64().unwrap();
+    assert_ran_where_required(&s);
     if s["renderer"] == "gpu" {
         assert_eq!(
             s["device_bytes"].as_u64().unwrap(),
@@ -258,7 +278,8 @@ fn a_missing_adapter_falls_back_to_the_cpu_with_one_note() {
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert_eq!(err.matches("rendering on the CPU").count(), 1, "{err}");
+    assert_eq!(err.matches("note: renderer cpu: ").count(), 1, "{err}");
+    assert!(err.contains("WGPU_ADAPTER_NAME"), "{err}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("CPU"));
     assert!(run(args(&cpu, &["--cpu"]), &[]).status.success());
     assert_eq!(
@@ -422,7 +443,10 @@ fn exact_renders_on_gpu_and_cpu_alike_and_checks_its_tolerance() {
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
     let mut hits = Vec::new();
-    for (name, extra) in [("g.json", None), ("c.json", Some("--cpu"))] {
+    for (name, extra) in [
+        ("g.json", ["--renderer", renderer_under_test()]),
+        ("c.json", ["--renderer", "cpu"]),
+    ] {
         let stats = p(name);
         let mut args = vec![
             "render", "--scene", "torus", "--res", "16", "--size", "40x30", "--method", "exact", "-o",
@@ -436,6 +460,9 @@ fn exact_renders_on_gpu_and_cpu_alike_and_checks_its_tolerance() {
         let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
         assert_eq!(s["method"], "exact");
         let per_pixel = &s["fragments_per_hit_pixel"];
+        if name == "g.json" {
+            assert_ran_where_required(&s);
+        }
         if s["renderer"] == "gpu" {
             assert!(per_pixel.as_f64().unwrap() >= 1.0, "{s}");
         } else {
@@ -570,4 +597,136 @@ fn info_reports_each_isovalue_asked_as_the_search_of_the_shifted_field_finds_it(
     assert!(err.contains("--iso and --isovalues"), "{err}");
     let err = fails(&info(&["--isovalues", "0.1,nan"]));
     assert!(err.contains("--isovalues"), "{err}");
+}
+
+/// The pixels of a rendered PNG that are not the default background.
+fn hit_mask(path: &std::path::Path) -> Vec<bool> {
+    let image = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    let background = image.get_pixel(0, 0).0;
+    image.pixels().map(|p| p.0 != background).collect()
+}
+
+/// The renderer a run's note line names (`note: renderer gpu: ...`), checked to be the only such line.
+fn renderer_line(stderr: &str) -> (String, String) {
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("note: renderer ")).collect();
+    assert_eq!(lines.len(), 1, "one note line says which renderer ran: {stderr}");
+    let rest = lines[0].trim_start_matches("note: renderer ");
+    let (which, why) = rest.split_once(": ").expect("renderer: reason");
+    (which.to_string(), why.to_string())
+}
+
+#[test]
+fn every_adapter_setup_gives_the_cpus_picture_and_says_which_renderer_ran() {
+    let dir = tempfile::tempdir().unwrap();
+    let render = |name: &str, env: &[(&str, &str)], renderer: &str| {
+        let png = dir.path().join(format!("{name}.png"));
+        let stats = dir.path().join(format!("{name}.json"));
+        let (png_s, stats_s) = (png.to_str().unwrap(), stats.to_str().unwrap());
+        let args = [
+            "render",
+            "--scene",
+            "torus",
+            "--res",
+            "16",
+            "--size",
+            "48x40",
+            "--method",
+            "exact",
+            "--renderer",
+            renderer,
+            "-o",
+            png_s,
+            "--stats",
+            stats_s,
+        ];
+        let out = cellmarch_env(&args, env);
+        (out, png, stats)
+    };
+    let (out, cpu_png, _) = render("cpu", &[], "cpu");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cpu = hit_mask(&cpu_png);
+    assert!(cpu.iter().filter(|&&h| h).count() > 100);
+    let same_hits = |png: &std::path::Path, what: &str| {
+        let differ = hit_mask(png).iter().zip(&cpu).filter(|(a, b)| a != b).count();
+        assert!(differ <= 4, "{what}: {differ} pixels hit on one side only");
+    };
+    let cases: [(&str, &[(&str, &str)]); 4] = [
+        ("gl", &[("WGPU_BACKEND", "gl")]),
+        ("vulkan", &[("WGPU_BACKEND", "vulkan")]),
+        ("no-such-adapter", &[("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere")]),
+        ("no-vulkan-driver", &[("VK_ICD_FILENAMES", "/nonexistent/icd.json")]),
+    ];
+    for (name, env) in cases {
+        let (out, png, stats) = render(name, env, "auto");
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{name}: {err}");
+        let (which, why) = renderer_line(&err);
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(s["renderer"], which.as_str(), "{name}: {err}");
+        assert_eq!(s["renderer_reason"], why.as_str(), "{name}");
+        if name == "no-such-adapter" {
+            assert_eq!(which, "cpu", "{name}: {err}");
+        }
+        if err.contains("llvmpipe") && err.contains("(Gl)") {
+            // Mesa's GL adapter (scripts/test.sh installs its EGL) is found, and passed over.
+            assert!(err.contains("(Gl) skipped: R32Float is not renderable"), "{err}");
+        }
+        if which == "gpu" {
+            assert!(
+                !s["adapter"].as_str().unwrap().contains("llvmpipe"),
+                "auto took a software adapter: {s}"
+            );
+        }
+        same_hits(&png, name);
+    }
+    // The GPU, asked for: lavapipe draws the CPU's hit pixels; the GL adapter,
+    // which renders no R32Float, is refused naming what it lacks.
+    let (out, png, stats) = render("vulkan-gpu", &[("WGPU_BACKEND", "vulkan")], "gpu");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    if out.status.success() {
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(s["renderer"], "gpu", "{s}");
+        assert_eq!(renderer_line(&err).0, "gpu");
+        same_hits(&png, "vulkan, --renderer gpu");
+    } else {
+        assert!(
+            !cellmarch_testkit::gpu_required(),
+            "CELLMARCH_REQUIRE_GPU is set: {err}"
+        );
+        assert!(err.contains("--renderer gpu") && !err.contains("panicked"), "{err}");
+    }
+    let (out, png, _) = render("gl-gpu", &[("WGPU_BACKEND", "gl")], "gpu");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!png.exists() || out.status.success(), "no half-written output: {err}");
+    if !out.status.success() {
+        let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error")).collect();
+        assert_eq!(errors.len(), 1, "one clear message: {err}");
+        assert!(errors[0].starts_with("error: --renderer gpu: "), "{err}");
+        assert!(
+            err.contains("R32Float is not renderable") || err.contains("no adapter for WGPU_BACKEND=gl"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn conventional_on_the_cpu_past_the_host_memory_is_refused_naming_res_and_the_bytes() {
+    let err = fails(&[
+        "render",
+        "--scene",
+        "sphere",
+        "--res",
+        "4096",
+        "--method",
+        "conventional",
+        "--renderer",
+        "cpu",
+        "--stats",
+        "/tmp/cellmarch-never-conventional.json",
+    ]);
+    assert!(err.contains("--res 4096"), "{err}");
+    assert!(err.contains("7.4 TB"), "the 4096^3 cells' 27 f32 each: {err}");
+    assert_eq!(err.lines().count(), 1, "one message, before the fit: {err}");
 }

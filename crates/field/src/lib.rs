@@ -66,7 +66,7 @@ pub use fit_scene::{LIPSCHITZ_BAND_CELLS, fit_closure, fit_scene};
 pub use fit_volume::{Volume, fit_volume};
 pub use grid::Grid;
 pub use iso_index::IsoIndex;
-pub use memory::available_memory;
+pub use memory::{available_memory, check_available, human as human_bytes};
 pub use morton::{morton_decode, morton_encode};
 pub use progress::{NoProgress, Progress};
 pub use scan::{

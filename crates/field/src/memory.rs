@@ -7,18 +7,30 @@ use sysinfo::{MemoryRefreshKind, RefreshKind, System};
 use crate::FieldError;
 
 /// Bytes of memory available to a new allocation now (RAM not in use, page
-/// cache included), as the operating system reports it; `u64::MAX` where it
-/// reports nothing.
+/// cache included), as the operating system reports it, and no more than the
+/// process's control group has left under its limit where one is set
+/// (containers, CI); `u64::MAX` where nothing is reported.
 pub fn available_memory() -> u64 {
     let refresh = RefreshKind::nothing().with_memory(MemoryRefreshKind::nothing().with_ram());
-    match System::new_with_specifics(refresh).available_memory() {
-        0 => u64::MAX,
+    let system = System::new_with_specifics(refresh);
+    let total = system.total_memory();
+    let host = match system.available_memory() {
+        0 => return u64::MAX,
         bytes => bytes,
-    }
+    };
+    // A limit below the machine's memory, less what the group's processes
+    // hold (not its page cache, which the kernel reclaims first).
+    let limits = if total > 0 { system.cgroup_limits() } else { None };
+    let group = match limits {
+        Some(limits) if limits.total_memory < total => limits.total_memory.saturating_sub(limits.rss),
+        _ => u64::MAX,
+    };
+    host.min(group)
 }
 
-/// Refuses `what` where `needed` bytes exceed the available memory.
-pub(crate) fn check_available(what: impl FnOnce() -> String, needed: u64) -> Result<(), FieldError> {
+/// Refuses `what` where `needed` bytes exceed the available memory
+/// ([`available_memory`]), with [`FieldError::TooLarge`] naming both.
+pub fn check_available(what: impl FnOnce() -> String, needed: u64) -> Result<(), FieldError> {
     let limit = available_memory();
     if needed > limit {
         return Err(FieldError::TooLarge {
@@ -31,7 +43,7 @@ pub(crate) fn check_available(what: impl FnOnce() -> String, needed: u64) -> Res
 }
 
 /// `bytes` for people: "3.2 GB".
-pub(crate) fn human(bytes: u64) -> String {
+pub fn human(bytes: u64) -> String {
     let b = bytes as f64;
     match b {
         _ if b >= 1e12 => format!("{:.1} TB", b / 1e12),

@@ -2,11 +2,35 @@
 
 use std::collections::VecDeque;
 
-use cellmarch_field::{BRICK, BernsteinCell, Spline};
+use cellmarch_field::{BRICK, BernsteinCell, FieldError, Grid, Spline};
 
 /// The linear index of cell (i, j, k): x fastest, `(k * ny + j) * nx + i`.
 pub fn linear_index(dims: [u32; 3], cell: [u32; 3]) -> u64 {
     (u64::from(cell[2]) * u64::from(dims[1]) + u64::from(cell[1])) * u64::from(dims[0]) + u64::from(cell[0])
+}
+
+/// Host bytes [`dense_cells`] takes for `grid`: 27 f32 per cell.
+pub fn dense_cell_bytes(grid: &Grid) -> u64 {
+    grid.cell_count().saturating_mul(size_of::<BernsteinCell>() as u64)
+}
+
+/// Refuses [`dense_cells`] of `grid` where they would not fit in the host's
+/// available memory (`cellmarch_field::available_memory`, which counts a
+/// control group's limit), naming the grid and the bytes.
+pub fn check_dense_memory(grid: &Grid) -> Result<(), FieldError> {
+    cellmarch_field::check_available(
+        || {
+            let [x, y, z] = grid.dims;
+            format!("conventional on the CPU: every cell of the {x}x{y}x{z} grid (27 f32 each)")
+        },
+        dense_cell_bytes(grid),
+    )
+}
+
+/// [`dense_cells`], refused by [`check_dense_memory`] before anything is allocated.
+pub fn dense_cells_checked(spline: &Spline) -> Result<Vec<BernsteinCell>, FieldError> {
+    check_dense_memory(spline.grid())?;
+    Ok(dense_cells(spline))
 }
 
 /// The Bernstein form of every cell, at [`linear_index`]. A band-limited field

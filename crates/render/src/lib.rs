@@ -10,6 +10,7 @@
 
 mod accuracy;
 mod camera;
+mod choice;
 mod cpu;
 mod dense;
 mod error;
@@ -26,13 +27,14 @@ mod test_fields;
 pub use accuracy::{Accuracy, MISMATCH_CELLS};
 pub use camera::{Camera, Frame, HostMatrices, LinearRays, MAX_PIXEL_SPAN, PixelRays, PixelRect};
 pub use cellmarch_field as field;
+pub use choice::{RendererChoice, RendererKind, choose_renderer};
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
-pub use dense::{dense_cells, linear_index};
+pub use dense::{check_dense_memory, dense_cell_bytes, dense_cells, dense_cells_checked, linear_index};
 pub use error::RenderError;
 #[cfg(feature = "gpu")]
 pub use gpu::{
-    BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, HostDrawing, HostTarget,
-    TimingSource,
+    AdapterChoice, BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, HostDrawing,
+    HostTarget, TimingSource, adapter_label, choose_display_adapter, is_software, missing_capabilities,
 };
 pub use march::march_segment;
 pub use output::RenderOutput;

@@ -26,7 +26,8 @@ pub enum Layout {
     Paper,
     /// The cube made in the vertex shader from the vertex and instance index;
     /// per cell 27 f32 Bernstein values and the cell index in 24 bits (32 on
-    /// grids of more than 2^24 cells): at most 111 bytes (112).
+    /// grids of more than 2^24 cells, 64 past 2^32): at most 111 bytes (112,
+    /// 116), over as many storage bindings as the device's binding size needs.
     Compact,
 }
 

@@ -2,9 +2,11 @@
 
 mod common;
 
-use cellmarch_field::Scene;
-use cellmarch_render::{CpuScene, DrawOrder, GpuRenderer, Layout, Method, RenderSettings, dense_cells, render_cpu};
-use common::{camera, compare, gpu, scene};
+use cellmarch_field::{ActiveSearch, NoProgress, Scene};
+use cellmarch_render::{
+    Camera, CpuScene, DrawOrder, GpuRenderer, Layout, Method, RenderError, RenderSettings, dense_cells, render_cpu,
+};
+use common::{camera, compare, gpu, gpu_with_binding_size, scene};
 
 fn settings(method: Method, layout: Layout, steps: u32) -> RenderSettings {
     RenderSettings {
@@ -211,5 +213,134 @@ fn gpu_exact_matches_the_cpu_exact_reference_on_every_scene() {
             "{scene_kind:?}: depth p99 {} vs cell {cell}",
             d.p99_depth
         );
+    }
+}
+
+#[test]
+fn cells_split_over_several_bindings_render_as_in_one() {
+    let Some(ctx) = gpu() else { return };
+    let binding = 64 * 1024;
+    let Some(small) = gpu_with_binding_size(binding) else {
+        return;
+    };
+    let (spline, active) = scene(Scene::HoleySphere, 32);
+    let cam = camera(&spline, 96, 80);
+    for method in [Method::Proposed, Method::Exact] {
+        let s = settings(method, Layout::Compact, 200);
+        let mut whole = GpuRenderer::new(&ctx, &spline, &active, s, &cam).unwrap();
+        let mut split = GpuRenderer::new(&small, &spline, &active, s, &cam).unwrap();
+        let cells: Vec<u64> = split
+            .buffer_bytes()
+            .iter()
+            .filter(|b| b.name.starts_with("cells"))
+            .map(|b| b.bytes)
+            .collect();
+        assert!(cells.len() >= 5, "{method:?}: {cells:?}");
+        assert!(cells.iter().all(|&b| b <= binding), "{method:?}: {cells:?}");
+        let (a, _) = whole.render(&cam, 1).unwrap();
+        let (b, _) = split.render(&cam, 1).unwrap();
+        assert!(a.hit_count() > 300, "{}", a.hit_count());
+        let d = compare(&a, &b);
+        assert_eq!((d.silhouette, d.interior), (0, 0), "{method:?}: {d:?}");
+        assert_eq!(d.max_depth, 0.0, "{method:?}: the same arithmetic on the same cells");
+        assert_eq!(a.color, b.color, "{method:?}");
+        if method == Method::Exact {
+            let counts = (
+                whole.count_fragments(&cam).unwrap(),
+                split.count_fragments(&cam).unwrap(),
+            );
+            assert_eq!(counts.0, counts.1);
+        }
+        // A new isovalue's cells go into the same bindings.
+        let fewer = spline.level_set(0.2).active_cells(ActiveSearch::Exact, &NoProgress);
+        split.set_active_cells(&fewer, &cam).unwrap();
+        let (c, _) = split.render(&cam, 1).unwrap();
+        let reference = GpuRenderer::new(&ctx, &spline.level_set(0.2), &fewer, s, &cam)
+            .unwrap()
+            .render(&cam, 1)
+            .unwrap()
+            .0;
+        assert_eq!(c.color, reference.color, "{method:?} after new cells");
+        // Cells that need more bindings than the renderer holds: the pass is made anew.
+        let mut grown = GpuRenderer::new(&small, &spline.level_set(0.2), &fewer, s, &cam).unwrap();
+        let bindings = |r: &GpuRenderer| r.buffer_bytes().iter().filter(|b| b.name.starts_with("cells")).count();
+        let before = bindings(&grown);
+        grown.set_active_cells(&active, &cam).unwrap();
+        assert!(
+            bindings(&grown) > before,
+            "{method:?}: {before} bindings, then {}",
+            bindings(&grown)
+        );
+        let (g, _) = grown.render(&cam, 1).unwrap();
+        assert_eq!(g.color, a.color, "{method:?} after more cells");
+    }
+    // Past the bindings a stage may hold: refused, naming the limit.
+    let tiny = gpu_with_binding_size(4096).unwrap();
+    let s = settings(Method::Proposed, Layout::Compact, 200);
+    match GpuRenderer::new(&tiny, &spline, &active, s, &cam) {
+        Err(RenderError::TooLarge { what, .. }) => assert!(what.contains("storage bindings"), "{what}"),
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("{} cells fit in bindings of 4 KiB", active.len()),
+    }
+}
+
+/// A ball of `radius` around `centre`, positive inside.
+struct Ball {
+    centre: glam::DVec3,
+    radius: f64,
+}
+
+impl cellmarch_field::Closure for Ball {
+    fn eval(&self, x: glam::DVec3) -> f64 {
+        self.radius - (x - self.centre).length()
+    }
+    fn lipschitz(&self) -> f64 {
+        1.0
+    }
+}
+
+#[test]
+fn a_grid_of_more_than_2_to_the_32_cells_stores_cell_coordinates_and_renders_as_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    // 4096 x 4096 x 300 cells of edge 1; the ball's cells have linear indices past 2^32.
+    let grid = cellmarch_field::Grid::new(
+        [4096, 4096, 300],
+        glam::DVec3::ZERO,
+        glam::DVec3::new(4096.0, 4096.0, 300.0),
+    )
+    .unwrap();
+    assert!(grid.cell_count() > u64::from(u32::MAX));
+    let centre = glam::DVec3::new(4000.3, 4001.7, 290.2);
+    let ball = Ball { centre, radius: 4.2 };
+    let spline = cellmarch_field::fit_closure(&ball, grid, &NoProgress).unwrap();
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    assert!(!active.is_empty());
+    let far = (0..active.len())
+        .map(|n| cellmarch_render::linear_index(grid.dims, active.cell_index(n)))
+        .max()
+        .unwrap();
+    assert!(far > u64::from(u32::MAX), "{far}");
+    let mut cam = Camera::framing(centre - 6.0, centre + 6.0, 64, 48);
+    cam.target = centre;
+    for method in [Method::Proposed, Method::Exact] {
+        let s = settings(method, Layout::Compact, 20000);
+        let renderer = GpuRenderer::new(&ctx, &spline, &active, s, &cam).unwrap();
+        let ids: u64 = renderer
+            .buffer_bytes()
+            .iter()
+            .filter(|b| b.name.starts_with("cells"))
+            .map(|b| b.bytes)
+            .sum();
+        assert!(
+            ids >= 116 * active.len() as u64,
+            "two words of (i, j, k) per cell: {ids}"
+        );
+        let (g, _) = { renderer }.render(&cam, 1).unwrap();
+        let c = render_cpu(&CpuScene::Active(&active), &cam, &s);
+        assert!(c.hit_count() > 200, "the ball is in view: {}", c.hit_count());
+        let d = compare(&g, &c);
+        assert_eq!(d.interior, 0, "{method:?}: {d:?}");
+        assert!(d.silhouette <= c.hit_count() / 50, "{method:?}: {d:?}");
+        assert!(d.p99_depth < 0.01, "{method:?}: {d:?}");
     }
 }

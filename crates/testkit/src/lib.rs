@@ -30,6 +30,18 @@ pub fn shared_dir() -> Option<PathBuf> {
     None
 }
 
+/// Whether GPU tests must run on a GPU: `CELLMARCH_REQUIRE_GPU` set to anything
+/// but `0` or the empty string (`scripts/test.sh` sets 1 where the Vulkan
+/// driver is installed). A GPU test then fails where it would fall back or skip.
+pub fn gpu_required() -> bool {
+    requires(std::env::var("CELLMARCH_REQUIRE_GPU").ok().as_deref())
+}
+
+/// Whether a `CELLMARCH_REQUIRE_GPU` of `value` (`None`: unset) requires the GPU.
+fn requires(value: Option<&str>) -> bool {
+    value.is_some_and(|v| !matches!(v.trim(), "" | "0"))
+}
+
 /// A scan in the shared folder's `data/` (`bunny.ply`, `armadillo.obj`,
 /// `venus.ply`), read; `None` as [`shared_dir`] says.
 pub fn shared_scan(name: &str) -> Option<cellmarch_field::Scan> {
@@ -118,5 +130,23 @@ pub fn criterion_main(name: &str, benches: fn()) {
     if bench_requested(name) {
         benches();
         criterion::Criterion::default().configure_from_args().final_summary();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn require_gpu_0_and_empty_mean_not_required() {
+        for (value, required) in [
+            (None, false),
+            (Some(""), false),
+            (Some("0"), false),
+            (Some(" 0 "), false),
+        ] {
+            assert_eq!(super::requires(value), required, "{value:?}");
+        }
+        for value in ["1", "yes", "true"] {
+            assert!(super::requires(Some(value)), "{value}");
+        }
     }
 }

@@ -6,8 +6,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use cellmarch_render::{
-    BufferBytes, Camera, CpuScene, GpuContext, GpuRenderer, RenderError, RenderOutput, SparseCells, TimingSource,
-    dense_cells, render_cpu, render_sparse,
+    BufferBytes, Camera, CpuScene, GpuContext, GpuRenderer, RenderError, RenderOutput, RendererKind, SparseCells,
+    TimingSource, adapter_label, dense_cells_checked, is_software, missing_capabilities, render_cpu, render_sparse,
 };
 use glam::DVec3;
 
@@ -82,6 +82,8 @@ pub struct Viewer {
     /// Where the panel's save buttons write (the current directory).
     pub save_dir: PathBuf,
     gpu: Option<GpuContext>,
+    /// Why eframe's adapter cannot run the passes (the CPU draws then).
+    gpu_lacks: Option<String>,
     /// `gpu` is the viewer's own device, made after eframe's was lost: its frames
     /// are read back and shown as an egui image.
     own_device: bool,
@@ -105,6 +107,45 @@ pub struct Viewer {
     refused: Option<(u64, MethodArg, crate::cli::LayoutArg)>,
 }
 
+/// Why the viewer draws on the CPU.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CpuReason {
+    /// `--renderer cpu`.
+    Asked,
+    /// eframe's adapter cannot run the passes (what it lacks), or there is no device.
+    NoDevice(String),
+    /// The device refused the scene and method on screen as too large.
+    Refused,
+    /// `auto` on this software adapter, on which the CPU renderer is faster.
+    Software(String),
+}
+
+impl CpuReason {
+    /// A few words for the panel.
+    pub fn short(&self) -> &'static str {
+        match self {
+            Self::Asked => "the CPU, as asked",
+            Self::NoDevice(_) => "the CPU: the adapter cannot run the passes",
+            Self::Refused => "the CPU: the device refused the field",
+            Self::Software(_) => "the CPU (auto: a software adapter)",
+        }
+    }
+}
+
+impl std::fmt::Display for CpuReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Asked => write!(f, "the CPU was asked for"),
+            Self::NoDevice(why) => write!(f, "{why}"),
+            Self::Refused => write!(f, "the device refused the field as too large"),
+            Self::Software(label) => write!(
+                f,
+                "{label} is a software rasterizer, on which the CPU renderer is faster"
+            ),
+        }
+    }
+}
+
 /// A scene's cells for the CPU renderer: the sparse traversal's bricks, or
 /// every cell for `conventional`'s march of the whole domain.
 struct CpuCells {
@@ -123,20 +164,7 @@ impl CpuCells {
     fn new(scene: &Scene, method: MethodArg) -> Result<Self, String> {
         let cells = match method {
             MethodArg::Conventional => {
-                let needed = scene
-                    .spline
-                    .grid()
-                    .cell_count()
-                    .saturating_mul(size_of::<cellmarch_field::BernsteinCell>() as u64);
-                let available = cellmarch_field::available_memory();
-                if needed > available {
-                    return Err(format!(
-                        "conventional on the CPU needs {} for every cell, and {} of memory are available",
-                        super::panel::bytes(needed),
-                        super::panel::bytes(available)
-                    ));
-                }
-                CpuCellsKind::Dense(dense_cells(&scene.spline))
+                CpuCellsKind::Dense(dense_cells_checked(&scene.spline).map_err(|e| e.to_string())?)
             }
             _ => CpuCellsKind::Sparse(SparseCells::new(&scene.active)),
         };
@@ -174,9 +202,22 @@ impl Viewer {
     /// A viewer of `args`, rendering on eframe's wgpu device (`render_state`);
     /// the first scene starts loading at once.
     pub fn new(args: RenderArgs, render_state: Option<egui_wgpu::RenderState>, ctx: &egui::Context) -> Self {
-        let gpu = render_state
-            .as_ref()
-            .map(|rs| GpuContext::from_device(rs.device.clone(), rs.queue.clone(), rs.adapter.get_info()));
+        let (gpu, gpu_lacks) = match &render_state {
+            None => (None, Some("eframe gave no wgpu device".to_string())),
+            Some(rs) => {
+                let missing = missing_capabilities(&rs.adapter);
+                if missing.is_empty() {
+                    let info = rs.adapter.get_info();
+                    (
+                        Some(GpuContext::from_device(rs.device.clone(), rs.queue.clone(), info)),
+                        None,
+                    )
+                } else {
+                    let label = adapter_label(&rs.adapter.get_info());
+                    (None, Some(format!("{label} lacks {}", missing.join(", "))))
+                }
+            }
+        };
         let repaint_ctx = ctx.clone();
         let mut args = args;
         if args.input.path.is_none() && args.input.scene.is_none() {
@@ -202,11 +243,7 @@ impl Viewer {
             scene: None,
             loader,
             path_text,
-            error: if gpu.is_none() {
-                Some("no wgpu device: the viewer needs eframe's wgpu renderer".into())
-            } else {
-                None
-            },
+            error: None,
             does_not_fit: None,
             status: None,
             figures: FrameFigures::default(),
@@ -220,6 +257,7 @@ impl Viewer {
             save_dir: PathBuf::from("."),
             full_frame_ms: 0.0,
             gpu,
+            gpu_lacks,
             own_device: false,
             render_state,
             egui_ctx: ctx.clone(),
@@ -250,10 +288,33 @@ impl Viewer {
         }
     }
 
-    /// Whether frames are drawn on the CPU: asked for, or the device refused
-    /// the scene and method on screen as too large, or there is no device.
+    /// Whether frames are drawn on the CPU (see [`Self::cpu_reason`]).
     pub fn on_cpu(&self) -> bool {
-        self.args.cpu || self.gpu.is_none() || (self.refused.is_some() && self.refused == self.refusal_key())
+        self.cpu_reason().is_some()
+    }
+
+    /// Why the CPU draws, `None` where the GPU does: asked for; no device
+    /// that can run the passes; the device refused the scene and method on
+    /// screen as too large; or under `auto`, a software adapter (on which the
+    /// CPU renderer is faster) unless a setting only the GPU draws is on.
+    pub fn cpu_reason(&self) -> Option<CpuReason> {
+        let kind = self.args.renderer_kind();
+        if kind == RendererKind::Cpu {
+            return Some(CpuReason::Asked);
+        }
+        if self.gpu.is_none() {
+            return Some(CpuReason::NoDevice(
+                self.gpu_lacks.clone().unwrap_or_else(|| "no device".into()),
+            ));
+        }
+        if self.refused.is_some() && self.refused == self.refusal_key() {
+            return Some(CpuReason::Refused);
+        }
+        let software = self.gpu.as_ref().filter(|g| is_software(&g.adapter));
+        match (software, kind, self.args.gpu_only_setting()) {
+            (Some(gpu), RendererKind::Auto, None) => Some(CpuReason::Software(adapter_label(&gpu.adapter))),
+            _ => None,
+        }
     }
 
     /// What a refusal of the device is remembered by.
@@ -379,7 +440,7 @@ impl Viewer {
             }
             return None;
         }
-        if !self.on_cpu() || self.args.cpu {
+        if !self.on_cpu() || self.args.renderer_kind() == RendererKind::Cpu {
             self.does_not_fit = None;
         }
         self.texture
@@ -539,6 +600,7 @@ impl Viewer {
                 self.status = Some(format!(
                     "the device was lost ({why}) and no new one could be made ({e}): drawing on the CPU"
                 ));
+                self.gpu_lacks = Some(format!("the device was lost and no new one could be made ({e})"));
                 self.gpu = None;
                 self.dirty = true;
                 self.egui_ctx.request_repaint();

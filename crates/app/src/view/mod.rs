@@ -21,7 +21,8 @@ pub use app::Viewer;
 use crate::cli::ViewArgs;
 
 /// Opens the viewer and runs until its window closes.
-pub fn run(args: ViewArgs) -> Result<()> {
+pub fn run(mut args: ViewArgs) -> Result<()> {
+    args.render.fold_cpu_flag();
     let (w, h) = args.window;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
@@ -65,8 +66,10 @@ pub fn wgpu_configuration() -> egui_wgpu::WgpuConfiguration {
 /// The set-up of [`wgpu_configuration`] (also for the UI tests' harness).
 pub fn wgpu_setup() -> egui_wgpu::WgpuSetup {
     let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
+    // The window paints on any adapter; where it cannot run the passes, the
+    // viewer draws its frames on the CPU.
     setup.native_adapter_selector = Some(Arc::new(|adapters, _surface| {
-        GpuContext::choose_adapter(adapters).map_err(|e| e.to_string())
+        cellmarch_render::choose_display_adapter(adapters).map_err(|e| e.to_string())
     }));
     setup.device_descriptor = Arc::new(|adapter| {
         let mut descriptor = GpuContext::device_descriptor(adapter);

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use egui::Ui;
 
 use super::app::{Viewer, direction_of, method_label};
-use crate::cli::{ColorByArg, LayoutArg, MethodArg, OrderArg, SearchKind};
+use crate::cli::{ColorByArg, LayoutArg, MethodArg, OrderArg, RendererArg, SearchKind};
 use crate::command_line::{render_words, shell_line};
 
 /// Grid resolutions offered.
@@ -118,21 +118,27 @@ pub fn load_file(v: &mut Viewer, path: PathBuf) {
 fn method_section(ui: &mut Ui, v: &mut Viewer) {
     ui.heading("Method");
     let before = v.args.clone();
+    let on_cpu = v.on_cpu();
     let a = &mut v.args;
     ui.horizontal(|ui| {
         for m in [MethodArg::Conventional, MethodArg::Proposed, MethodArg::Exact] {
             ui.radio_value(&mut a.method, m, method_label(m));
         }
     });
+    a.fold_cpu_flag();
     ui.horizontal(|ui| {
         ui.label("renderer");
-        ui.radio_value(&mut a.cpu, false, "GPU");
-        ui.radio_value(&mut a.cpu, true, "CPU");
+        ui.radio_value(&mut a.renderer, RendererArg::Auto, "auto");
+        ui.radio_value(&mut a.renderer, RendererArg::Gpu, "GPU");
+        ui.radio_value(&mut a.renderer, RendererArg::Cpu, "CPU");
     })
     .response
-    .on_hover_text("CPU: the sparse traversal on all cores (conventional: the march of the whole domain)");
+    .on_hover_text(
+        "auto: the GPU on a hardware adapter, the CPU on a software rasterizer. \
+         CPU: the sparse traversal on all cores (conventional: the march of the whole domain)",
+    );
     // The layout and the draw order are the GPU's (the CPU traverses cells).
-    if a.method == MethodArg::Proposed && !a.cpu {
+    if a.method == MethodArg::Proposed && !on_cpu {
         ui.horizontal(|ui| {
             ui.label("layout");
             ui.radio_value(&mut a.layout, LayoutArg::Compact, "compact");
@@ -153,7 +159,7 @@ fn method_section(ui: &mut Ui, v: &mut Viewer) {
         );
         ui.add(egui::Slider::new(&mut a.bisection, 0..=30).text("bisection"));
     }
-    if a.method != MethodArg::Conventional && !a.cpu {
+    if a.method != MethodArg::Conventional && !on_cpu {
         ui.horizontal(|ui| {
             ui.label("draw order");
             ui.radio_value(&mut a.order, OrderArg::FrontToBack, "front to back");
@@ -249,6 +255,13 @@ fn figures_section(ui: &mut Ui, v: &mut Viewer) {
                 row(ui, on, bytes(f.buffers.iter().map(|b| b.bytes).sum()));
             }
             row(ui, "adapter", v.adapter());
+            ui.label("drawn on");
+            let reason = v.cpu_reason();
+            let shown = ui.label(reason.as_ref().map_or("the GPU", |r| r.short()));
+            if let Some(r) = reason {
+                shown.on_hover_text(r.to_string());
+            }
+            ui.end_row();
         });
     for b in &f.buffers {
         ui.small(format!("{}: {}", bytes(b.bytes), b.name));

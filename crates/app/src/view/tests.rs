@@ -11,16 +11,19 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 
 use super::Viewer;
-use crate::cli::{Cli, Command, MethodArg, RenderArgs};
+use crate::cli::{Cli, Command, MethodArg, RenderArgs, RendererArg};
 use crate::command_line::default_render_args;
 
 const WINDOW: egui::Vec2 = egui::vec2(760.0, 480.0);
 
+/// The holey sphere at 32^3 with M = `steps`, on the GPU (lavapipe here:
+/// `auto` would draw on the CPU).
 fn args(steps: u32) -> RenderArgs {
     let mut a = default_render_args();
     a.input.scene = Some("holey-sphere".into());
     a.input.res = 32;
     a.steps = steps;
+    a.renderer = RendererArg::Gpu;
     a
 }
 
@@ -104,6 +107,39 @@ fn toggling_the_method_changes_the_picture() {
         .filter(|(a, b)| a != b)
         .count();
     assert!(shown * 50 > changed, "{shown} window pixels changed");
+}
+
+#[test]
+fn the_viewer_starts_on_auto_and_its_panel_says_what_auto_chose() {
+    let mut a = args(500);
+    a.renderer = default_render_args().renderer;
+    assert_eq!(a.renderer, RendererArg::Auto);
+    let mut h = harness(a);
+    settle(&mut h);
+    let v = h.state();
+    let adapter = v
+        .gpu()
+        .map(|g| g.adapter.clone())
+        .expect("eframe's device runs the passes");
+    if cellmarch_render::is_software(&adapter) {
+        let reason = v.cpu_reason().expect("auto draws on the CPU on a software adapter");
+        assert_eq!(
+            reason,
+            super::app::CpuReason::Software(cellmarch_render::adapter_label(&adapter))
+        );
+        assert!(reason.to_string().contains("software rasterizer"), "{reason}");
+        let _ = h.get_by_label(reason.short());
+        assert!(v.adapter().starts_with("CPU"), "{}", v.adapter());
+        assert!(v.read_frame().expect("the CPU's frame").hit_count() > 1000);
+    } else {
+        assert!(!v.on_cpu(), "auto draws on the GPU of a hardware adapter");
+        let _ = h.get_by_label("the GPU");
+    }
+    // Work colours are the GPU's own: auto takes the device for them.
+    h.get_by_label("work (steps)").click();
+    settle(&mut h);
+    assert!(!h.state().on_cpu(), "{:?}", h.state().cpu_reason());
+    let _ = h.get_by_label("the GPU");
 }
 
 #[test]

@@ -2,7 +2,12 @@
 
 use std::sync::{Arc, Mutex};
 
+use super::adapter::AdapterChoice;
 use crate::RenderError;
+
+/// Storage buffers per shader stage asked of a device at most: the compact
+/// layout splits large fields over as many bindings as the device allows.
+pub const MAX_STORAGE_BUFFERS: u32 = 32;
 
 /// A device and queue, and what the renderer needs to know of the adapter.
 #[derive(Debug, Clone)]
@@ -15,25 +20,55 @@ pub struct GpuContext {
     pub adapter: wgpu::AdapterInfo,
     /// Whether render passes can write timestamps.
     pub timestamps: bool,
+    /// The adapters passed over for this one, each with what it lacks (empty
+    /// for a device the host made).
+    pub skipped: Vec<String>,
     /// Why the device was lost, once it is.
     lost: Arc<Mutex<Option<String>>>,
 }
 
 impl GpuContext {
     /// An adapter from `WGPU_BACKEND` (backends) and `WGPU_ADAPTER_NAME` (a
-    /// substring of the name, case-insensitive), else the default adapter, with
-    /// Vulkan preferred where no backend is named; then a device with only the
-    /// features used and the storage limits raised to what the adapter offers.
+    /// substring of the name, case-insensitive) among those that can run the
+    /// passes, else the most capable kind, with Vulkan preferred; then a device
+    /// with only the features used and the storage limits raised to what the
+    /// adapter offers.
     pub fn from_env() -> Result<Self, RenderError> {
-        pollster::block_on(Self::from_env_async())
+        Self::from_choice(Self::adapter_from_env()?)
     }
 
-    async fn from_env_async() -> Result<Self, RenderError> {
+    /// The adapter [`Self::from_env`] would open, without opening it: the
+    /// adapters of `WGPU_BACKEND` that can run the passes, by `WGPU_ADAPTER_NAME`
+    /// or rank, with the ones passed over.
+    pub fn adapter_from_env() -> Result<AdapterChoice, RenderError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
-        let adapter = Self::choose_adapter(&adapters)?;
-        let (device, queue) = adapter.request_device(&Self::device_descriptor(&adapter)).await?;
-        Ok(Self::from_device(device, queue, adapter.get_info()))
+        let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        super::adapter::choose_adapter(&adapters)
+    }
+
+    /// A device on `choice`'s adapter (see [`Self::device_descriptor`]); its
+    /// `skipped` lines become [`Self::skipped`].
+    pub fn from_choice(choice: AdapterChoice) -> Result<Self, RenderError> {
+        Self::open(choice, None)
+    }
+
+    /// As [`Self::from_choice`], with storage bindings of at most
+    /// `binding_bytes` (below the adapter's): the paths of fields over one
+    /// binding, tried on small fields.
+    pub fn from_choice_with_binding_size(choice: AdapterChoice, binding_bytes: u64) -> Result<Self, RenderError> {
+        Self::open(choice, Some(binding_bytes))
+    }
+
+    fn open(choice: AdapterChoice, binding_bytes: Option<u64>) -> Result<Self, RenderError> {
+        let adapter = &choice.adapter;
+        let mut descriptor = Self::device_descriptor(adapter);
+        if let Some(bytes) = binding_bytes {
+            descriptor.required_limits.max_storage_buffer_binding_size = bytes;
+        }
+        let (device, queue) = pollster::block_on(adapter.request_device(&descriptor))?;
+        let mut ctx = Self::from_device(device, queue, adapter.get_info());
+        ctx.skipped = choice.skipped;
+        Ok(ctx)
     }
 
     /// What cellmarch asks of a device on `adapter`: timestamp queries where
@@ -45,7 +80,7 @@ impl GpuContext {
         let required_limits = wgpu::Limits {
             max_storage_buffer_binding_size: offered.max_storage_buffer_binding_size,
             max_buffer_size: offered.max_buffer_size,
-            max_storage_buffers_per_shader_stage: offered.max_storage_buffers_per_shader_stage.min(8),
+            max_storage_buffers_per_shader_stage: offered.max_storage_buffers_per_shader_stage.min(MAX_STORAGE_BUFFERS),
             ..wgpu::Limits::downlevel_defaults().using_resolution(offered)
         };
         let required_features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
@@ -73,6 +108,7 @@ impl GpuContext {
             queue,
             adapter,
             timestamps,
+            skipped: Vec::new(),
             lost,
         }
     }
@@ -104,6 +140,11 @@ impl GpuContext {
         self.device.limits().max_storage_buffer_binding_size
     }
 
+    /// Storage buffers one shader stage may bind.
+    pub fn max_storage_buffers(&self) -> u32 {
+        self.device.limits().max_storage_buffers_per_shader_stage
+    }
+
     /// The largest buffer, in bytes.
     pub fn max_buffer(&self) -> u64 {
         self.device.limits().max_buffer_size
@@ -111,50 +152,12 @@ impl GpuContext {
 }
 
 impl GpuContext {
-    /// The adapter [`Self::from_env`] takes among `adapters`: the one whose
-    /// name contains `WGPU_ADAPTER_NAME` where that is set, else the most
-    /// capable kind (discrete, integrated, virtual, CPU), Vulkan first. A host
-    /// that enumerates adapters itself (eframe's `native_adapter_selector`)
-    /// calls this to render on the adapter the command line would.
+    /// The adapter [`Self::from_env`] takes among `adapters`: of those with
+    /// nothing [`crate::missing_capabilities`], the one `WGPU_ADAPTER_NAME`
+    /// names, else the most capable kind, Vulkan first. A host that enumerates adapters itself (eframe's
+    /// `native_adapter_selector`) calls this to render on the adapter the
+    /// command line would.
     pub fn choose_adapter(adapters: &[wgpu::Adapter]) -> Result<wgpu::Adapter, RenderError> {
-        let listed = || {
-            let names: Vec<String> = adapters
-                .iter()
-                .map(|a| format!("{} ({:?})", a.get_info().name, a.get_info().backend))
-                .collect();
-            if names.is_empty() {
-                "none".to_string()
-            } else {
-                names.join(", ")
-            }
-        };
-        if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
-            let wanted = wanted.to_lowercase();
-            return adapters
-                .iter()
-                .find(|a| a.get_info().name.to_lowercase().contains(&wanted))
-                .cloned()
-                .ok_or_else(|| {
-                    RenderError::NoAdapter(format!(
-                        "WGPU_ADAPTER_NAME={wanted} matches none of the adapters: {}",
-                        listed()
-                    ))
-                });
-        }
-        let rank = |a: &wgpu::Adapter| {
-            let info = a.get_info();
-            let kind = match info.device_type {
-                wgpu::DeviceType::DiscreteGpu => 0,
-                wgpu::DeviceType::IntegratedGpu => 1,
-                wgpu::DeviceType::VirtualGpu => 2,
-                wgpu::DeviceType::Cpu => 3,
-                wgpu::DeviceType::Other => 4,
-            };
-            (kind, u8::from(info.backend != wgpu::Backend::Vulkan))
-        };
-        adapters.iter().min_by_key(|a| rank(a)).cloned().ok_or_else(|| {
-            let backends = std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "all".into());
-            RenderError::NoAdapter(format!("no adapter for WGPU_BACKEND={backends}"))
-        })
+        super::adapter::choose_adapter(adapters).map(|c| c.adapter)
     }
 }

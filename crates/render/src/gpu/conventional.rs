@@ -76,7 +76,7 @@ impl Conventional {
             vertex_entry: "vs_main",
             fragment_entry: "fs_main",
         };
-        let pipeline = render_pipeline(&ctx.device, "conventional", shaders::CONVENTIONAL, &layout, raster);
+        let pipeline = render_pipeline(&ctx.device, "conventional", shaders::CONVENTIONAL, &[&layout], raster);
         let refs: Vec<&wgpu::Buffer> = buffers.iter().collect();
         Ok(Self {
             bind_group: bind_group(&ctx.device, &layout, uniforms, &refs),

@@ -7,7 +7,7 @@
 
 use wgpu::util::DeviceExt;
 
-use super::pipeline::{Raster, bind_group_layout_writable, render_pipeline};
+use super::pipeline::{Raster, bind_group, bind_group_layout_entries, render_pipeline, storage_entries};
 use super::proposed_compact::{CellGeometry, ProposedCompact};
 use super::targets::{Targets, map_read};
 use super::{ErrorScope, shaders};
@@ -53,24 +53,17 @@ pub fn count_fragments(
     };
     let fragments = storage("fragment counts", vec![0; pixels]);
     let nearest = storage("nearest hit depth", vec![1.0f32.to_bits(); pixels]);
-    let layout = bind_group_layout_writable(device, "exact count", cells.buffers().len() as u32, 2);
-    let buffers: Vec<&wgpu::Buffer> = std::iter::once(uniforms)
-        .chain(cells.buffers())
-        .chain([&fragments, &nearest])
-        .collect();
-    let entries: Vec<wgpu::BindGroupEntry> = buffers
-        .iter()
-        .enumerate()
-        .map(|(n, b)| wgpu::BindGroupEntry {
-            binding: n as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+    // The writable buffers first, then the cells' chunks (see `exact_count.wgsl`).
+    let chunks = cells.buffers().len() as u32;
+    let mut entries = bind_group_layout_entries(0);
+    entries.extend(storage_entries(1, shaders::COUNT_BUFFERS, false));
+    entries.extend(storage_entries(1 + shaders::COUNT_BUFFERS, chunks, true));
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("exact count"),
-        layout: &layout,
         entries: &entries,
     });
+    let buffers: Vec<&wgpu::Buffer> = [&fragments, &nearest].into_iter().chain(cells.buffers()).collect();
+    let bind_group = bind_group(device, &layout, uniforms, &buffers);
     let raster = Raster {
         cull: wgpu::Face::Back,
         depth_compare: wgpu::CompareFunction::Always,
@@ -79,7 +72,7 @@ pub fn count_fragments(
         vertex_entry: "vs_box",
         fragment_entry: "fs_count",
     };
-    let pipeline = render_pipeline(device, "exact count", shaders::EXACT_COUNT, &layout, raster);
+    let pipeline = render_pipeline(device, "exact count", &shaders::exact_count(chunks), &[&layout], raster);
     let mut encoder = device.create_command_encoder(&Default::default());
     {
         let mut pass = targets.begin(&mut encoder, [0.0; 3], None);

@@ -1,5 +1,6 @@
 //! The renderers on wgpu: one pass per method and layout.
 
+mod adapter;
 mod cell_outlines;
 mod context;
 mod conventional;
@@ -18,6 +19,7 @@ use std::time::Instant;
 use cellmarch_field::{ActiveCells, Grid, Spline};
 use wgpu::util::DeviceExt;
 
+pub use adapter::{AdapterChoice, adapter_label, choose_display_adapter, is_software, missing_capabilities};
 use cell_outlines::CellOutlines;
 pub use context::GpuContext;
 use conventional::Conventional;
@@ -227,9 +229,12 @@ impl GpuRenderer {
     }
 
     /// Replaces the active cells (those of a new isovalue, or the same cells
-    /// sorted for a new `camera`) without making the pipeline again: only the
-    /// cells' buffers are uploaded. `conventional` draws every cell of its
-    /// spline, not the active ones, and needs a new renderer for a new field.
+    /// sorted for a new `camera`) without making the pipeline again where they
+    /// fit in the same storage bindings: only the cells' buffers are uploaded
+    /// (where they need more bindings the pass is made anew, and a host's
+    /// [`HostDrawing`] must be made again). Writes the uniforms for `camera`.
+    /// `conventional` draws every cell of its spline, not the active ones, and
+    /// needs a new renderer for a new field.
     pub fn set_active_cells(&mut self, active: &ActiveCells, camera: &Camera) -> Result<(), RenderError> {
         if *active.grid() != self.grid {
             return Err(RenderError::BadSetting {
@@ -245,7 +250,7 @@ impl GpuRenderer {
         let order = draw_order(active, camera, self.settings.order);
         let scope = ErrorScope::push(&self.ctx.device);
         match &mut self.pass {
-            Pass::Compact(p) => p.replace_cells(&self.ctx, &self.uniforms, active, &order)?,
+            Pass::Compact(p) => p.replace_cells(&self.ctx, &self.uniforms, (active, &order), self.settings.depth)?,
             Pass::Paper(p) => *p = ProposedPaper::new(&self.ctx, &self.uniforms, active, &order)?,
             Pass::Conventional(_) => {
                 return Err(RenderError::BadSetting {
@@ -254,7 +259,8 @@ impl GpuRenderer {
                 });
             }
         }
-        scope.pop()
+        scope.pop()?;
+        self.prepare(camera)
     }
 
     /// The settings.
@@ -423,8 +429,8 @@ impl GpuRenderer {
                 index_bits: 0,
             },
             Pass::Compact(p) => PassWords {
-                cells_per_chunk: 1,
-                index_bits: p.index_bits(),
+                cells_per_chunk: p.plan().per_chunk,
+                index_bits: p.plan().index_bits,
             },
             Pass::Paper(_) => PassWords {
                 cells_per_chunk: 1,
@@ -555,7 +561,7 @@ mod tests {
 
     #[test]
     fn frame_uniforms_match_the_wgsl_struct() {
-        let (offsets, size) = wgsl_layout(shaders::PROPOSED_COMPACT, "Frame");
+        let (offsets, size) = wgsl_layout(&shaders::compact(1, &[shaders::PROPOSED_COMPACT_PASS]), "Frame");
         use std::mem::offset_of;
         let rust = [
             offset_of!(FrameUniforms, view_proj),

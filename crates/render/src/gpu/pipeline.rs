@@ -6,33 +6,32 @@ use super::targets::{DEPTH_FORMAT, color_targets};
 /// A bind group layout: the frame uniforms at binding 0, then `storage`
 /// read-only storage buffers at bindings 1, 2, ...
 pub fn bind_group_layout(device: &wgpu::Device, name: &str, storage: u32) -> wgpu::BindGroupLayout {
-    bind_group_layout_writable(device, name, storage, 0)
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(name),
+        entries: &bind_group_layout_entries(storage),
+    })
 }
 
-/// As [`bind_group_layout`], then `writable` read-write storage buffers (fragment stage).
-pub fn bind_group_layout_writable(
-    device: &wgpu::Device,
-    name: &str,
-    storage: u32,
-    writable: u32,
-) -> wgpu::BindGroupLayout {
-    let mut entries = bind_group_layout_entries(storage);
-    entries.extend(
-        (storage + 1..=storage + writable).map(|binding| wgpu::BindGroupLayoutEntry {
+/// Entries of `count` storage buffers at bindings `first`, `first + 1`, ...,
+/// read-only (vertex and fragment stages) or read-write (fragment stage).
+pub fn storage_entries(first: u32, count: u32, read_only: bool) -> Vec<wgpu::BindGroupLayoutEntry> {
+    let visibility = if read_only {
+        wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT
+    } else {
+        wgpu::ShaderStages::FRAGMENT
+    };
+    (first..first + count)
+        .map(|binding| wgpu::BindGroupLayoutEntry {
             binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
+            visibility,
             ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                ty: wgpu::BufferBindingType::Storage { read_only },
                 has_dynamic_offset: false,
                 min_binding_size: None,
             },
             count: None,
-        }),
-    );
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(name),
-        entries: &entries,
-    })
+        })
+        .collect()
 }
 
 /// The entries of the frame uniforms at binding 0, then `storage` read-only
@@ -49,16 +48,7 @@ pub fn bind_group_layout_entries(storage: u32) -> Vec<wgpu::BindGroupLayoutEntry
         },
         count: None,
     }];
-    entries.extend((1..=storage).map(|binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }));
+    entries.extend(storage_entries(1, storage, true));
     entries
 }
 
@@ -69,14 +59,14 @@ pub fn bind_group(
     uniforms: &wgpu::Buffer,
     storage: &[&wgpu::Buffer],
 ) -> wgpu::BindGroup {
-    let mut entries = vec![wgpu::BindGroupEntry {
-        binding: 0,
-        resource: uniforms.as_entire_binding(),
-    }];
-    entries.extend(storage.iter().enumerate().map(|(n, b)| wgpu::BindGroupEntry {
-        binding: n as u32 + 1,
-        resource: b.as_entire_binding(),
-    }));
+    let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(uniforms)
+        .chain(storage.iter().copied())
+        .enumerate()
+        .map(|(n, b)| wgpu::BindGroupEntry {
+            binding: n as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout,
@@ -108,20 +98,20 @@ pub struct Attachments<'a> {
     pub depth_format: wgpu::TextureFormat,
 }
 
-/// The render pipeline of a pass whose WGSL is `source`, into the renderer's
-/// own targets (colour, Z, normals; [`DEPTH_FORMAT`]).
+/// The render pipeline of a pass whose WGSL is `source`, with bind groups of
+/// `layouts` in group order, into the renderer's own targets (colour, Z, normals; [`DEPTH_FORMAT`]).
 pub fn render_pipeline(
     device: &wgpu::Device,
     name: &str,
     source: &str,
-    layout: &wgpu::BindGroupLayout,
+    layouts: &[&wgpu::BindGroupLayout],
     raster: Raster<'_>,
 ) -> wgpu::RenderPipeline {
     let attachments = Attachments {
         colors: &color_targets(),
         depth_format: DEPTH_FORMAT,
     };
-    render_pipeline_into(device, name, source, layout, raster, &attachments)
+    render_pipeline_into(device, name, source, layouts, raster, &attachments)
 }
 
 /// The render pipeline of a pass whose WGSL is `source`, into `attachments`.
@@ -129,14 +119,14 @@ pub fn render_pipeline_into(
     device: &wgpu::Device,
     name: &str,
     source: &str,
-    layout: &wgpu::BindGroupLayout,
+    layouts: &[&wgpu::BindGroupLayout],
     raster: Raster<'_>,
     attachments: &Attachments<'_>,
 ) -> wgpu::RenderPipeline {
     let module = shaders::module(device, name, source);
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(name),
-        bind_group_layouts: &[Some(layout)],
+        bind_group_layouts: &layouts.iter().map(|l| Some(*l)).collect::<Vec<_>>(),
         immediate_size: 0,
     });
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

@@ -1,6 +1,7 @@
 //! `proposed`, compact layout: per active cell 27 Bernstein values (108 bytes)
-//! and its cell index in 24 bits (32 bits on grids of more than 2^24 cells),
-//! so at most 111 bytes per cell (112 on the largest grids); the vertex shader
+//! and its cell index in 24 bits (32 bits on grids of more than 2^24 cells, 64
+//! past 2^32), so at most 111 bytes per cell (112, 116), split over as
+//! many storage bindings as the device's binding size needs; the vertex shader
 //! makes each cube from the vertex and instance index (an indexed draw of 36
 //! indices, so that 8 vertices are shaded per cube). The `exact` method is this
 //! pass with `shaders/exact.wgsl`: it draws each cell's surface box (where its
@@ -10,7 +11,7 @@
 use wgpu::util::DeviceExt;
 
 use super::pipeline::{Attachments, Raster, bind_group, bind_group_layout, render_pipeline, render_pipeline_into};
-use super::{BufferBytes, CUBE, check_binding, shaders};
+use super::{BufferBytes, CUBE, shaders};
 use crate::dense::linear_index;
 use crate::{DepthMode, GpuContext, RenderError};
 use cellmarch_field::ActiveCells;
@@ -18,7 +19,7 @@ use cellmarch_field::ActiveCells;
 /// Grids of at most this many cells store each cell index in 24 bits.
 pub const PACKED_INDEX_CELLS: u64 = 1 << 24;
 
-/// Cell indices packed as `cell_id` in `shaders/proposed_compact.wgsl` reads
+/// Cell indices packed as `cell_of_slot` in `shaders/compact_cells.wgsl` reads
 /// them: 24 bits each, little-endian bit order, 4 indices per 3 words.
 pub fn pack_24(ids: &[u32]) -> Vec<u32> {
     let mut words = vec![0u32; (ids.len() * 3).div_ceil(4)];
@@ -85,7 +86,7 @@ impl ProposedCompact {
         shader: CellShader,
         depth: DepthMode,
     ) -> Result<Self, RenderError> {
-        let cells = CellBuffers::new(ctx, active, order, shader)?;
+        let cells = CellBuffers::new(ctx, active, order, shader, 1)?;
         let cube = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("cube indices"),
             contents: bytemuck::cast_slice(&CUBE),
@@ -105,7 +106,13 @@ impl ProposedCompact {
                 DepthMode::Hit => "fs_hit_depth",
             },
         };
-        let pipeline = render_pipeline(&ctx.device, "proposed compact", shader.source(), &layout, raster);
+        let pipeline = render_pipeline(
+            &ctx.device,
+            "proposed compact",
+            &shader.source(cells.plan.chunks),
+            &[&layout],
+            raster,
+        );
         Ok(Self {
             pipeline,
             layout,
@@ -117,33 +124,33 @@ impl ProposedCompact {
     }
 
     /// Replaces the cells by those of `active` in draw order `order` (a new
-    /// isovalue, a new draw order), keeping the pipeline: only the cells'
-    /// buffers are made and uploaded again.
+    /// isovalue, a new draw order), keeping the pipeline where they fit in the
+    /// same storage bindings (only the cells' buffers are made and uploaded
+    /// again); where they need more, the pass is made anew with `depth`.
     pub fn replace_cells(
         &mut self,
         ctx: &GpuContext,
         uniforms: &wgpu::Buffer,
-        active: &ActiveCells,
-        order: &[u32],
+        (active, order): (&ActiveCells, &[u32]),
+        depth: DepthMode,
     ) -> Result<(), RenderError> {
-        let cells = CellBuffers::new(ctx, active, order, self.shader)?;
-        if cells.index_bits != self.cells.index_bits {
-            return Err(RenderError::BadSetting {
-                what: "cells",
-                message: "the new cells' grid needs another index width: make a new renderer".into(),
-            });
+        let cells = CellBuffers::new(ctx, active, order, self.shader, self.cells.plan.chunks)?;
+        if (cells.plan.index_bits, cells.plan.chunks) != (self.cells.plan.index_bits, self.cells.plan.chunks) {
+            drop(cells);
+            *self = Self::new(ctx, uniforms, active, order, self.shader, depth)?;
+            return Ok(());
         }
         self.bind_group = cells.bind_group(&ctx.device, &self.layout, uniforms);
         self.cells = cells;
         Ok(())
     }
 
-    /// Bits per stored cell index, for the uniforms.
-    pub fn index_bits(&self) -> u32 {
-        self.cells.index_bits
+    /// How the cells lie in their chunks, for the uniforms.
+    pub fn plan(&self) -> ChunkPlan {
+        self.cells.plan
     }
 
-    /// The storage buffers, in binding order from binding 1.
+    /// The cells' storage buffers (chunks), in binding order from binding 1.
     pub fn buffers(&self) -> &[wgpu::Buffer] {
         &self.cells.storage
     }
@@ -178,8 +185,8 @@ impl ProposedCompact {
         render_pipeline(
             device,
             "compact cells, variant",
-            self.shader.source(),
-            &self.layout,
+            &self.shader.source(self.cells.plan.chunks),
+            &[&self.layout],
             raster,
         )
     }
@@ -213,8 +220,8 @@ impl ProposedCompact {
         render_pipeline_into(
             device,
             "compact cells, into a host's pass",
-            self.shader.source(),
-            &self.layout,
+            &self.shader.source(self.cells.plan.chunks),
+            &[&self.layout],
             raster,
             &attachments,
         )
@@ -258,85 +265,196 @@ impl ProposedCompact {
     }
 }
 
-/// The cells' storage buffers: coefficients, cell indices, and for `exact`
-/// the surface boxes.
+/// How the compact layout splits its cells over storage buffers ("chunks",
+/// one binding each; see `shaders/compact_cells.wgsl`): every chunk is laid out
+/// for `per_chunk` cells, the last one holding what is left.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChunkPlan {
+    /// Storage buffers (bindings 1 ..= chunks).
+    pub chunks: u32,
+    /// Cells per chunk.
+    pub per_chunk: u32,
+    /// Bits per stored cell index: 24; 32 on grids of more than 2^24 cells; 64,
+    /// (i, j, k) in two words, on grids of more than 2^32 cells.
+    pub index_bits: u32,
+    /// Whether each cell stores its surface box (`exact`).
+    pub boxes: bool,
+}
+
+impl ChunkPlan {
+    /// The fewest chunks, at least `min_chunks`, whose bytes each stay within
+    /// `max_bytes` for `cells` cells of a grid of `grid_cells` cells; refused as
+    /// too large past `max_chunks`.
+    pub fn new(
+        cells: u64,
+        grid_cells: u64,
+        boxes: bool,
+        (max_bytes, max_chunks): (u64, u32),
+        min_chunks: u32,
+    ) -> Result<Self, RenderError> {
+        let index_bits = match grid_cells {
+            n if n <= PACKED_INDEX_CELLS => 24,
+            n if n <= u64::from(u32::MAX) => 32,
+            _ => 64,
+        };
+        let words = |per: u64| Self::words_for(per, index_bits, boxes);
+        // Words stay 32-bit indices (a binding of at most 4 GiB).
+        let max_words = (max_bytes.min(u64::from(u32::MAX)) / 4).max(1);
+        let mut per_max = max_words / words(1).max(1);
+        while per_max > 1 && words(per_max) > max_words {
+            per_max -= 1;
+        }
+        let needed = cells.div_ceil(per_max.max(1)).max(u64::from(min_chunks)).max(1);
+        let per = cells.div_ceil(needed).max(1);
+        if needed > u64::from(max_chunks) || per_max == 0 {
+            return Err(RenderError::TooLarge {
+                what: format!(
+                    "the compact layout's {cells} cells ({needed} storage bindings of at most {max_bytes} bytes; \
+                     the device binds {max_chunks} in one shader stage)"
+                ),
+                needed: words(per) * 4 * needed,
+                available: max_words * 4 * u64::from(max_chunks),
+            });
+        }
+        Ok(Self {
+            chunks: needed as u32,
+            per_chunk: per as u32,
+            index_bits,
+            boxes,
+        })
+    }
+
+    /// Words of one chunk of `per` cells: coefficients, packed indices, boxes.
+    fn words_for(per: u64, index_bits: u32, boxes: bool) -> u64 {
+        27 * per + Self::id_words_for(per, index_bits) + if boxes { 2 * per } else { 0 }
+    }
+
+    fn id_words_for(per: u64, index_bits: u32) -> u64 {
+        match index_bits {
+            24 => (per * 3).div_ceil(4),
+            32 => per,
+            _ => 2 * per,
+        }
+    }
+
+    /// Words of every chunk.
+    pub fn chunk_words(&self) -> u64 {
+        Self::words_for(u64::from(self.per_chunk), self.index_bits, self.boxes)
+    }
+
+    /// Chunk `k`'s words for the cells `slots` (indices into `active`) and
+    /// their packed surface boxes `boxes` (two words each, `exact`).
+    fn chunk(&self, active: &ActiveCells, slots: &[u32], boxes: &[u32]) -> Vec<u32> {
+        let per = self.per_chunk as usize;
+        let mut words = vec![0u32; self.chunk_words() as usize];
+        let dims = active.grid().dims;
+        for (m, &n) in slots.iter().enumerate() {
+            let values = &active.cells()[n as usize].0;
+            for (j, v) in values.iter().enumerate() {
+                words[27 * m + j] = v.to_bits();
+            }
+        }
+        let ids: Vec<u32> = match self.index_bits {
+            64 => slots
+                .iter()
+                .flat_map(|&n| {
+                    let [i, j, k] = active.cell_index(n as usize);
+                    [i | (j << 16), k]
+                })
+                .collect(),
+            bits => {
+                let linear = slots
+                    .iter()
+                    .map(|&n| linear_index(dims, active.cell_index(n as usize)) as u32);
+                if bits == 24 {
+                    pack_24(&linear.collect::<Vec<_>>())
+                } else {
+                    linear.collect()
+                }
+            }
+        };
+        let id_start = 27 * per;
+        words[id_start..id_start + ids.len()].copy_from_slice(&ids);
+        let box_start = id_start + Self::id_words_for(per as u64, self.index_bits) as usize;
+        words[box_start..box_start + boxes.len()].copy_from_slice(boxes);
+        words
+    }
+}
+
+/// The cells' storage buffers, one chunk each (see [`ChunkPlan`]).
 struct CellBuffers {
     storage: Vec<wgpu::Buffer>,
     bytes: Vec<BufferBytes>,
     count: u32,
-    index_bits: u32,
+    plan: ChunkPlan,
 }
 
 impl CellBuffers {
-    fn new(ctx: &GpuContext, active: &ActiveCells, order: &[u32], shader: CellShader) -> Result<Self, RenderError> {
+    /// The chunks of `order`'s cells, at least `min_chunks` of them; checks
+    /// that they fit the device before any chunk is made on the host.
+    fn new(
+        ctx: &GpuContext,
+        active: &ActiveCells,
+        order: &[u32],
+        shader: CellShader,
+        min_chunks: u32,
+    ) -> Result<Self, RenderError> {
         let dims = active.grid().dims;
-        if active.grid().cell_count() > u64::from(u32::MAX) {
+        if active.grid().cell_count() > u64::from(u32::MAX) && dims.iter().any(|&d| d > u32::from(u16::MAX)) {
             return Err(RenderError::BadSetting {
                 what: "--layout compact",
-                message: format!("grid {dims:?} has more than 2^32 cells; the compact layout indexes cells in 32 bits"),
+                message: format!(
+                    "grid {dims:?}: past 2^32 cells the compact layout stores each cell's (i, j, k) in 16 bits \
+                     each, so at most 65535 cells per axis"
+                ),
             });
         }
-        let (order, boxes) = match shader {
+        let boxes = shader == CellShader::Exact;
+        let limits = (
+            ctx.max_binding().min(ctx.max_buffer()),
+            max_chunks(ctx.max_storage_buffers()),
+        );
+        let (order, box_words) = match shader {
             CellShader::Proposed => (order.to_vec(), Vec::new()),
             CellShader::Exact => surface_boxes(active, order),
         };
-        let bernstein: Vec<f32> = order.iter().flat_map(|&n| active.cells()[n as usize].0).collect();
-        let ids: Vec<u32> = order
-            .iter()
-            .map(|&n| linear_index(dims, active.cell_index(n as usize)) as u32)
-            .collect();
-        let index_bits = if active.grid().cell_count() <= PACKED_INDEX_CELLS {
-            24
-        } else {
-            32
-        };
-        let ids = if index_bits == 24 { pack_24(&ids) } else { ids };
-        check_binding(ctx, "the compact layout's coefficients", bernstein.len() as u64 * 4)?;
-        let buffer = |label: &str, data: &[u8], usage: wgpu::BufferUsages| {
-            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: nonempty(data),
-                usage,
-            })
-        };
-        let mut storage = vec![
-            buffer(
-                "compact coefficients",
-                bytemuck::cast_slice(&bernstein),
-                wgpu::BufferUsages::STORAGE,
-            ),
-            buffer(
-                "compact cell indices",
-                bytemuck::cast_slice(&ids),
-                wgpu::BufferUsages::STORAGE,
-            ),
-        ];
-        let mut bytes = vec![
-            BufferBytes {
-                name: "coefficients (27 f32 Bernstein per cell)",
-                bytes: bernstein.len() as u64 * 4,
-            },
-            BufferBytes {
-                name: "cell indices (24 or 32 bits per cell)",
-                bytes: ids.len() as u64 * 4,
-            },
-        ];
-        if shader == CellShader::Exact {
-            storage.push(buffer(
-                "surface boxes",
-                bytemuck::cast_slice(&boxes),
-                wgpu::BufferUsages::STORAGE,
-            ));
+        let plan = ChunkPlan::new(
+            order.len() as u64,
+            active.grid().cell_count(),
+            boxes,
+            limits,
+            min_chunks,
+        )?;
+        let per = plan.per_chunk as usize;
+        let mut storage = Vec::new();
+        let mut bytes = Vec::new();
+        for k in 0..plan.chunks as usize {
+            let slots = order.get(k * per..((k + 1) * per).min(order.len())).unwrap_or(&[]);
+            let box_range = 2 * k * per..2 * (k * per + slots.len());
+            let words = if slots.is_empty() {
+                vec![0u32]
+            } else {
+                plan.chunk(active, slots, box_words.get(box_range).unwrap_or(&[]))
+            };
+            storage.push(ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("compact cells"),
+                contents: bytemuck::cast_slice(&words),
+                usage: wgpu::BufferUsages::STORAGE,
+            }));
             bytes.push(BufferBytes {
-                name: "surface boxes (6 bytes in 2 words per cell)",
-                bytes: boxes.len() as u64 * 4,
+                name: if boxes {
+                    "cells, one binding (27 f32 Bernstein, 24-, 32- or 64-bit index, surface box each)"
+                } else {
+                    "cells, one binding (27 f32 Bernstein, 24-, 32- or 64-bit index each)"
+                },
+                bytes: words.len() as u64 * 4,
             });
         }
         Ok(Self {
             storage,
             bytes,
             count: order.len() as u32,
-            index_bits,
+            plan,
         })
     }
 
@@ -350,6 +468,12 @@ impl CellBuffers {
     }
 }
 
+/// Chunks a device of `storage_buffers` storage buffers per stage can bind:
+/// all but the counting pass's two writable ones.
+pub fn max_chunks(storage_buffers: u32) -> u32 {
+    storage_buffers.saturating_sub(2).max(1)
+}
+
 impl CellShader {
     /// The geometry this shader's real draw uses.
     pub fn geometry(self) -> CellGeometry {
@@ -359,11 +483,11 @@ impl CellShader {
         }
     }
 
-    /// The WGSL.
-    pub fn source(self) -> &'static str {
+    /// The WGSL, for cells in `chunks` storage buffers.
+    pub fn source(self, chunks: u32) -> String {
         match self {
-            Self::Proposed => shaders::PROPOSED_COMPACT,
-            Self::Exact => shaders::EXACT,
+            Self::Proposed => shaders::compact(chunks, &[shaders::PROPOSED_COMPACT_PASS]),
+            Self::Exact => shaders::compact(chunks, &[shaders::EXACT_PASS]),
         }
     }
 }
@@ -403,6 +527,60 @@ mod tests {
             v |= words[word + 1] << (32 - shift);
         }
         v & 0xff_ffff
+    }
+
+    #[test]
+    fn chunk_plans_hold_every_cell_within_the_binding_and_refuse_past_the_bindings() {
+        for (cells, grid_cells, boxes, max_bytes) in [
+            (0u64, 1u64, false, 128u64 << 20),
+            (1, 1, true, 128 << 20),
+            (4268, 32 * 32 * 32, false, 64 << 10),
+            (4_616_968, 1 << 30, false, 128 << 20),
+            (4_616_968, 1 << 30, true, 128 << 20),
+            (18_467_000, 1 << 33, true, 128 << 20),
+            (1000, 1 << 25, false, 4000),
+        ] {
+            let plan = ChunkPlan::new(cells, grid_cells, boxes, (max_bytes, 30), 1).unwrap();
+            let per = u64::from(plan.per_chunk);
+            assert!(per * u64::from(plan.chunks) >= cells, "{plan:?}");
+            assert!(plan.chunk_words() * 4 <= max_bytes, "{plan:?}");
+            // The fewest chunks: one fewer cannot hold the cells.
+            if plan.chunks > 1 {
+                let fewer = cells.div_ceil(u64::from(plan.chunks - 1));
+                assert!(
+                    ChunkPlan::words_for(fewer, plan.index_bits, boxes) * 4 > max_bytes,
+                    "{plan:?}"
+                );
+            }
+            // Balanced: the last chunk is not nearly empty.
+            assert!(per * u64::from(plan.chunks - 1) < cells.max(1), "{plan:?}");
+            let bits = match grid_cells {
+                n if n <= 1 << 24 => 24,
+                n if n <= u64::from(u32::MAX) => 32,
+                _ => 64,
+            };
+            assert_eq!(plan.index_bits, bits);
+        }
+        // The 1024^3 holey sphere on lavapipe: four bindings of at most 128 MiB.
+        let plan = ChunkPlan::new(4_616_968, 1 << 30, false, (128 << 20, 30), 1).unwrap();
+        assert_eq!(plan.chunks, 4);
+        // A fixed number of chunks (new cells into the same bindings).
+        let plan = ChunkPlan::new(10, 1000, false, (128 << 20, 30), 3).unwrap();
+        assert_eq!((plan.chunks, plan.per_chunk), (3, 4));
+        match ChunkPlan::new(4_616_968, 1 << 30, true, (128 << 20, 4), 1) {
+            Err(RenderError::TooLarge {
+                what,
+                needed,
+                available,
+            }) => {
+                assert!(
+                    what.contains("5 storage bindings") && what.contains("binds 4"),
+                    "{what}"
+                );
+                assert!(needed > available);
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

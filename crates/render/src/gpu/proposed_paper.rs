@@ -86,7 +86,13 @@ impl ProposedPaper {
             vertex_entry: "vs_main",
             fragment_entry: "fs_main",
         };
-        let pipeline = render_pipeline(&ctx.device, "proposed paper", shaders::PROPOSED_PAPER, &layout, raster);
+        let pipeline = render_pipeline(
+            &ctx.device,
+            "proposed paper",
+            shaders::PROPOSED_PAPER,
+            &[&layout],
+            raster,
+        );
         Ok(Self {
             bind_group: bind_group(&ctx.device, &layout, uniforms, &[&alpha_buffer]),
             pipeline,

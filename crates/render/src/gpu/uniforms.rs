@@ -24,7 +24,7 @@ pub struct FrameUniforms {
     pub h: [f32; 4],
     /// xyz: cells per axis; w: bisection iterations.
     pub dims: [u32; 4],
-    /// x: cells per storage chunk (conventional); y: most steps of one ray;
+    /// x: cells per storage chunk (conventional, compact); y: most steps of one ray;
     /// z: bits per stored cell index (compact); w: image width.
     pub limits: [u32; 4],
     /// The ray through framebuffer position (x, y) is
@@ -39,7 +39,7 @@ pub struct FrameUniforms {
 /// The words of the uniforms that belong to one pass.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PassWords {
-    /// Cells per storage chunk (conventional).
+    /// Cells per storage chunk (conventional, compact).
     pub cells_per_chunk: u32,
     /// Bits per stored cell index (compact).
     pub index_bits: u32,

@@ -13,14 +13,25 @@ pub fn gpu() -> Option<GpuContext> {
     match GpuContext::from_env() {
         Ok(ctx) => Some(ctx),
         Err(e) => {
-            assert!(
-                std::env::var_os("CELLMARCH_REQUIRE_GPU").is_none(),
-                "CELLMARCH_REQUIRE_GPU is set: {e}"
-            );
+            assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}");
             eprintln!("note: no GPU adapter ({e}); install mesa-vulkan-drivers to run this test");
             None
         }
     }
+}
+
+/// A device on the adapter of [`gpu`] whose storage bindings hold at most
+/// `binding_bytes` (lowered below the adapter's), so that large-field paths
+/// run on small fields; `None` as [`gpu`] says.
+pub fn gpu_with_binding_size(binding_bytes: u64) -> Option<GpuContext> {
+    let choice = match GpuContext::adapter_from_env() {
+        Ok(choice) => choice,
+        Err(e) => {
+            assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}");
+            return None;
+        }
+    };
+    Some(GpuContext::from_choice_with_binding_size(choice, binding_bytes).expect("a device with lower limits"))
 }
 
 /// A spherical shell of mid radius 0.7 and thickness `thickness`, positive inside the shell.
