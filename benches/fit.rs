@@ -1,6 +1,6 @@
 //! `cargo bench --bench fit`: fitting the scans of `../shared/data` with the
 //! `distance` path (criterion), at `CELLMARCH_FIT_RES` cells (default
-//! "64 128 256"; add 512 and 1024 for the README's scaling, or use
+//! "64 128 256"; add 512 and 1024 for the scaling in docs/benchmarks.md, or use
 //! `scripts/measure-fit.sh`, which also gives peak resident memory).
 //!
 //! Before timing each case the bench fits it once and prints the peak heap

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Prints the README's table of scan fitting figures (`distance` path): wall time,
+# Prints the table of scan fitting figures in docs/benchmarks.md (`distance` path): wall time,
 # peak memory, stored coefficients and the vertex-to-surface distances, for the
 # scans in ../shared/data (or $CELLMARCH_SHARED/data) at the given resolutions
 # (default 64 128 256 512 1024).

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Prints the README's table of `cellmarch info` figures: time, peak memory and
+# Prints docs/benchmarks.md's table of `cellmarch info` figures: time, peak memory and
 # active cells of the holey sphere at the given resolutions (default 128 512 2048).
 set -euo pipefail
 cd "$(dirname "$0")/.."

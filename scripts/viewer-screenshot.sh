@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's screenshot of the viewer: `cellmarch view --screenshot` saves the
+# The screenshot of the viewer in the README and docs/viewer.md: `cellmarch view --screenshot` saves the
 # whole window once the first frame is on screen. Without a display it runs on
 # Xvfb (scripts/with-display.sh).
 set -euo pipefail

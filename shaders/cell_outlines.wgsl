@@ -29,7 +29,7 @@ fn vs_main(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance
     let corner = vec3<f32>(f32(c & 1u), f32((c >> 1u) & 1u), f32((c >> 2u) & 1u));
     let cell = vec3<f32>(cell_of_index(outline_cells[instance]));
     var out: OutlineVertex;
-    out.position = (cell + corner) * frame.h.xyz;
+    out.position = (cell + corner) * frame.h;
     out.clip = frame.view_proj * vec4<f32>(out.position, 1.0);
     return out;
 }
@@ -41,7 +41,7 @@ fn field_at(s: f32) -> f32 {
 
 @fragment
 fn fs_main(in: OutlineVertex) -> @location(0) vec4<f32> {
-    let depth = dot(frame.forward.xyz, in.position - frame.eye.xyz);
+    let depth = dot(frame.forward, in.position - frame.eye);
     let surface = textureLoad(frame_z, vec2<i32>(in.clip.xy), 0).r;
     let cell = max(frame.h.x, max(frame.h.y, frame.h.z));
     if !(depth <= surface + cell) {

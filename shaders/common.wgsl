@@ -2,45 +2,63 @@
 // A pass defines `field_at(s)`: f at distance s along the fragment's ray from
 // its start point, using the private state below.
 
-// Must be kept in sync with `FrameUniforms` in crates/render/src/gpu/uniforms.rs.
+// Must be kept in sync with `FrameUniforms` in crates/render/src/gpu/uniforms.rs
+// (a unit test checks both against naga's layout: same names, same offsets).
 struct Frame {
     view_proj: mat4x4<f32>,
-    // xyz: the eye, relative to the grid's min corner.
-    eye: vec4<f32>,
-    // xyz: unit view direction; w: the step dd = diagonal / M.
-    forward: vec4<f32>,
-    // xyz: unit direction towards the light; w: ambient share.
-    light: vec4<f32>,
-    // rgb: surface colour, linear; w: 1 to shade, 0 to colour by work.
-    color: vec4<f32>,
-    // xyz: cell edges; w: the `exact` tolerance in cell units.
-    h: vec4<f32>,
-    // xyz: cells per axis; w: bisection iterations.
-    dims: vec4<u32>,
-    // x: cells per storage chunk (conventional); y: most steps of one ray;
-    // z: bits per stored cell index (compact); w: image width.
-    limits: vec4<u32>,
+    // The eye, relative to the grid's min corner.
+    eye: vec3<f32>,
+    eye_pad: f32,
+    // Unit view direction.
+    forward: vec3<f32>,
+    // The march's step dd = diagonal / M.
+    step: f32,
+    // Unit direction towards the light.
+    light: vec3<f32>,
+    // The ambient share of the shading.
+    ambient: f32,
+    // Surface colour, linear RGB.
+    color: vec3<f32>,
+    // 1 to shade the surface, 0 to colour by work.
+    shade: u32,
+    // Cell edges.
+    h: vec3<f32>,
+    // The `exact` tolerance, in cell units.
+    tolerance: f32,
+    // Cells per axis.
+    dims: vec3<u32>,
+    // Bisection iterations after a sign change.
+    bisection: u32,
+    // Cells per storage chunk (conventional, compact).
+    cells_per_chunk: u32,
+    // Most steps of one ray.
+    max_steps: u32,
+    // Bits per stored cell index (compact).
+    index_bits: u32,
+    // The image width in pixels.
+    image_width: u32,
     // The unit ray of the pixel at framebuffer position (x, y) (its centre at
     // px + 0.5) is normalize(ray_base + x ray_x + y ray_y), as `Camera::ray`.
-    ray_base: vec4<f32>,
-    ray_x: vec4<f32>,
-    ray_y: vec4<f32>,
+    ray_base: vec3<f32>,
+    ray_base_pad: f32,
+    ray_x: vec3<f32>,
+    ray_x_pad: f32,
+    ray_y: vec3<f32>,
+    ray_y_pad: f32,
 };
 
 // The direction of the ray through framebuffer position `pixel`: the same for
 // every fragment of a pixel, whatever it was rasterized from.
 fn pixel_ray(pixel: vec2<f32>) -> vec3<f32> {
-    return normalize(frame.ray_base.xyz + pixel.x * frame.ray_x.xyz + pixel.y * frame.ray_y.xyz);
+    return normalize(frame.ray_base + pixel.x * frame.ray_x + pixel.y * frame.ray_y);
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
-// 12 triangles of a unit cube, counter-clockwise seen from outside; corner bits
-// are x = 1, y = 2, z = 4. Faces in order -x, +x, -y, +y, -z, +z.
-const CUBE: array<u32, 36> = array<u32, 36>(
-    0u, 6u, 2u, 0u, 4u, 6u, 1u, 3u, 7u, 1u, 7u, 5u, 0u, 5u, 4u, 0u, 1u, 5u,
-    2u, 6u, 7u, 2u, 7u, 3u, 0u, 3u, 1u, 0u, 2u, 3u, 4u, 5u, 7u, 4u, 7u, 6u,
-);
+// `CUBE` (12 triangles of a unit cube, counter-clockwise seen from outside;
+// corner bits x = 1, y = 2, z = 4; faces in order -x, +x, -y, +y, -z, +z) and
+// the other constants shared with Rust are generated before this file
+// (`shaders::prelude`).
 
 fn cube_corner(vertex: u32) -> vec3<f32> {
     let c = CUBE[vertex % 36u];
@@ -54,8 +72,9 @@ fn cell_of_index(index: u32) -> vec3<u32> {
     return vec3<u32>(index % nx, (index / nx) % ny, index / (nx * ny));
 }
 
-// The work this fragment has done: field samples (march), bisection and
-// refinement steps, and subdivided pieces (exact). Shown by the work view.
+// The work this fragment has done: field samples and bisection steps (march),
+// evaluations of g while refining a root and subdivided pieces (exact). Shown
+// by the work view.
 var<private> work: f32 = 0.0;
 
 // The fragment's ray: start point (relative to the grid's min corner) and unit direction.
@@ -71,10 +90,6 @@ fn bern(u: f32) -> vec3<f32> {
 fn bern_d(u: f32) -> vec3<f32> {
     return vec3<f32>(-2.0 * (1.0 - u), 2.0 - 4.0 * u, 2.0 * u);
 }
-
-// FACE_OVERLAP_CELLS of exact.rs: per-cell segments (exact's and the compact
-// proposed's) start and end this many cells past their box's faces.
-const FACE_OVERLAP: f32 = 1e-4;
 
 // The ray's parameters at the faces lo and hi of each axis, the nearer first.
 // A ray parallel to an axis's faces (where 0 * inf would be NaN) lies in that
@@ -110,8 +125,8 @@ fn exit_distance(p: vec3<f32>, d: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> f3
 fn bisect(lo_start: f32, hi_start: f32) -> f32 {
     var lo = lo_start;
     var hi = hi_start;
-    work += f32(frame.dims.w);
-    for (var i = 0u; i < frame.dims.w; i++) {
+    work += f32(frame.bisection);
+    for (var i = 0u; i < frame.bisection; i++) {
         let mid = 0.5 * (lo + hi);
         if field_at(mid) < 0.0 {
             lo = mid;
@@ -127,8 +142,8 @@ fn bisect(lo_start: f32, hi_start: f32) -> f32 {
 // eight samples are screened first (loop overhead dominates a cheap
 // `field_at`); the run that may hold the crossing is marched one step at a time.
 fn march(length: f32) -> f32 {
-    let dd = frame.forward.w;
-    let steps = u32(clamp(ceil(length / dd), 1.0, f32(frame.limits.y)));
+    let dd = frame.step;
+    let steps = u32(clamp(ceil(length / dd), 1.0, f32(frame.max_steps)));
     var a = 0.0;
     var fa = field_at(0.0);
     var k = 1u;
@@ -201,13 +216,13 @@ fn shaded_hit(s: f32, gradient: vec3<f32>) -> Shaded {
         n = -ray_dir;
     }
     n = normalize(n);
-    let k = frame.light.w + (1.0 - frame.light.w) * max(dot(n, frame.light.xyz), 0.0);
+    let k = frame.ambient + (1.0 - frame.ambient) * max(dot(n, frame.light), 0.0);
     var out: Shaded;
-    out.color = vec4<f32>(frame.color.rgb * k, 1.0);
-    if frame.color.w < 0.5 {
+    out.color = vec4<f32>(frame.color * k, 1.0);
+    if frame.shade == 0u {
         out.color = work_color();
     }
-    out.depth = dot(frame.forward.xyz, ray_start + ray_dir * s - frame.eye.xyz);
+    out.depth = dot(frame.forward, ray_start + ray_dir * s - frame.eye);
     out.normal = vec4<f32>(n, 0.0);
     return out;
 }

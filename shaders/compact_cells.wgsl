@@ -4,27 +4,27 @@
 
 // The active cells lie in draw order in one or more storage buffers ("chunks",
 // `chunk0`, `chunk1`, ..., declared with `chunk_word` before this file by
-// `shaders::compact_chunks`), `frame.limits.x` cells each. Chunk k holds the
+// `shaders::compact_chunks`), `frame.cells_per_chunk` cells each. Chunk k holds the
 // cells k * per .. (k + 1) * per, at their local slot m: the 27 Bernstein values
 // at words 27 m .. 27 m + 26 (f32 bits), then from word 27 per the cells'
-// indices (`frame.limits.z` bits each: linear indices packed in 24 bits, 4 cells
+// indices (`frame.index_bits` bits each: linear indices packed in 24 bits, 4 cells
 // per 3 words, on grids of up to 2^24 cells; one word each up to 2^32 cells;
 // else (i, j, k) in two words); `exact.wgsl` reads the surface boxes after them.
 
 // The chunk of draw slot n, and n's slot within it.
 fn chunk_of(n: u32) -> vec2<u32> {
-    let per = frame.limits.x;
+    let per = frame.cells_per_chunk;
     return vec2<u32>(n / per, n % per);
 }
 
 // Words of a chunk's cell indices: 24 bits each, one word each, or two words
 // each (x | y << 16, then z) on grids of more than 2^32 cells.
 fn id_words() -> u32 {
-    let per = frame.limits.x;
-    if frame.limits.z == 64u {
+    let per = frame.cells_per_chunk;
+    if frame.index_bits == INDEX_BITS_IJK {
         return 2u * per;
     }
-    if frame.limits.z == 32u {
+    if frame.index_bits == INDEX_BITS_WORD {
         return per;
     }
     return (per * 3u + 3u) / 4u;
@@ -33,22 +33,22 @@ fn id_words() -> u32 {
 // The cell (i, j, k) of draw slot n.
 fn cell_of_slot(n: u32) -> vec3<u32> {
     let at = chunk_of(n);
-    let base = 27u * frame.limits.x;
-    if frame.limits.z == 64u {
+    let base = CELL_WORDS * frame.cells_per_chunk;
+    if frame.index_bits == INDEX_BITS_IJK {
         let xy = chunk_word(at.x, base + 2u * at.y);
         return vec3<u32>(xy & 0xffffu, xy >> 16u, chunk_word(at.x, base + 2u * at.y + 1u));
     }
-    if frame.limits.z == 32u {
+    if frame.index_bits == INDEX_BITS_WORD {
         return cell_of_index(chunk_word(at.x, base + at.y));
     }
-    let bit = at.y * 24u;
+    let bit = at.y * INDEX_BITS_PACKED;
     let word = base + bit / 32u;
     let shift = bit % 32u;
     var v = chunk_word(at.x, word) >> shift;
     if shift > 8u {
         v = v | (chunk_word(at.x, word + 1u) << (32u - shift));
     }
-    return cell_of_index(v & 0xffffffu);
+    return cell_of_index(v & ((1u << INDEX_BITS_PACKED) - 1u));
 }
 
 struct VsOut {
@@ -70,7 +70,7 @@ fn pixel_length(p: vec3<f32>, pixels: f32) -> f32 {
     // Row 0 of view_proj is the projection's x scale times the view's unit right axis.
     let vp = frame.view_proj;
     let x_scale = length(vec3<f32>(vp[0].x, vp[1].x, vp[2].x));
-    return pixels * 2.0 * max(clip.w, 0.0) / (x_scale * f32(frame.limits.w));
+    return pixels * 2.0 * max(clip.w, 0.0) / (x_scale * f32(frame.image_width));
 }
 
 // Corner `corner` (bits x = 1, y = 2, z = 4) of the box lo..hi (cell-local) of
@@ -79,8 +79,8 @@ fn cell_vertex(instance: u32, corner: u32, lo: vec3<f32>, hi: vec3<f32>) -> VsOu
     let ijk = cell_of_slot(instance);
     let bits = vec3<f32>(f32(corner & 1u), f32((corner >> 1u) & 1u), f32((corner >> 2u) & 1u));
     let cell = vec3<f32>(ijk);
-    let margin = pixel_length((cell + 0.5 * (lo + hi)) * frame.h.xyz, DILATION_PIXELS);
-    let p = (cell + mix(lo, hi, bits)) * frame.h.xyz + (2.0 * bits - 1.0) * margin;
+    let margin = pixel_length((cell + 0.5 * (lo + hi)) * frame.h, DILATION_PIXELS);
+    let p = (cell + mix(lo, hi, bits)) * frame.h + (2.0 * bits - 1.0) * margin;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
     out.position = p;
@@ -139,7 +139,7 @@ var<private> coef: array<f32, 27>;
 var<private> cell_lo: vec3<f32>;
 
 fn local_at(s: f32) -> vec3<f32> {
-    return (ray_start - cell_lo + ray_dir * s) / frame.h.xyz;
+    return (ray_start - cell_lo + ray_dir * s) / frame.h;
 }
 
 fn bernstein_lines(bz: vec3<f32>, by: vec3<f32>, bx: vec3<f32>) -> f32 {
@@ -170,7 +170,7 @@ fn gradient_at(s: f32) -> vec3<f32> {
         bernstein_lines(bern(u.z), bern_d(u.y), bern(u.x)),
         bernstein_lines(bern_d(u.z), bern(u.y), bern(u.x)),
     );
-    return g / frame.h.xyz;
+    return g / frame.h;
 }
 
 
@@ -181,12 +181,12 @@ fn gradient_at(s: f32) -> vec3<f32> {
 // a pixel then marches the same ray, so that no crack opens between two. Sets
 // `cell_lo` and `ray_dir`.
 fn pixel_span(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
-    cell_lo = vec3<f32>(in.cell_ijk) * frame.h.xyz;
+    cell_lo = vec3<f32>(in.cell_ijk) * frame.h;
     ray_dir = pixel_ray(in.clip.xy);
-    let eye = frame.eye.xyz - cell_lo;
+    let eye = frame.eye - cell_lo;
     return vec2<f32>(
-        entry_distance(eye, ray_dir, lo * frame.h.xyz, hi * frame.h.xyz),
-        exit_distance(eye, ray_dir, lo * frame.h.xyz, hi * frame.h.xyz),
+        entry_distance(eye, ray_dir, lo * frame.h, hi * frame.h),
+        exit_distance(eye, ray_dir, lo * frame.h, hi * frame.h),
     );
 }
 
@@ -199,9 +199,9 @@ fn begin_fragment(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
         return -1.0;
     }
     let at = chunk_of(in.cell);
-    for (var n = 0u; n < 27u; n++) {
-        coef[n] = bitcast<f32>(chunk_word(at.x, at.y * 27u + n));
+    for (var n = 0u; n < CELL_WORDS; n++) {
+        coef[n] = bitcast<f32>(chunk_word(at.x, at.y * CELL_WORDS + n));
     }
-    ray_start = frame.eye.xyz + ray_dir * span.x;
+    ray_start = frame.eye + ray_dir * span.x;
     return span.y - span.x;
 }

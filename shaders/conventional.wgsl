@@ -15,7 +15,7 @@ struct VsOut {
 
 @vertex
 fn vs_main(@builtin(vertex_index) vertex: u32) -> VsOut {
-    let p = cube_corner(vertex) * vec3<f32>(frame.dims.xyz) * frame.h.xyz;
+    let p = cube_corner(vertex) * vec3<f32>(frame.dims) * frame.h;
     var out: VsOut;
     out.clip = frame.view_proj * vec4<f32>(p, 1.0);
     out.position = p;
@@ -23,9 +23,9 @@ fn vs_main(@builtin(vertex_index) vertex: u32) -> VsOut {
 }
 
 fn coefficient(cell: u32, n: u32) -> f32 {
-    let per = frame.limits.x;
+    let per = frame.cells_per_chunk;
     let chunk = cell / per;
-    let i = (cell % per) * 27u + n;
+    let i = (cell % per) * CELL_WORDS + n;
     if chunk == 0u {
         return chunk0[i];
     } else if chunk == 1u {
@@ -41,10 +41,10 @@ var<private> loaded: u32 = 0xffffffffu;
 
 // Loads the cell holding grid coordinates t and returns t's local coordinates in it.
 fn enter_cell(t: vec3<f32>) -> vec3<f32> {
-    let cell = vec3<u32>(clamp(floor(t), vec3<f32>(0.0), vec3<f32>(frame.dims.xyz) - 1.0));
+    let cell = vec3<u32>(clamp(floor(t), vec3<f32>(0.0), vec3<f32>(frame.dims) - 1.0));
     let index = (cell.z * frame.dims.y + cell.y) * frame.dims.x + cell.x;
     if index != loaded {
-        for (var n = 0u; n < 27u; n++) {
+        for (var n = 0u; n < CELL_WORDS; n++) {
             coef[n] = coefficient(index, n);
         }
         loaded = index;
@@ -65,32 +65,32 @@ fn bernstein_at(u: vec3<f32>, bx: vec3<f32>, by: vec3<f32>, bz: vec3<f32>) -> f3
 }
 
 fn field_at(s: f32) -> f32 {
-    let u = enter_cell((ray_start + ray_dir * s) / frame.h.xyz);
+    let u = enter_cell((ray_start + ray_dir * s) / frame.h);
     return bernstein_at(u, bern(u.x), bern(u.y), bern(u.z));
 }
 
 fn gradient_at(s: f32) -> vec3<f32> {
-    let u = enter_cell((ray_start + ray_dir * s) / frame.h.xyz);
+    let u = enter_cell((ray_start + ray_dir * s) / frame.h);
     let g = vec3<f32>(
         bernstein_at(u, bern_d(u.x), bern(u.y), bern(u.z)),
         bernstein_at(u, bern(u.x), bern_d(u.y), bern(u.z)),
         bernstein_at(u, bern(u.x), bern(u.y), bern_d(u.z)),
     );
-    return g / frame.h.xyz;
+    return g / frame.h;
 }
 
 @fragment
 fn fs_main(in: VsOut) -> Shaded {
-    let eye = frame.eye.xyz;
+    let eye = frame.eye;
     let d = normalize(in.position - eye);
-    let size = vec3<f32>(frame.dims.xyz) * frame.h.xyz;
+    let size = vec3<f32>(frame.dims) * frame.h;
     let t0 = entry_distance(eye, d, vec3<f32>(0.0), size);
     ray_start = eye + d * t0;
     ray_dir = d;
     let length = exit_distance(ray_start, d, vec3<f32>(0.0), size);
     let s = march(length);
     if s < 0.0 {
-        if frame.color.w < 0.5 {
+        if frame.shade == 0u {
             return work_miss();
         }
         discard;

@@ -1,11 +1,8 @@
 // `exact` (after `compact_cells.wgsl`): the first crossing of the cell's
 // polynomial along the fragment's segment, found without a step size: the twin
-// of crates/render/src/exact.rs, whose docs derive it. The tolerance, in cell
-// units, is `frame.h.w`.
-
-const MAX_DEPTH: u32 = 12u;
-const MAX_PIECES: u32 = 64u;  // as MAX_PIECES of exact.rs
-const MAX_REFINE: u32 = 40u;
+// of crates/render/src/exact.rs, whose docs derive it, and whose MAX_DEPTH,
+// MAX_PIECES and MAX_REFINE the generated prelude declares. The tolerance, in
+// cell units, is `frame.tolerance`.
 
 // Per drawn cell, the box within it where its surface can lie (`SurfaceBox::pack`):
 // low corner x, y, z and high x in the bytes of the first word, high y, z in the
@@ -14,7 +11,7 @@ const MAX_REFINE: u32 = 40u;
 // The surface box of draw slot n, cell-local: low corner, high corner.
 fn surface_box(n: u32) -> array<vec3<f32>, 2> {
     let at = chunk_of(n);
-    let base = 27u * frame.limits.x + id_words() + 2u * at.y;
+    let base = CELL_WORDS * frame.cells_per_chunk + id_words() + BOX_WORDS * at.y;
     let a = chunk_word(at.x, base);
     let b = chunk_word(at.x, base + 1u);
     let lo = vec3<f32>(f32(a & 255u), f32((a >> 8u) & 255u), f32((a >> 16u) & 255u));
@@ -122,8 +119,24 @@ fn setup_bernstein_segment(start: f32, length: f32) {
     seg_length = max(length - start, 1e-30);
 }
 
-// The segment's g at t, by de Casteljau, unrolled.
+// The segment's g at t.
 fn seg_eval(t: f32) -> f32 {
+    return seg_eval_and_derivative(t).x;
+}
+
+// f at distance s along the ray (for the shared helpers).
+fn field_at(s: f32) -> f32 {
+    return seg_eval((s - seg_start) / seg_length);
+}
+
+fn variations(b: array<f32, 7>) -> u32 {
+    return select(0u, 1u, (b[0] < 0.0) != (b[1] < 0.0)) + select(0u, 1u, (b[1] < 0.0) != (b[2] < 0.0))
+        + select(0u, 1u, (b[2] < 0.0) != (b[3] < 0.0)) + select(0u, 1u, (b[3] < 0.0) != (b[4] < 0.0))
+        + select(0u, 1u, (b[4] < 0.0) != (b[5] < 0.0)) + select(0u, 1u, (b[5] < 0.0) != (b[6] < 0.0));
+}
+
+// The segment's g and g' at t: de Casteljau down to degree 1, unrolled.
+fn seg_eval_and_derivative(t: f32) -> vec2<f32> {
     let a0 = mix(seg[0u], seg[1u], t);
     let a1 = mix(seg[1u], seg[2u], t);
     let a2 = mix(seg[2u], seg[3u], t);
@@ -144,72 +157,49 @@ fn seg_eval(t: f32) -> f32 {
     let d2 = mix(c2, c3, t);
     let e0 = mix(d0, d1, t);
     let e1 = mix(d1, d2, t);
-    let f0 = mix(e0, e1, t);
-    return f0;
-}
-
-// f at distance s along the ray (for the shared helpers).
-fn field_at(s: f32) -> f32 {
-    return seg_eval((s - seg_start) / seg_length);
-}
-
-fn variations(b: array<f32, 7>) -> u32 {
-    return select(0u, 1u, (b[0] < 0.0) != (b[1] < 0.0)) + select(0u, 1u, (b[1] < 0.0) != (b[2] < 0.0))
-        + select(0u, 1u, (b[2] < 0.0) != (b[3] < 0.0)) + select(0u, 1u, (b[3] < 0.0) != (b[4] < 0.0))
-        + select(0u, 1u, (b[4] < 0.0) != (b[5] < 0.0)) + select(0u, 1u, (b[5] < 0.0) != (b[6] < 0.0));
+    return vec2<f32>(mix(e0, e1, t), 6.0 * (e1 - e0));
 }
 
 // The root of `seg` (the segment or, copied there, a piece of it) when
-// seg[0] < 0 and its coefficients change sign once, in its own t.
+// seg[0] < 0 and its coefficients change sign once, in its own t: Newton's
+// method kept inside the bracket, from the regula falsi point, bisecting where
+// a Newton step would leave the bracket or fails to halve the last step (the
+// `refine` of exact.rs, with the same stopping rules). Each evaluation of g
+// (with g') adds one to `work`.
 fn refine(tol: f32) -> f32 {
     var lo = 0.0;
     var hi = 1.0;
-    var flo = seg[0];
-    var fhi = seg[6];
+    let flo = seg[0];
+    let fhi = seg[6];
     if fhi == 0.0 {
+        // The root sits at the end; it is the only one, and g < 0 before it.
         return 1.0;
     }
-    var side = 0;
+    var t = clamp(lo - flo * (hi - lo) / (fhi - flo), 0.0, 1.0);
+    var last_step = hi - lo;
     for (var i = 0u; i < MAX_REFINE; i++) {
-        if hi - lo <= tol {
-            break;
-        }
-        let width = hi - lo;
-        var t = lo - flo * (hi - lo) / (fhi - flo);
-        if !(t > lo && t < hi) {
-            t = 0.5 * (lo + hi);
-        }
-        let ft = seg_eval(t);
+        let f = seg_eval_and_derivative(t);
         work += 1.0;
-        if ft < 0.0 {
+        if f.x < 0.0 {
             lo = t;
-            flo = ft;
-            if side == -1 {
-                fhi *= 0.5;
-            }
-            side = -1;
         } else {
             hi = t;
-            fhi = ft;
-            if side == 1 {
-                flo *= 0.5;
-            }
-            side = 1;
         }
-        if hi - lo > 0.5 * width {
-            let mid = 0.5 * (lo + hi);
-            let fm = seg_eval(mid);
-            if fm < 0.0 {
-                lo = mid;
-                flo = fm;
-            } else {
-                hi = mid;
-                fhi = fm;
-            }
-            side = 0;
+        let newton = t - f.x / f.y;
+        // A step that rounds to nothing (t is the root to rounding) is taken, and
+        // ends the refinement, though t is an end of the bracket.
+        let inside = (newton > lo && newton < hi) || newton == t;
+        var next = 0.5 * (lo + hi);
+        if inside && abs(newton - t) < 0.5 * last_step {
+            next = newton;
+        }
+        last_step = abs(next - t);
+        t = next;
+        if last_step <= 0.25 * tol || hi - lo <= tol {
+            break;
         }
     }
-    return 0.5 * (lo + hi);
+    return clamp(t, lo, hi);
 }
 
 fn range7(b: array<f32, 7>) -> vec2<f32> {
@@ -312,14 +302,14 @@ fn exact_hit(in: VsOut) -> f32 {
         return -1.0;
     }
     let h = min(frame.h.x, min(frame.h.y, frame.h.z));
-    setup_bernstein_segment(-FACE_OVERLAP * h, length + FACE_OVERLAP * h);
+    setup_bernstein_segment(-FACE_OVERLAP_CELLS * h, length + FACE_OVERLAP_CELLS * h);
     // The common path: no root in the cell (all coefficients of one sign).
     work = 1.0;
     let r = range7(seg);
     if r.y < 0.0 || r.x >= 0.0 {
         return -1.0;
     }
-    let tol = max(frame.h.w * h / seg_length, 1e-7);
+    let tol = max(frame.tolerance * h / seg_length, 1e-7);
     var t = -1.0;
     // The next most common: one sign change, from below (exactly one root).
     if variations(seg) == 1u {

@@ -3,7 +3,7 @@
 // cube-face depth of the nearest hit so far (`nearest`, f32 bits, 1.0 = far), as
 // the real pass's early test does with its depth buffer: a fragment at or behind
 // it is rejected before it runs; one that runs and whose ray meets its cell's
-// box is counted, and a hit moves `nearest`. `frame.limits.w` is the image width.
+// box is counted, and a hit moves `nearest`.
 
 // At bindings 1 and 2, before the cells' chunks (`exact_count.rs`):
 // lavapipe (Mesa 22.3) lost the atomic adds to a writable buffer bound after
@@ -13,7 +13,7 @@
 
 @fragment
 fn fs_count(in: VsOut) -> Shaded {
-    let pixel = u32(in.clip.y) * frame.limits.w + u32(in.clip.x);
+    let pixel = u32(in.clip.y) * frame.image_width + u32(in.clip.x);
     let depth = bitcast<u32>(in.clip.z);
     let b = surface_box(in.cell);
     let span = pixel_span(in, b[0], b[1]);

@@ -45,7 +45,7 @@ fn fragment_hit(in: VsOut) -> f32 {
         discard;
     }
     setup_segment(length);
-    let s = march_cell(length, FACE_OVERLAP * min(frame.h.x, min(frame.h.y, frame.h.z)));
+    let s = march_cell(length, FACE_OVERLAP_CELLS * min(frame.h.x, min(frame.h.y, frame.h.z)));
     if s < 0.0 {
         discard;
     }

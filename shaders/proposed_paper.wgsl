@@ -30,7 +30,7 @@ var<private> a: array<f32, 27>;
 var<private> cell_lo: vec3<f32>;
 
 fn local_at(s: f32) -> vec3<f32> {
-    return (ray_start - cell_lo + ray_dir * s) / frame.h.xyz;
+    return (ray_start - cell_lo + ray_dir * s) / frame.h;
 }
 
 // Horner along z of line (p, q): a[i] + w (a[i + 1] + w a[i + 2]).
@@ -63,20 +63,20 @@ fn gradient_at(s: f32) -> vec3<f32> {
     }
     let horner = vec3<f32>(1.0, u.x, u.x * u.x);
     let g = vec3<f32>(planes[1] + 2.0 * u.x * planes[2], dot(planes_dy, horner), dot(planes_dz, horner));
-    return g / frame.h.xyz;
+    return g / frame.h;
 }
 
 @fragment
 fn fs_main(in: VsOut) -> Shaded {
-    for (var n = 0u; n < 27u; n++) {
-        a[n] = alpha[in.index * 27u + n];
+    for (var n = 0u; n < CELL_WORDS; n++) {
+        a[n] = alpha[in.index * CELL_WORDS + n];
     }
     // The cell is the one behind the face: step half a cell against its normal.
-    let cell = floor(in.position / frame.h.xyz - 0.5 * in.normal);
-    cell_lo = cell * frame.h.xyz;
+    let cell = floor(in.position / frame.h - 0.5 * in.normal);
+    cell_lo = cell * frame.h;
     ray_start = in.position;
-    ray_dir = normalize(in.position - frame.eye.xyz);
-    let length = exit_distance(ray_start, ray_dir, cell_lo, cell_lo + frame.h.xyz);
+    ray_dir = normalize(in.position - frame.eye);
+    let length = exit_distance(ray_start, ray_dir, cell_lo, cell_lo + frame.h);
     let s = march(length);
     if s < 0.0 {
         discard;

@@ -51,7 +51,7 @@
 //! [`render::DepthMode::Hit`] writes the depth of the surface itself, so that
 //! the meshes and the surface hide each other correctly (the paper's
 //! [`render::DepthMode::Face`] is faster but orders the cells only among
-//! themselves; see the README for what each costs):
+//! themselves; `docs/benchmarks.md` says what each costs):
 //!
 //! ```no_run
 //! # #[cfg(feature = "gpu")] {

@@ -12,22 +12,12 @@ use cellmarch::field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit
 use cellmarch::render::{
     Camera, DepthMode, GpuContext, GpuRenderer, HostTarget, Method, RenderSettings, SparseCells, render_sparse,
 };
+use cellmarch_testkit::gpu;
 use glam::{DMat4, DVec3, Mat4, Vec3};
 use support::{BoxPlacement, MeshBox, OFFSCREEN_FORMAT, Offscreen};
 
 const SIZE: u32 = 96;
 const BOX_RED: [u8; 4] = [255, 0, 0, 255];
-
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::from_env() {
-        Ok(ctx) => Some(ctx),
-        Err(e) => {
-            assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}");
-            eprintln!("note: no GPU adapter ({e}); install mesa-vulkan-drivers to run this test");
-            None
-        }
-    }
-}
 
 /// The host's matrices and the camera cellmarch reads from them.
 fn host_camera() -> (DMat4, Camera) {

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use cellmarch::field::{
     ActiveSearch, NoProgress, Scan, ScanFitOptions, Scene, fit_scan, fit_scene, io, surface_distances,
 };
-use cellmarch::render::{Camera, GpuContext, GpuRenderer, RenderSettings, SparseCells, render_sparse};
+use cellmarch::render::{Camera, GpuRenderer, RenderSettings, SparseCells, render_sparse};
 
 #[test]
 fn the_headless_path_renders_and_writes_image_and_depth_on_gpu_and_cpu() {
@@ -27,19 +27,16 @@ fn the_headless_path_renders_and_writes_image_and_depth_on_gpu_and_cpu() {
     cpu.write_depth_exr(&dir.join("cpu.exr")).unwrap();
     assert!(std::fs::metadata(dir.join("cpu.png")).unwrap().len() > 0);
     assert!(std::fs::metadata(dir.join("cpu.exr")).unwrap().len() > 0);
-    match GpuContext::from_env() {
-        Ok(gpu) => {
-            let (frame, _) = GpuRenderer::new(&gpu, &spline, &active, settings, &camera)
-                .unwrap()
-                .render(&camera, 1)
-                .unwrap();
-            let differ = (0..frame.depth.len())
-                .filter(|&i| frame.depth[i].is_finite() != cpu.depth[i].is_finite())
-                .count();
-            assert!(differ * 200 < frame.depth.len(), "{differ} pixels hit on one side only");
-            frame.write_png(&dir.join("gpu.png")).unwrap();
-        }
-        Err(e) => assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}"),
+    if let Some(gpu) = cellmarch_testkit::gpu() {
+        let (frame, _) = GpuRenderer::new(&gpu, &spline, &active, settings, &camera)
+            .unwrap()
+            .render(&camera, 1)
+            .unwrap();
+        let differ = (0..frame.depth.len())
+            .filter(|&i| frame.depth[i].is_finite() != cpu.depth[i].is_finite())
+            .count();
+        assert!(differ * 200 < frame.depth.len(), "{differ} pixels hit on one side only");
+        frame.write_png(&dir.join("gpu.png")).unwrap();
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -16,10 +16,9 @@ use std::path::Path;
 use cellmarch_field::{ActiveSearch, FieldError, Grid, NoProgress, Scan, fit_volume, io};
 use clap::Parser;
 
-/// The command line of the `cellmarch` binary, compiled from its source
-/// (`crates/app/src/cli.rs`), so that fuzzing it needs neither eframe nor wgpu.
-#[path = "../../crates/app/src/cli.rs"]
-pub mod cli;
+/// The command line of the `cellmarch` binary: its own crate, so that fuzzing
+/// it needs neither eframe nor wgpu.
+pub use cellmarch_cli as cli;
 
 /// Fields of up to this many cells are also fitted or searched for their active cells.
 const SMALL_FIELD_CELLS: u64 = 1 << 12;

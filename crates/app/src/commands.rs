@@ -6,7 +6,7 @@ use anyhow::{Context, Result, bail};
 use cellmarch_field::{ActiveCells, ActiveSearch, IsoIndex, Spline, io};
 use serde::Serialize;
 
-use crate::cli::{Cli, Command, SearchKind};
+use crate::cli::{Cli, Command, search};
 use crate::input;
 use crate::progress::TerminalProgress;
 
@@ -86,14 +86,6 @@ pub fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-    }
-}
-
-/// The library's search for the command line's choice.
-pub fn search(kind: SearchKind, samples: u32) -> ActiveSearch {
-    match kind {
-        SearchKind::Exact => ActiveSearch::Exact,
-        SearchKind::Sampled => ActiveSearch::Sampled { samples },
     }
 }
 

@@ -9,7 +9,9 @@ macro_rules! say {
     }};
 }
 
-mod cli;
+/// The command line's types, in their own crate so that the fuzz targets parse
+/// exactly what this binary parses.
+pub(crate) use cellmarch_cli as cli;
 mod command_line;
 mod commands;
 mod input;
@@ -17,7 +19,7 @@ mod progress;
 mod render;
 mod view;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 
 fn main() -> std::process::ExitCode {
     quiet_vulkan_loader();
@@ -25,8 +27,7 @@ fn main() -> std::process::ExitCode {
     // driver, say) as errors; cellmarch says itself which adapters it passed
     // over. `RUST_LOG` shows them again.
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,wgpu_hal=off")).init();
-    let cli = cli::Cli::parse();
-    match commands::run(cli) {
+    match commands::run(parse_command_line()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) if closed_pipe(&e) => std::process::ExitCode::SUCCESS,
         Err(e) => {
@@ -34,6 +35,16 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// The command line, with this binary's version and description in `--help`
+/// and `--version`; prints the help or the usage error and exits where asked.
+fn parse_command_line() -> cli::Cli {
+    let mut command = cli::Cli::command()
+        .version(env!("CARGO_PKG_VERSION"))
+        .about(env!("CARGO_PKG_DESCRIPTION"));
+    let mut matches = command.get_matches_mut();
+    cli::Cli::from_arg_matches_mut(&mut matches).unwrap_or_else(|e| e.format(&mut command).exit())
 }
 
 /// Whether `e` is a write to standard output whose reader went away.

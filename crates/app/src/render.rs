@@ -14,8 +14,7 @@ use cellmarch_render::{
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::cli::{ColorByArg, DepthArg, LayoutArg, MethodArg, OrderArg, RenderArgs};
-use crate::commands::search;
+use crate::cli::{ColorByArg, DepthArg, LayoutArg, MethodArg, OrderArg, RenderArgs, search};
 use crate::input;
 
 /// Runs `cellmarch render`.

@@ -250,10 +250,17 @@ fn render_writes_every_output() {
     let active = s["active_cells"].as_u64().unwrap();
     assert_ran_where_required(&s);
     if s["renderer"] == "gpu" {
+        let device_bytes = s["device_bytes"].as_u64().unwrap();
         assert_eq!(
-            s["device_bytes"].as_u64().unwrap(),
+            device_bytes,
             // Uniforms, coefficients, packed indices, the cube's 36 indices.
             224 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
+        );
+        // The cells' bytes are what `--help` says per cell, up to the last word's padding.
+        let help = cellmarch_cli::COMPACT_CELL_BYTES as u64 * active;
+        assert!(
+            (device_bytes - 224 - 144).abs_diff(help) < 4,
+            "{device_bytes} bytes for {active} cells"
         );
     }
 }

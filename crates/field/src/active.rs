@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use crate::bricks::BRICK;
+use crate::bricks::BRICK_EDGE_COEFFICIENTS;
 use crate::{BernsteinCell, Grid, Progress, Spline, morton_decode, morton_encode};
 
 /// How active cells are found.
@@ -167,11 +167,12 @@ impl Spline {
 }
 
 /// Side of the block of coefficients that the cells of one brick read.
-const BLOCK: usize = BRICK + 2;
+const BLOCK: usize = BRICK_EDGE_COEFFICIENTS + 2;
 
-/// The (BRICK + 2)^3 coefficients that the cells of brick `b` read, NaN where none is stored.
+/// The (BRICK_EDGE_COEFFICIENTS + 2)^3 coefficients that the cells of brick `b`
+/// read, NaN where none is stored.
 pub(crate) fn gather_block(spline: &Spline, b: [u32; 3]) -> Vec<f32> {
-    let origin = b.map(|c| i64::from(c) * BRICK as i64);
+    let origin = b.map(|c| i64::from(c) * BRICK_EDGE_COEFFICIENTS as i64);
     let mut block = vec![0.0f32; BLOCK * BLOCK * BLOCK];
     spline.coefficients().gather(origin, BLOCK, &mut block);
     block
@@ -180,9 +181,9 @@ pub(crate) fn gather_block(spline: &Spline, b: [u32; 3]) -> Vec<f32> {
 /// The cells of brick `b` inside a grid of `dims` cells, in Morton order: each
 /// cell's index and its block-local position.
 pub(crate) fn block_cells(dims: [u32; 3], b: [u32; 3]) -> impl Iterator<Item = ([u32; 3], [usize; 3])> {
-    (0..(BRICK * BRICK * BRICK) as u64).filter_map(move |local| {
+    (0..BRICK_EDGE_COEFFICIENTS.pow(3) as u64).filter_map(move |local| {
         let p = morton_decode(local);
-        let cell = [0, 1, 2].map(|d| b[d] * BRICK as u32 + p[d]);
+        let cell = [0, 1, 2].map(|d| b[d] * BRICK_EDGE_COEFFICIENTS as u32 + p[d]);
         (0..3)
             .all(|d| cell[d] < dims[d])
             .then_some((cell, p.map(|v| v as usize)))

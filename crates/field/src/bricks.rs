@@ -2,9 +2,9 @@
 
 use std::collections::HashMap;
 
-/// Coefficients along one axis of a brick.
-pub const BRICK: usize = 8;
-const BRICK_LEN: usize = BRICK * BRICK * BRICK;
+/// Coefficients along one edge of a brick of [`CoefficientBricks`].
+pub const BRICK_EDGE_COEFFICIENTS: usize = 8;
+const BRICK_LEN: usize = BRICK_EDGE_COEFFICIENTS.pow(3);
 
 /// The coefficients c_{i,j,k} of a spline, i = -1..nx (stored at a = i + 1),
 /// kept in bricks of 8^3 so that a band-limited field stores only the bricks
@@ -66,7 +66,7 @@ impl CoefficientBricks {
 
     /// Bricks along each axis.
     pub fn brick_extent(&self) -> [u32; 3] {
-        self.extent.map(|n| n.div_ceil(BRICK as u32))
+        self.extent.map(|n| n.div_ceil(BRICK_EDGE_COEFFICIENTS as u32))
     }
 
     /// The number of stored bricks.
@@ -107,7 +107,7 @@ impl CoefficientBricks {
         };
         let out = &mut self.values[slot * BRICK_LEN..(slot + 1) * BRICK_LEN];
         for (m, (o, v)) in out.iter_mut().zip(values).enumerate() {
-            let a = [0, 1, 2].map(|d| coord[d] as usize * BRICK + [m / 64, m / 8 % 8, m % 8][d]);
+            let a = [0, 1, 2].map(|d| coord[d] as usize * BRICK_EDGE_COEFFICIENTS + [m / 64, m / 8 % 8, m % 8][d]);
             let inside = (0..3).all(|d| a[d] < self.extent[d] as usize);
             *o = if inside { *v } else { f32::NAN };
         }
@@ -118,7 +118,7 @@ impl CoefficientBricks {
         if (0..3).any(|d| a[d] < 0 || a[d] >= i64::from(self.extent[d])) {
             return f32::NAN;
         }
-        let b = BRICK as i64;
+        let b = BRICK_EDGE_COEFFICIENTS as i64;
         let coord = [(a[0] / b) as u32, (a[1] / b) as u32, (a[2] / b) as u32];
         match self.brick(coord) {
             Some(v) => v[(((a[0] % b) * b + a[1] % b) * b + a[2] % b) as usize],
@@ -130,7 +130,7 @@ impl CoefficientBricks {
     /// `out` (index `(x * size + y) * size + z`), NaN where none is stored.
     pub fn gather(&self, origin: [i64; 3], size: usize, out: &mut [f32]) {
         out.fill(f32::NAN);
-        let b = BRICK as i64;
+        let b = BRICK_EDGE_COEFFICIENTS as i64;
         let lo = origin.map(|o| o.max(0).div_euclid(b));
         let hi = [0, 1, 2].map(|d| (origin[d] + size as i64 - 1).min(i64::from(self.extent[d]) - 1));
         if (0..3).any(|d| hi[d] < origin[d].max(0)) {
@@ -157,7 +157,7 @@ impl CoefficientBricks {
         hi: [i64; 3],
         out: &mut [f32],
     ) {
-        let b = BRICK as i64;
+        let b = BRICK_EDGE_COEFFICIENTS as i64;
         let from = [0, 1, 2].map(|d| (brick[d] * b).max(origin[d]));
         let to = [0, 1, 2].map(|d| (brick[d] * b + b - 1).min(hi[d]));
         for x in from[0]..=to[0] {
@@ -182,16 +182,17 @@ impl CoefficientBricks {
             for by in 0..be[1] {
                 for bz in 0..be[2] {
                     brick.fill(f32::NAN);
-                    for x in 0..BRICK {
-                        for y in 0..BRICK {
-                            for z in 0..BRICK {
+                    for x in 0..BRICK_EDGE_COEFFICIENTS {
+                        for y in 0..BRICK_EDGE_COEFFICIENTS {
+                            for z in 0..BRICK_EDGE_COEFFICIENTS {
                                 let (a, b, c) = (
-                                    bx as usize * BRICK + x,
-                                    by as usize * BRICK + y,
-                                    bz as usize * BRICK + z,
+                                    bx as usize * BRICK_EDGE_COEFFICIENTS + x,
+                                    by as usize * BRICK_EDGE_COEFFICIENTS + y,
+                                    bz as usize * BRICK_EDGE_COEFFICIENTS + z,
                                 );
                                 if a < ex && b < ey && c < ez {
-                                    brick[(x * BRICK + y) * BRICK + z] = dense[(a * ey + b) * ez + c];
+                                    brick[(x * BRICK_EDGE_COEFFICIENTS + y) * BRICK_EDGE_COEFFICIENTS + z] =
+                                        dense[(a * ey + b) * ez + c];
                                 }
                             }
                         }
@@ -208,8 +209,10 @@ impl CoefficientBricks {
         let mut n = 0u64;
         for &c in &self.coords {
             let along = [0, 1, 2].map(|d| {
-                let start = c[d] as usize * BRICK;
-                (self.extent[d] as usize).saturating_sub(start).min(BRICK) as u64
+                let start = c[d] as usize * BRICK_EDGE_COEFFICIENTS;
+                (self.extent[d] as usize)
+                    .saturating_sub(start)
+                    .min(BRICK_EDGE_COEFFICIENTS) as u64
             });
             n += along[0] * along[1] * along[2];
         }

@@ -15,7 +15,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::bricks::BRICK;
+use crate::bricks::BRICK_EDGE_COEFFICIENTS;
 use crate::{Closure, CoefficientBricks, FieldError, Grid, Progress, Scene, Spline};
 
 /// The band's half-width in cell units for cubic cells: sqrt(3) + 1.6.
@@ -56,7 +56,7 @@ pub(crate) fn fit_blocks(
         .par_iter()
         .map(|&b| {
             if progress.cancelled() {
-                return vec![f32::NAN; BRICK.pow(3)];
+                return vec![f32::NAN; BRICK_EDGE_COEFFICIENTS.pow(3)];
             }
             let v = quasi_interpolate_brick(f, &grid, b);
             progress.advance(1);
@@ -72,7 +72,7 @@ pub(crate) fn fit_blocks(
 
 /// Host bytes a band block costs while it is fitted: its brick's coefficients,
 /// once as computed and once in the store.
-const BYTES_PER_BAND_BLOCK: u64 = 2 * (BRICK * BRICK * BRICK * 4) as u64;
+const BYTES_PER_BAND_BLOCK: u64 = 2 * (BRICK_EDGE_COEFFICIENTS.pow(3) * 4) as u64;
 
 /// Nodes a level of the descent needs before its count predicts the band.
 const NODES_TO_PREDICT: usize = 64;
@@ -80,7 +80,7 @@ const NODES_TO_PREDICT: usize = 64;
 /// Blocks of 8^3 cells (in block coordinates) that may hold a zero of the spline;
 /// refused up front, with the estimate, where the band would not fit in memory.
 pub(crate) fn find_band_blocks(f: &dyn Closure, grid: &Grid, lipschitz: f64) -> Result<Vec<[u32; 3]>, FieldError> {
-    let blocks = grid.dims.map(|n| n.div_ceil(BRICK as u32));
+    let blocks = grid.dims.map(|n| n.div_ceil(BRICK_EDGE_COEFFICIENTS as u32));
     let top = blocks.iter().copied().max().unwrap_or(1).next_power_of_two();
     let tau = lipschitz * (grid.h.length() + 1.6 * grid.h.max_element());
     let mut level = vec![([0u32; 3], top)];
@@ -153,7 +153,7 @@ fn children(lo: [u32; 3], size: u32, blocks: [u32; 3], keep: bool) -> Vec<([u32;
 
 /// Whether some cell centre in the node of `size` blocks at block `lo` can have |f| <= tau.
 fn node_may_hold_zero(f: &dyn Closure, grid: &Grid, lo: [u32; 3], size: u32, lipschitz: f64, tau: f64) -> bool {
-    let b = BRICK as i64;
+    let b = BRICK_EDGE_COEFFICIENTS as i64;
     let first = lo.map(|l| i64::from(l) * b);
     let last = [0, 1, 2].map(|d| ((i64::from(lo[d]) + i64::from(size)) * b).min(i64::from(grid.dims[d])) - 1);
     let (p0, p1) = (grid.cell_centre(first), grid.cell_centre(last));
@@ -184,8 +184,8 @@ fn bricks_of_blocks(blocks: &[[u32; 3]], brick_extent: [u32; 3]) -> Vec<[u32; 3]
 
 /// The 8^3 coefficients of brick `coord` by the quasi-interpolant.
 fn quasi_interpolate_brick(f: &dyn Closure, grid: &Grid, coord: [u32; 3]) -> Vec<f32> {
-    const S: usize = BRICK + 2;
-    let b = BRICK as i64;
+    const S: usize = BRICK_EDGE_COEFFICIENTS + 2;
+    let b = BRICK_EDGE_COEFFICIENTS as i64;
     // Storage index a = 8 B + m holds c_{a-1}; it needs samples at cells a-2, a-1, a.
     let first = coord.map(|c| i64::from(c) * b - 2);
     let mut samples = vec![0.0f64; S * S * S];
@@ -201,27 +201,27 @@ fn quasi_interpolate_brick(f: &dyn Closure, grid: &Grid, coord: [u32; 3]) -> Vec
     }
     let q = |a: f64, c: f64, d: f64| (-a + 10.0 * c - d) * 0.125;
     // Filter along z, then y, then x.
-    let mut tz = vec![0.0; S * S * BRICK];
+    let mut tz = vec![0.0; S * S * BRICK_EDGE_COEFFICIENTS];
     for xy in 0..S * S {
-        for z in 0..BRICK {
+        for z in 0..BRICK_EDGE_COEFFICIENTS {
             let s = &samples[xy * S + z..xy * S + z + 3];
-            tz[xy * BRICK + z] = q(s[0], s[1], s[2]);
+            tz[xy * BRICK_EDGE_COEFFICIENTS + z] = q(s[0], s[1], s[2]);
         }
     }
-    let mut ty = vec![0.0; S * BRICK * BRICK];
+    let mut ty = vec![0.0; S * BRICK_EDGE_COEFFICIENTS * BRICK_EDGE_COEFFICIENTS];
     for x in 0..S {
-        for y in 0..BRICK {
-            for z in 0..BRICK {
-                let at = |yy: usize| tz[(x * S + yy) * BRICK + z];
-                ty[(x * BRICK + y) * BRICK + z] = q(at(y), at(y + 1), at(y + 2));
+        for y in 0..BRICK_EDGE_COEFFICIENTS {
+            for z in 0..BRICK_EDGE_COEFFICIENTS {
+                let at = |yy: usize| tz[(x * S + yy) * BRICK_EDGE_COEFFICIENTS + z];
+                ty[(x * BRICK_EDGE_COEFFICIENTS + y) * BRICK_EDGE_COEFFICIENTS + z] = q(at(y), at(y + 1), at(y + 2));
             }
         }
     }
-    let mut out = vec![0.0f32; BRICK * BRICK * BRICK];
-    for x in 0..BRICK {
-        for yz in 0..BRICK * BRICK {
-            let at = |xx: usize| ty[xx * BRICK * BRICK + yz];
-            out[x * BRICK * BRICK + yz] = q(at(x), at(x + 1), at(x + 2)) as f32;
+    let mut out = vec![0.0f32; BRICK_EDGE_COEFFICIENTS.pow(3)];
+    for x in 0..BRICK_EDGE_COEFFICIENTS {
+        for yz in 0..BRICK_EDGE_COEFFICIENTS * BRICK_EDGE_COEFFICIENTS {
+            let at = |xx: usize| ty[xx * BRICK_EDGE_COEFFICIENTS * BRICK_EDGE_COEFFICIENTS + yz];
+            out[x * BRICK_EDGE_COEFFICIENTS * BRICK_EDGE_COEFFICIENTS + yz] = q(at(x), at(x + 1), at(x + 2)) as f32;
         }
     }
     out

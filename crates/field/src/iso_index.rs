@@ -196,7 +196,7 @@ impl IsoIndex {
         let chunks = bricks
             .par_iter()
             .map(|same_brick| {
-                let brick = crate::morton_decode(same_brick[0]).map(|v| v / crate::BRICK as u32);
+                let brick = crate::morton_decode(same_brick[0]).map(|v| v / crate::BRICK_EDGE_COEFFICIENTS as u32);
                 let block = gather_block(spline, brick);
                 let mut wanted = same_brick.iter().peekable();
                 let mut found = Vec::with_capacity(same_brick.len());

@@ -2,7 +2,7 @@
 
 use std::collections::VecDeque;
 
-use cellmarch_field::{BRICK, BernsteinCell, FieldError, Grid, Spline};
+use cellmarch_field::{BRICK_EDGE_COEFFICIENTS, BernsteinCell, FieldError, Grid, Spline};
 
 /// The linear index of cell (i, j, k): x fastest, `(k * ny + j) * nx + i`.
 pub fn linear_index(dims: [u32; 3], cell: [u32; 3]) -> u64 {
@@ -41,13 +41,13 @@ pub fn dense_cells(spline: &Spline) -> Vec<BernsteinCell> {
     let dims = spline.grid().dims;
     let n = dims.iter().map(|&d| d as usize).product::<usize>();
     let mut cells = vec![BernsteinCell([f32::NAN; 27]); n];
-    let blocks = dims.map(|d| d.div_ceil(BRICK as u32));
-    const S: usize = BRICK + 2;
+    let blocks = dims.map(|d| d.div_ceil(BRICK_EDGE_COEFFICIENTS as u32));
+    const S: usize = BRICK_EDGE_COEFFICIENTS + 2;
     let mut block = vec![0.0f32; S * S * S];
     for bz in 0..blocks[2] {
         for by in 0..blocks[1] {
             for bx in 0..blocks[0] {
-                let origin = [bx, by, bz].map(|b| i64::from(b) * BRICK as i64);
+                let origin = [bx, by, bz].map(|b| i64::from(b) * BRICK_EDGE_COEFFICIENTS as i64);
                 spline.coefficients().gather(origin, S, &mut block);
                 fill_block(&block, [bx, by, bz], dims, &mut cells);
             }
@@ -58,10 +58,10 @@ pub fn dense_cells(spline: &Spline) -> Vec<BernsteinCell> {
 }
 
 fn fill_block(block: &[f32], b: [u32; 3], dims: [u32; 3], cells: &mut [BernsteinCell]) {
-    const S: usize = BRICK + 2;
-    for z in 0..BRICK {
-        for y in 0..BRICK {
-            for x in 0..BRICK {
+    const S: usize = BRICK_EDGE_COEFFICIENTS + 2;
+    for z in 0..BRICK_EDGE_COEFFICIENTS {
+        for y in 0..BRICK_EDGE_COEFFICIENTS {
+            for x in 0..BRICK_EDGE_COEFFICIENTS {
                 let cell = [b[0] * 8 + x as u32, b[1] * 8 + y as u32, b[2] * 8 + z as u32];
                 if (0..3).any(|d| cell[d] >= dims[d]) {
                     continue;

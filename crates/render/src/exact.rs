@@ -8,15 +8,20 @@
 //! (x(0), x(0)), (x(0), x(1)), (x(1), x(1))); contracting the 27 values with
 //! beta per axis gives `T[a][b][c]`, and the product rule
 //! B_a^2 B_b^2 B_c^2 = C(2,a) C(2,b) C(2,c) / C(6,a+b+c) B_{a+b+c}^6 sums them
-//! into the 7 coefficients (243 + 27 multiplies).
+//! into the 7 coefficients ([`segment_bernstein`] says how, and what it costs).
 //!
 //! The first crossing from g < 0 to g >= 0 is isolated by the signs of the
 //! coefficients: all of one strict sign, no root; one sign variation, exactly
-//! one root, refined by the Illinois variant of regula falsi safeguarded by
-//! bisection; more, a de Casteljau split at 1/2 searching the nearer half first,
-//! at most [`MAX_DEPTH`] levels deep. A piece narrower than the tolerance whose
-//! coefficients still change sign is taken as a hit (a tangential double root
-//! counts as a hit within the tolerance).
+//! one root, refined by Newton's method kept inside the bracket (started from
+//! the regula falsi point, bisecting where a Newton step would leave the
+//! bracket or fails to halve the last step, at most [`MAX_REFINE`]
+//! evaluations); more, a de Casteljau split at 1/2 searching the nearer half
+//! first, at most [`MAX_DEPTH`] levels deep and [`MAX_PIECES`] pieces. A piece
+//! narrower than the tolerance whose coefficients still change sign is taken as
+//! a hit (a tangential double root counts as a hit within the tolerance).
+//!
+//! The constants below are also the WGSL's: the GPU renderers' shader assembly
+//! writes them into every shader, so that each is defined once.
 
 /// Subdivision levels at most (a piece of 2^-12 of the segment is then narrower
 /// than any tolerance above 3e-4 of a cell).
@@ -62,13 +67,9 @@ fn blossom_basis(x0: f64, x1: f64) -> [[f64; 3]; 3] {
 ///
 /// The binomial weights C(2,a) C(2,b) C(2,c) of the product rule are folded
 /// into the three bases (exact: they are powers of two), and the y and z
-/// degrees are summed before x is contracted: 81 + 81 + 45 multiplies in
-/// fixed-size loops. Measured in the sparse renderer's frame (holey sphere,
-/// 128^3, 512x512, best of 15), SIMD did not pay: 4-wide vectors over the z
-/// degree took 13.0 ms against 12.6 ms so; the traversal compiled for AVX2 and
-/// chosen at run time, 12.5 and 12.9 ms against 12.0 and 12.6 ms (two runs).
-/// The frame is bound by the traversal's branches and memory, not by these
-/// multiplies.
+/// degrees are summed before x is contracted, in fixed-size loops: 207
+/// multiplies in the contractions (81 for z, 81 for y, 45 for x), after 15 per
+/// basis and before 7 divisions by C(6, m).
 #[inline]
 pub fn segment_bernstein(c: &[f64; 27], p: [f64; 3], q: [f64; 3]) -> [f64; 7] {
     let bx = blossom_basis(p[0], q[0]);
@@ -194,27 +195,38 @@ pub fn first_crossing(g: &[f64; 7], tol: f64) -> Option<f64> {
 }
 
 /// The root in [0, 1] of g with g(0) < 0 and one sign variation (so g(1) >= 0):
-/// Illinois regula falsi, bisecting whenever it fails to halve the bracket.
+/// Newton's method kept inside the bracket, from the regula falsi point.
 fn refine(g: &[f64; 7], tol: f64) -> f64 {
+    refine_counting(g, tol).0
+}
+
+/// [`refine`]'s root and the evaluations of g (with g') it took: the count
+/// that `shaders/exact.wgsl`'s `refine` adds to the work view.
+pub(crate) fn refine_counting(g: &[f64; 7], tol: f64) -> (f64, u32) {
     let (mut lo, mut hi) = (0.0, 1.0);
     let (flo, fhi) = (g[0], g[6]);
     if fhi == 0.0 {
         // The root sits at the end; it is the only one, and g < 0 before it.
-        return 1.0;
+        return (1.0, 0);
     }
     // Newton's method kept inside the bracket (bisecting where a Newton step
-    // would leave it or fails to halve it), from the regula falsi point.
+    // would leave it or fails to halve the last step), from the regula falsi point.
     let mut t = (lo - flo * (hi - lo) / (fhi - flo)).clamp(0.0, 1.0);
     let mut last_step = hi - lo;
+    let mut evaluations = 0;
     for _ in 0..MAX_REFINE {
         let (f, df) = bernstein_eval_and_derivative(g, t);
+        evaluations += 1;
         if f < 0.0 {
             lo = t;
         } else {
             hi = t;
         }
         let newton = t - f / df;
-        let next = if newton > lo && newton < hi && (newton - t).abs() < 0.5 * last_step {
+        // A step that rounds to nothing (t is the root to rounding) is taken, and
+        // ends the refinement, though t is an end of the bracket.
+        let inside = (newton > lo && newton < hi) || newton == t;
+        let next = if inside && (newton - t).abs() < 0.5 * last_step {
             newton
         } else {
             0.5 * (lo + hi)
@@ -225,7 +237,7 @@ fn refine(g: &[f64; 7], tol: f64) -> f64 {
             break;
         }
     }
-    t.clamp(lo, hi)
+    (t.clamp(lo, hi), evaluations)
 }
 
 /// g(t) and g'(t) from the Bernstein coefficients (de Casteljau to degree 1).

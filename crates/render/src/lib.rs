@@ -39,4 +39,4 @@ pub use gpu::{
 pub use march::march_segment;
 pub use output::RenderOutput;
 pub use settings::{ColorBy, DepthMode, DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
-pub use sparse::{BRICK, SparseCells, render_sparse};
+pub use sparse::{SPARSE_BRICK_EDGE_CELLS, SparseCells, render_sparse};

@@ -50,10 +50,11 @@ pub enum ColorBy {
     #[default]
     Surface,
     /// The work the pixel's drawn fragment cost, on a log scale from dark blue
-    /// (none) through green and yellow to white (2^16): field samples, bisection
-    /// and refinement steps, and `exact`'s subdivided pieces. `conventional`
-    /// also colours the rays that hit nothing (its costly ones); the active-cell
-    /// methods show the fragment that hit. GPU only: the CPU renderers shade.
+    /// (none) through green and yellow to white (2^16): field samples and
+    /// bisection steps, and `exact`'s evaluations while refining a root and
+    /// its subdivided pieces. `conventional` also colours the rays that hit
+    /// nothing (its costly ones); the active-cell methods show the fragment
+    /// that hit. GPU only: the CPU renderers shade.
     Work,
 }
 

@@ -1,10 +1,10 @@
 //! The fast CPU renderer: each ray walks the active cells front to back through
 //! a two-level sparse grid, and the first cell with a root ends it.
 //!
-//! The grid is cut into bricks of [`BRICK`]^3 cells. A dense table holds, per
-//! brick, the index of its record or, for an empty brick, how far the nearest
-//! occupied one is; a record holds a 512-bit mask of its active cells and the
-//! position of its first cell in one array where the cells of a brick lie
+//! The grid is cut into bricks of [`SPARSE_BRICK_EDGE_CELLS`]^3 cells. A dense
+//! table holds, per brick, the index of its record or, for an empty brick, how
+//! far the nearest occupied one is; a record holds a 512-bit mask of its active
+//! cells and the position of its first cell in one array where the cells of a brick lie
 //! together, in mask order (so a cell's position is the record's plus the set
 //! bits below its own), each cell's surface box and coefficients in one record.
 //! Only the pixels whose rays can meet the box around the active cells are
@@ -29,8 +29,8 @@ use crate::march::march_cell;
 use crate::output::RenderOutput;
 use crate::settings::RenderSettings;
 
-/// Cells per brick edge.
-pub const BRICK: u32 = 8;
+/// Cells along one edge of a brick of the sparse traversal ([`SparseCells`]).
+pub const SPARSE_BRICK_EDGE_CELLS: u32 = 8;
 
 /// Table entries from here up are empty bricks: `EMPTY + d` for one whose
 /// nearest occupied brick is d >= 1 bricks away (Chebyshev distance, counted up
@@ -104,14 +104,16 @@ impl SparseCells {
     /// Sorts `active` into bricks and clips each cell's surface box.
     pub fn new(active: &ActiveCells) -> Self {
         let grid = *active.grid();
-        let brick_dims = grid.dims.map(|n| n.div_ceil(BRICK));
+        let brick_dims = grid.dims.map(|n| n.div_ceil(SPARSE_BRICK_EDGE_CELLS));
         // (brick, bit, active index), in brick and mask order.
         let mut order: Vec<(u32, u32, u32)> = (0..active.len())
             .map(|n| {
                 let c = active.cell_index(n);
-                let b = c.map(|v| v / BRICK);
+                let b = c.map(|v| v / SPARSE_BRICK_EDGE_CELLS);
                 let brick = (b[2] * brick_dims[1] + b[1]) * brick_dims[0] + b[0];
-                let bit = c[0] % BRICK + BRICK * (c[1] % BRICK) + BRICK * BRICK * (c[2] % BRICK);
+                let bit = c[0] % SPARSE_BRICK_EDGE_CELLS
+                    + SPARSE_BRICK_EDGE_CELLS * (c[1] % SPARSE_BRICK_EDGE_CELLS)
+                    + SPARSE_BRICK_EDGE_CELLS * SPARSE_BRICK_EDGE_CELLS * (c[2] % SPARSE_BRICK_EDGE_CELLS);
                 (brick, bit, n as u32)
             })
             .collect();
@@ -135,7 +137,7 @@ impl SparseCells {
                 bricks.push(Brick {
                     mask: [0; 8],
                     first: [position as u32; 8],
-                    lo: [BRICK as u8; 3],
+                    lo: [SPARSE_BRICK_EDGE_CELLS as u8; 3],
                     hi: [0; 3],
                 });
             }
@@ -145,7 +147,12 @@ impl SparseCells {
             for first in &mut record.first[(bit / 64) as usize + 1..] {
                 *first = position as u32 + 1;
             }
-            let at = [bit % BRICK, bit / BRICK % BRICK, bit / (BRICK * BRICK)].map(|v| v as u8);
+            let at = [
+                bit % SPARSE_BRICK_EDGE_CELLS,
+                bit / SPARSE_BRICK_EDGE_CELLS % SPARSE_BRICK_EDGE_CELLS,
+                bit / (SPARSE_BRICK_EDGE_CELLS * SPARSE_BRICK_EDGE_CELLS),
+            ]
+            .map(|v| v as u8);
             for (a, &v) in at.iter().enumerate() {
                 record.lo[a] = record.lo[a].min(v);
                 record.hi[a] = record.hi[a].max(v + 1);
@@ -188,10 +195,12 @@ impl SparseCells {
     /// The active cell `cell` (grid indices), if any.
     #[cfg(test)]
     fn find(&self, cell: [u32; 3]) -> Option<&BernsteinCell> {
-        let b = cell.map(|v| v / BRICK);
+        let b = cell.map(|v| v / SPARSE_BRICK_EDGE_CELLS);
         let slot = self.table[((b[2] * self.brick_dims[1] + b[1]) * self.brick_dims[0] + b[0]) as usize];
         let brick = self.bricks.get(slot as usize)?;
-        let bit = cell[0] % BRICK + BRICK * (cell[1] % BRICK) + BRICK * BRICK * (cell[2] % BRICK);
+        let bit = cell[0] % SPARSE_BRICK_EDGE_CELLS
+            + SPARSE_BRICK_EDGE_CELLS * (cell[1] % SPARSE_BRICK_EDGE_CELLS)
+            + SPARSE_BRICK_EDGE_CELLS * SPARSE_BRICK_EDGE_CELLS * (cell[2] % SPARSE_BRICK_EDGE_CELLS);
         brick.cell(bit).map(|n| &self.cells[n].poly)
     }
 
@@ -210,7 +219,7 @@ impl SparseCells {
         let [nx, ny, nz] = self.brick_dims;
         let brick_dims = [nx as i32, ny as i32, nz as i32];
         let strides = [1, brick_dims[0], brick_dims[0] * brick_dims[1]];
-        let brick = f64::from(BRICK);
+        let brick = f64::from(SPARSE_BRICK_EDGE_CELLS);
         let mut bricks = Dda::new(&ray, t0, t1, DVec3::ZERO, brick, brick_dims, strides);
         // A bound on the loop: the DDA visits at most nx + ny + nz bricks, and
         // each jump starts it further on than the brick it leaves.
@@ -239,7 +248,7 @@ impl SparseCells {
             if !meets(c0, c1) {
                 continue;
             }
-            let n = BRICK as i32;
+            let n = SPARSE_BRICK_EDGE_CELLS as i32;
             let mut cells = Dda::new(&ray, c0, c1, origin, 1.0, [n; 3], [1, n, n * n]);
             while let Some(c) = cells.next() {
                 let Some(at) = record.cell(c.index as u32) else {

@@ -6,7 +6,7 @@ use cellmarch_field::{ActiveSearch, NoProgress, Scene};
 use cellmarch_render::{
     Camera, CpuScene, DrawOrder, GpuRenderer, Layout, Method, RenderError, RenderSettings, dense_cells, render_cpu,
 };
-use common::{camera, compare, gpu, gpu_with_binding_size, scene};
+use common::{camera, compare, gpu, gpu_with_binding_size, outline, scene};
 
 fn settings(method: Method, layout: Layout, steps: u32) -> RenderSettings {
     RenderSettings {
@@ -87,19 +87,35 @@ fn gpu_conventional_matches_the_cpu_reference_and_proposed_at_high_m() {
         &cam,
         &conv,
     );
+    // Both sides march the same steps and bisect 12 times (to step / 4096), so
+    // they refine the same crossing and part only by f32 against f64: in the
+    // sample positions (depths near 2, rounding ~1e-7 of that) and in f, over
+    // the slope of f along grazing rays. On lavapipe (2026-12) the largest
+    // difference is 1.7e-5 (2.1e-5 against proposed) of a step of 8.7e-4: a
+    // tenth of a step leaves 4x margin, and a crossing found a step away (a
+    // march that skips or repeats a sample) fails. Which pixels are hit can
+    // differ only on rays that graze the surface within rounding, on the
+    // outline: lavapipe differs on none of its 84 outline pixels; a tenth of
+    // them is left to other GPUs' rounding, while a silhouette moved by one
+    // pixel changes about all of them.
+    let step = spline.grid().diagonal() / f64::from(conv.steps);
     let d = compare(&g, &c);
-    println!("conventional gpu vs cpu: {d:?}");
+    println!("conventional gpu vs cpu: {d:?}, outline {}, step {step}", outline(&c));
     assert_eq!(d.interior, 0);
+    assert!(d.silhouette <= outline(&c) / 10, "{d:?}, outline {}", outline(&c));
     assert!(d.p99_depth < 0.02 * cell, "depth p99 {}", d.p99_depth);
+    assert!(d.max_depth < 0.1 * step, "{d:?} vs step {step}");
     let prop = settings(Method::Proposed, Layout::Compact, 4000);
     let (p, _) = GpuRenderer::new(&ctx, &spline, &active, prop, &cam)
         .unwrap()
         .render(&cam, 1)
         .unwrap();
     let d = compare(&g, &p);
-    println!("conventional vs proposed: {d:?}");
+    println!("conventional vs proposed: {d:?}, outline {}", outline(&p));
     assert_eq!(d.interior, 0);
+    assert!(d.silhouette <= outline(&p) / 10, "{d:?}, outline {}", outline(&p));
     assert!(d.p99_depth < 0.02 * cell, "depth p99 {}", d.p99_depth);
+    assert!(d.max_depth < 0.1 * step, "{d:?} vs step {step}");
 }
 
 #[test]

@@ -1,11 +1,18 @@
 //! Helpers shared by cellmarch's tests (not published): finding `../shared`,
-//! reading `.npy` arrays, and the contract's volume and camera.
+//! reading `.npy` arrays, the contract's volume and camera, and (with the
+//! `gpu` feature) the GPU tests' device.
+
+#[cfg(feature = "gpu")]
+mod device;
 
 use std::path::{Path, PathBuf};
 
 use cellmarch_field::{Grid, Spline, fit_volume, io};
 use cellmarch_render::Camera;
 use glam::DVec3;
+
+#[cfg(feature = "gpu")]
+pub use device::{gpu, gpu_with_binding_size};
 
 /// The shared folder (test vectors and scans): `$CELLMARCH_SHARED`, by default
 /// `../shared` beside the checkout. `None` (with a note) when it is missing,

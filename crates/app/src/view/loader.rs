@@ -8,8 +8,8 @@ use std::sync::{Arc, Mutex};
 
 use cellmarch_field::{ActiveCells, IsoIndex, Progress, Spline};
 
+use crate::cli::search;
 use crate::cli::{InputArgs, SearchKind};
-use crate::commands::search;
 
 /// What decides a scene: the input and the active-cell search.
 #[derive(Debug, Clone, PartialEq)]

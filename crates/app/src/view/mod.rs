@@ -3,9 +3,14 @@
 //! `cellmarch render` and the viewport shows them live.
 
 mod app;
+mod cpu;
+mod labels;
 mod loader;
+mod look;
 mod orbit;
 mod panel;
+mod renderer;
+mod scene;
 #[cfg(test)]
 mod tests;
 mod viewport;
@@ -41,8 +46,8 @@ pub fn run(mut args: ViewArgs) -> Result<()> {
         options,
         Box::new(move |cc| {
             let mut viewer = Viewer::new(args.render, cc.wgpu_render_state.clone(), &cc.egui_ctx);
-            viewer.screenshot = screenshot;
-            viewer.screenshot_failure = failed;
+            viewer.screenshot.path = screenshot;
+            viewer.screenshot.failure = failed;
             Ok(Box::new(viewer))
         }),
     )
@@ -89,7 +94,7 @@ impl eframe::App for Viewer {
         let ctx = ui.ctx().clone();
         self.update_scene();
         if let Some(path) = ctx.input(|i| i.raw.dropped_files.first().map(|f| f.path().to_path_buf())) {
-            panel::load_file(self, path);
+            self.scene.load_file(path);
             self.update_scene();
         }
         egui::Panel::left("settings")
@@ -112,16 +117,17 @@ impl Viewer {
     /// `--screenshot`: once the first frame is shown, asks for the window's
     /// pixels; the callback saves them and closes the window.
     fn take_screenshot(&mut self, ctx: &egui::Context) {
-        let Some(path) = self.screenshot.clone() else {
+        let Some(path) = self.screenshot.path.clone() else {
             return;
         };
-        // Once a frame was drawn (or found not to fit) and nothing is loading.
-        if self.screenshot_asked || self.scene.is_none() || self.dirty || !self.is_idle() {
+        // Once a frame was drawn (or found not to fit) and nothing is loading
+        // or being drawn on the CPU.
+        if self.screenshot.asked || self.current_scene().is_none() || self.dirty || !self.is_idle() {
             ctx.request_repaint();
             return;
         }
-        self.screenshot_asked = true;
-        let (done_ctx, failure) = (ctx.clone(), Arc::clone(&self.screenshot_failure));
+        self.screenshot.asked = true;
+        let (done_ctx, failure) = (ctx.clone(), Arc::clone(&self.screenshot.failure));
         let callback = egui::ScreenshotCallback::new(move |image| {
             if let Err(e) = save_color_image(&image, &path) {
                 *failure.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!("{e:#}"));

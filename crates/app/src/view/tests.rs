@@ -10,6 +10,8 @@ use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 
+use cellmarch_render::GpuContext;
+
 use super::Viewer;
 use crate::cli::{Cli, Command, MethodArg, RenderArgs, RendererArg};
 use crate::command_line::default_render_args;
@@ -44,7 +46,7 @@ fn settle(h: &mut Harness<'_, Viewer>) {
     // A generous bound on a loaded machine; a job normally ends in seconds.
     while started.elapsed() < Duration::from_secs(300) {
         h.step();
-        if h.state().is_idle() && !h.state().dirty && h.state().figures.source.is_some() {
+        if h.state().is_idle() && !h.state().dirty && h.state().renderer.figures.source.is_some() {
             break;
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -61,7 +63,7 @@ fn colors(h: &Harness<'_, Viewer>) -> Vec<[u8; 4]> {
 fn the_panel_controls_change_the_renderer_settings() {
     let mut h = harness(args(500));
     settle(&mut h);
-    let (settings, _) = h.state().renderer_state().expect("a renderer");
+    let (settings, _) = h.state().renderer.renderer_state().expect("a renderer");
     assert_eq!(settings.steps, 500);
     // Idle: with nothing changing, no frame asks for another.
     assert!(h.try_run().is_ok(), "the viewer repaints on its own");
@@ -72,13 +74,13 @@ fn the_panel_controls_change_the_renderer_settings() {
     h.get_by_label("outline the active cells").click();
     h.get_by_label("work (steps)").click();
     settle(&mut h);
-    let (settings, buffers) = h.state().renderer_state().expect("a renderer");
+    let (settings, buffers) = h.state().renderer.renderer_state().expect("a renderer");
     assert_eq!((settings.steps, settings.bisection), (2000, 4));
     assert_eq!(settings.shading.color_by, cellmarch_render::ColorBy::Work);
     assert!(buffers.iter().any(|b| b.name == "outline cells"), "{buffers:?}");
     h.get_by_label("exact").click();
     settle(&mut h);
-    let (settings, _) = h.state().renderer_state().expect("a renderer");
+    let (settings, _) = h.state().renderer.renderer_state().expect("a renderer");
     assert_eq!(settings.method, cellmarch_render::Method::Exact);
 }
 
@@ -125,7 +127,7 @@ fn the_viewer_starts_on_auto_and_its_panel_says_what_auto_chose() {
         let reason = v.cpu_reason().expect("auto draws on the CPU on a software adapter");
         assert_eq!(
             reason,
-            super::app::CpuReason::Software(cellmarch_render::adapter_label(&adapter))
+            super::renderer::CpuReason::Software(cellmarch_render::adapter_label(&adapter))
         );
         assert!(reason.to_string().contains("software rasterizer"), "{reason}");
         let _ = h.get_by_label(reason.short());
@@ -154,7 +156,10 @@ fn the_cpu_renderer_draws_what_the_gpu_draws() {
     settle(&mut h);
     let v = h.state();
     assert!(v.on_cpu() && v.adapter().starts_with("CPU"), "{}", v.adapter());
-    assert_eq!(v.figures.source, Some(cellmarch_render::TimingSource::WallClock));
+    assert_eq!(
+        v.renderer.figures.source,
+        Some(cellmarch_render::TimingSource::WallClock)
+    );
     let _ = h.get_by_label("host bytes");
     let cpu = v.read_frame().expect("the CPU's frame");
     assert_eq!((cpu.width, cpu.height), (gpu.width, gpu.height));
@@ -174,7 +179,7 @@ fn the_cpu_renderer_draws_what_the_gpu_draws() {
     );
     h.get_by_label("GPU").click();
     settle(&mut h);
-    assert!(!h.state().on_cpu() && h.state().renderer_state().is_some());
+    assert!(!h.state().on_cpu() && h.state().renderer.renderer_state().is_some());
 }
 
 /// Window pixels that differ between two renders of the window.
@@ -230,7 +235,7 @@ fn a_bad_file_shows_its_error_and_keeps_the_scene() {
     assert!(error.contains("broken.npy"), "{error}");
     let _ = h.get_by_label_contains("broken.npy");
     assert_eq!(h.state().args.input.scene.as_deref(), Some("holey-sphere"));
-    assert_eq!(h.state().wanted.input.scene.as_deref(), Some("holey-sphere"));
+    assert_eq!(h.state().scene.wanted.input.scene.as_deref(), Some("holey-sphere"));
     assert_eq!(colors(&h), before, "the picture stays");
 }
 
@@ -333,7 +338,7 @@ fn a_dropped_field_file_becomes_the_scene() {
     settle(&mut h);
     assert_eq!(h.state().args.input.path.as_deref(), Some(path.as_path()));
     assert_eq!(h.state().args.input.scene, None);
-    let scene = h.state().scene.as_ref().expect("a scene");
+    let scene = h.state().current_scene().expect("a scene");
     assert_eq!(scene.spline.grid().dims, [20, 20, 20]);
     assert!(h.state().error.is_none(), "{:?}", h.state().error);
     assert_ne!(colors(&h), sphere, "the torus is on screen");
@@ -349,44 +354,119 @@ fn a_refit_runs_in_the_background_and_keeps_the_last_field_on_screen() {
     h.get_by_label("256").click();
     h.run_steps(3);
     let v = h.state();
-    assert_eq!(v.wanted.input.res, 256);
-    assert!(v.loader.pending().is_some(), "the refit is in flight");
+    assert_eq!(v.scene.wanted.input.res, 256);
+    assert!(v.scene.loader.pending().is_some(), "the refit is in flight");
     assert_eq!(
-        v.scene.as_ref().expect("the old scene").spline.grid().dims,
+        v.current_scene().expect("the old scene").spline.grid().dims,
         [32, 32, 32]
     );
     assert_eq!(v.args.input.res, 32, "the settings are those on screen");
     assert_eq!(colors(&h), before, "the last field stays on screen");
     let _ = h.get_by_role(Role::ProgressIndicator);
     settle(&mut h);
-    assert_eq!(h.state().scene.as_ref().unwrap().spline.grid().dims, [256, 256, 256]);
+    assert_eq!(h.state().current_scene().unwrap().spline.grid().dims, [256, 256, 256]);
     assert_eq!(h.state().args.input.res, 256);
-    // `conventional` needs every cell of 256^3 (27 f32 each) on the device: on
-    // lavapipe (four bindings of 128 MiB) it does not fit, and the panel says so.
+    // A device that refuses large fields on any adapter: bindings and buffers
+    // of 128 MiB at most (as lavapipe's). `conventional` needs every cell of
+    // 256^3 (27 f32 each) on it: it does not fit, and the panel says so.
+    let small = small_device(128 << 20);
+    // Conventional's cells go in four chunks of one binding each.
+    let allowed = 4 * small.max_binding().min(small.max_buffer());
+    assert!(256u64.pow(3) * 108 > allowed, "{allowed} bytes allowed");
+    h.state_mut().render_with(small);
+    settle(&mut h);
+    assert!(
+        h.state().renderer.renderer_state().is_some(),
+        "proposed fits the small device"
+    );
     h.get_by_label("conventional").click();
     settle(&mut h);
-    let gpu = h.state().gpu().expect("a device");
-    let allowed = 4 * gpu.max_binding().min(gpu.max_buffer());
-    if 256u64.pow(3) * 108 > allowed {
-        let message = h.state().does_not_fit.clone().expect("the panel says it does not fit");
-        assert!(
-            message.contains("needs 1.69 GiB") && message.contains("allows"),
-            "{message}"
-        );
-        let _ = h.get_by_label_contains("does not fit this device");
-        // ... and draws it on the CPU instead (the march of the whole domain).
-        let v = h.state();
-        assert!(v.on_cpu() && message.contains("drawn on the CPU instead"), "{message}");
-        assert_eq!(v.figures.source, Some(cellmarch_render::TimingSource::WallClock));
-        assert!(v.read_frame().expect("the CPU's frame").hit_count() > 1000);
-        // Another method fits again, on the device.
-        h.get_by_label("exact").click();
-        settle(&mut h);
-        assert!(!h.state().on_cpu() && h.state().renderer_state().is_some());
-        assert!(h.state().does_not_fit.is_none());
-    } else {
-        assert!(h.state().does_not_fit.is_none() && h.state().renderer_state().is_some());
+    let message = h
+        .state()
+        .renderer
+        .does_not_fit
+        .clone()
+        .expect("the panel says it does not fit");
+    assert!(
+        message.contains("needs 1.8 GB") && message.contains("allows"),
+        "{message}"
+    );
+    let _ = h.get_by_label_contains("does not fit this device");
+    // ... and draws it on the CPU instead (the march of the whole domain).
+    let v = h.state();
+    assert_eq!(v.cpu_reason(), Some(super::renderer::CpuReason::Refused));
+    assert!(message.contains("drawn on the CPU instead"), "{message}");
+    assert_eq!(
+        v.renderer.figures.source,
+        Some(cellmarch_render::TimingSource::WallClock)
+    );
+    assert!(v.read_frame().expect("the CPU's frame").hit_count() > 1000);
+    // Another method fits again, on the device.
+    h.get_by_label("exact").click();
+    settle(&mut h);
+    assert!(!h.state().on_cpu() && h.state().renderer.renderer_state().is_some());
+    assert!(h.state().renderer.does_not_fit.is_none());
+}
+
+/// A device on the adapter the command line picks, with storage bindings and
+/// buffers of at most `bytes`, wrapped as a host's device.
+fn small_device(bytes: u64) -> GpuContext {
+    let choice = GpuContext::adapter_from_env().expect("an adapter");
+    let adapter = &choice.adapter;
+    let mut descriptor = GpuContext::device_descriptor(adapter);
+    let limits = &mut descriptor.required_limits;
+    limits.max_storage_buffer_binding_size = limits.max_storage_buffer_binding_size.min(bytes);
+    limits.max_buffer_size = limits.max_buffer_size.min(bytes);
+    let (device, queue) = block_on(adapter.request_device(&descriptor)).expect("a device with lowered limits");
+    GpuContext::from_device(device, queue, adapter.get_info())
+}
+
+/// Polls `future` to its end on this thread (wgpu's native futures are ready at once).
+fn block_on<F: std::future::Future>(future: F) -> F::Output {
+    let mut future = std::pin::pin!(future);
+    let mut cx = std::task::Context::from_waker(std::task::Waker::noop());
+    loop {
+        if let std::task::Poll::Ready(out) = future.as_mut().poll(&mut cx) {
+            return out;
+        }
+        std::thread::yield_now();
     }
+}
+
+#[test]
+fn the_ui_keeps_drawing_while_the_cpu_renders_conventional() {
+    let mut a = args(500);
+    a.input.res = 128;
+    a.method = MethodArg::Conventional;
+    a.renderer = RendererArg::Cpu;
+    let mut h = harness(a);
+    settle(&mut h);
+    let first = h.state().read_frame().expect("the CPU's first frame");
+    let window_before = h.render().expect("the window renders");
+    // The worker reports the frame it takes and delivers it only when let through.
+    let (started, release) = h.state().renderer.cpu_worker().hold();
+    h.key_press(egui::Key::ArrowLeft);
+    h.step();
+    started
+        .recv_timeout(Duration::from_secs(300))
+        .expect("the worker takes the turned view");
+    let passes = h.ctx.cumulative_pass_nr();
+    for _ in 0..5 {
+        h.step();
+        assert!(h.state().renderer.is_drawing_on_cpu(), "the frame is still pending");
+    }
+    assert!(
+        h.ctx.cumulative_pass_nr() >= passes + 5,
+        "the UI drew its frames meanwhile"
+    );
+    assert_eq!(colors(&h), first.color, "the last frame stays on screen meanwhile");
+    release.send(()).expect("the worker waits");
+    settle(&mut h);
+    let second = h.state().read_frame().expect("the turned frame");
+    assert!(second.hit_count() > 1000, "the surface is in view");
+    assert_ne!(second.color, first.color, "the turned view arrived");
+    let shown = differing(&window_before, &h.render().expect("the window renders"));
+    assert!(shown > 1000, "{shown} window pixels changed: the new frame is shown");
 }
 
 #[test]
@@ -434,14 +514,14 @@ fn the_mouse_orbits_pans_zooms_and_focuses() {
     }
     // While it moves, a slow device renders a smaller preview.
     let full = h.state().args.size;
-    let shrink = super::app::preview_shrink(h.state().full_frame_ms);
+    let shrink = super::renderer::preview_shrink(h.state().renderer.full_frame_ms);
     assert_eq!(
-        h.state().figures.size,
+        h.state().renderer.figures.size,
         (full.0.div_ceil(shrink), full.1.div_ceil(shrink))
     );
     h.drop_at(centre + egui::vec2(60.0, 0.0));
     settle(&mut h);
-    assert_eq!(h.state().figures.size, full, "the full frame once it stops");
+    assert_eq!(h.state().renderer.figures.size, full, "the full frame once it stops");
     let orbited = pose(&h);
     assert!(
         (orbited.eye - start.eye).length() > 0.1 * distance(start),
@@ -483,8 +563,7 @@ fn the_mouse_orbits_pans_zooms_and_focuses() {
     // The new target lies on the surface: the field is near zero there.
     let f = h
         .state()
-        .scene
-        .as_ref()
+        .current_scene()
         .unwrap()
         .spline
         .eval(focused.target)
@@ -502,14 +581,14 @@ fn the_first_view_takes_the_command_lines_camera_and_a_new_domain_its_own_framin
     assert_eq!(pose(&h).eye, glam::DVec3::new(3.0, -2.0, 1.5));
     assert_eq!(h.state().camera().unwrap().fov_degrees, 50.0);
     // Another resolution keeps the camera; another domain is framed anew.
-    h.state_mut().wanted.input.res = 40;
+    h.state_mut().scene.wanted.input.res = 40;
     settle(&mut h);
-    assert_eq!(h.state().scene.as_ref().unwrap().spline.grid().dims, [40, 40, 40]);
+    assert_eq!(h.state().current_scene().unwrap().spline.grid().dims, [40, 40, 40]);
     assert_eq!(pose(&h).eye, glam::DVec3::new(3.0, -2.0, 1.5));
-    h.state_mut().wanted.input.bounds = Some([-2.0, -2.0, -2.0, 2.0, 2.0, 2.0]);
+    h.state_mut().scene.wanted.input.bounds = Some([-2.0, -2.0, -2.0, 2.0, 2.0, 2.0]);
     settle(&mut h);
     let framed = h.state().camera().unwrap();
-    let g = *h.state().scene.as_ref().unwrap().spline.grid();
+    let g = *h.state().current_scene().unwrap().spline.grid();
     assert_eq!(g.max(), glam::DVec3::splat(2.0));
     let expected = cellmarch_render::Camera::framing(g.min, g.max(), framed.width, framed.height);
     assert_eq!((framed.eye, framed.target), (expected.eye, expected.target));
@@ -522,16 +601,20 @@ fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surfac
     let mut h = harness(a);
     settle(&mut h);
     let before = colors(&h);
-    let base = std::sync::Arc::clone(&h.state().scene.as_ref().unwrap().base);
-    let cells = h.state().scene.as_ref().unwrap().active.len();
-    let renderers = h.state().renderers_made();
+    let base = std::sync::Arc::clone(&h.state().current_scene().unwrap().base);
+    let cells = h.state().current_scene().unwrap().active.len();
+    let renderers = h.state().renderer.renderers_made();
     h.get_by_role_and_label(Role::Slider, "isovalue")
         .set_value_accesskit(0.15);
     settle(&mut h);
     let v = h.state();
     assert_eq!(v.args.input.iso, 0.15);
-    assert_eq!(v.renderers_made(), renderers, "only the cells are uploaded again");
-    let scene = v.scene.as_ref().unwrap();
+    assert_eq!(
+        v.renderer.renderers_made(),
+        renderers,
+        "only the cells are uploaded again"
+    );
+    let scene = v.current_scene().unwrap();
     assert!(
         std::sync::Arc::ptr_eq(&base, &scene.base),
         "the field is not fitted again"
@@ -551,9 +634,9 @@ fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surfac
     h.get_by_role_and_label(Role::Slider, "isovalue")
         .set_value_accesskit(0.3);
     settle(&mut h);
-    let scene = h.state().scene.as_ref().unwrap();
+    let scene = h.state().current_scene().unwrap();
     assert!(scene.active.len() < cells && hits(&colors(&h)) < hit);
-    assert_eq!(h.state().renderers_made(), renderers);
+    assert_eq!(h.state().renderer.renderers_made(), renderers);
 }
 
 #[test]
@@ -568,7 +651,7 @@ fn a_lost_device_is_replaced_and_the_scene_drawn_again() {
     h.state_mut().render_with(doomed);
     settle(&mut h);
     assert_eq!(colors(&h), before.color, "the test's device draws the same frame");
-    let made = h.state().renderers_made();
+    let made = h.state().renderer.renderers_made();
     device.destroy();
     h.state_mut().dirty = true;
     settle(&mut h);
@@ -576,8 +659,8 @@ fn a_lost_device_is_replaced_and_the_scene_drawn_again() {
     assert!(viewer.error.is_none(), "{:?}", viewer.error);
     let status = viewer.status.clone().unwrap_or_default();
     assert!(status.contains("device was lost"), "{status}");
-    assert!(viewer.is_on_own_device());
+    assert!(viewer.renderer.is_on_own_device());
     assert!(viewer.gpu().expect("a device").lost().is_none(), "a new device");
-    assert_eq!(viewer.renderers_made(), made + 1, "one new renderer");
+    assert_eq!(viewer.renderer.renderers_made(), made + 1, "one new renderer");
     assert_eq!(colors(&h), before.color, "the new device draws the same frame");
 }

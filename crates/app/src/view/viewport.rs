@@ -28,7 +28,11 @@ pub fn viewport(ui: &mut Ui, v: &mut Viewer) {
             ui.painter().image(texture, rect, uv, egui::Color32::WHITE);
         }
         None => {
-            let text = if v.scene.is_none() { "loading…" } else { "no image" };
+            let text = if v.current_scene().is_none() {
+                "loading…"
+            } else {
+                "no image"
+            };
             ui.painter().text(
                 rect.center(),
                 egui::Align2::CENTER_CENTER,
@@ -66,7 +70,7 @@ fn handle_mouse(ui: &Ui, v: &mut Viewer, response: &egui::Response, rect: Rect, 
         && let Some(at) = response.interact_pointer_pos().or(response.hover_pos())
     {
         let pixel: Vec2 = (at - rect.min) * ppp;
-        if let (Some(point), Some(scene)) = (v.surface_point(pixel.x as u32, pixel.y as u32), &v.scene) {
+        if let (Some(point), Some(scene)) = (v.surface_point(pixel.x as u32, pixel.y as u32), v.current_scene()) {
             let nearest = scene.spline.grid().h.min_element() * 2.0;
             v.set_pose(pose.focus(point, nearest));
         }

@@ -25,7 +25,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use crate::bricks::BRICK;
+use crate::bricks::BRICK_EDGE_COEFFICIENTS;
 use crate::{CoefficientBricks, FieldError, Grid, Spline};
 
 /// The first eight bytes of every `.cmf` file.
@@ -33,7 +33,7 @@ pub const CMF_MAGIC: &[u8; 8] = b"CMFIELD\0";
 /// The version this build writes and the newest it reads.
 pub const CMF_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 12 + 24 + 24 + 4 + 8;
-const BRICK_LEN: usize = BRICK * BRICK * BRICK;
+const BRICK_LEN: usize = BRICK_EDGE_COEFFICIENTS.pow(3);
 const MASK_BYTES: usize = BRICK_LEN / 8;
 const BRICK_BYTES_V1: usize = 12 + 4 * BRICK_LEN;
 const BRICK_BYTES: usize = 12 + MASK_BYTES + 4 * BRICK_LEN;
@@ -55,7 +55,7 @@ pub fn save_cmf(spline: &Spline, path: &Path) -> Result<(), FieldError> {
         for v in g.min.to_array().into_iter().chain(g.h.to_array()) {
             out.write_all(&v.to_le_bytes())?;
         }
-        out.write_all(&(BRICK as u32).to_le_bytes())?;
+        out.write_all(&(BRICK_EDGE_COEFFICIENTS as u32).to_le_bytes())?;
         out.write_all(&(store.brick_count() as u64).to_le_bytes())?;
         let mut buf = Vec::with_capacity(BRICK_BYTES);
         for &coord in store.brick_coords() {
@@ -132,8 +132,8 @@ fn parse_cmf(bytes: &[u8]) -> Result<Spline, String> {
     let h = DVec3::new(r.f64(), r.f64(), r.f64());
     let brick = r.u32();
     let count = r.u64();
-    if brick as usize != BRICK {
-        return Err(format!("brick edge {brick}; expected {BRICK}"));
+    if brick as usize != BRICK_EDGE_COEFFICIENTS {
+        return Err(format!("brick edge {brick}; expected {BRICK_EDGE_COEFFICIENTS}"));
     }
     let brick_bytes = if version == 1 { BRICK_BYTES_V1 } else { BRICK_BYTES };
     let expected = (HEADER as u128) + u128::from(count) * brick_bytes as u128 + 4;
@@ -174,7 +174,7 @@ fn parse_cmf(bytes: &[u8]) -> Result<Spline, String> {
         let mask: [u8; MASK_BYTES] = if version == 1 { [0xff; MASK_BYTES] } else { r.take() };
         for (n, v) in values.iter_mut().enumerate() {
             *v = r.f32();
-            let a = [0, 1, 2].map(|d| coord[d] as usize * BRICK + [n / 64, n / 8 % 8, n % 8][d]);
+            let a = [0, 1, 2].map(|d| coord[d] as usize * BRICK_EDGE_COEFFICIENTS + [n / 64, n / 8 % 8, n % 8][d]);
             let inside = (0..3).all(|d| a[d] < extent[d] as usize);
             let cell = a.map(|x| x as i64 - 1);
             let stored = mask[n / 8] >> (n % 8) & 1 == 1;

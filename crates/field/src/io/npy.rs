@@ -57,9 +57,8 @@ const MAX_HEADER_NESTING: usize = 2;
 
 /// Checks the header's dict, in one pass, before npyz parses it: its Python
 /// literal parser backtracks exponentially on deeply nested brackets (found by
-/// `cargo fuzz`; a header of a few hundred `{` did not end in 20 minutes). A
-/// volume's header holds quoted strings, `True`/`False`, whole numbers and at
-/// most a tuple inside the dict.
+/// `cargo fuzz`). A volume's header holds quoted strings, `True`/`False`, whole
+/// numbers and at most a tuple inside the dict.
 fn check_header(bytes: &[u8]) -> Result<(), String> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err("no .npy magic bytes at the start".into());

@@ -21,7 +21,7 @@ use glam::DVec3;
 
 use super::bvh::TriangleBvh;
 use crate::fit_scene::{find_band_blocks, fit_blocks};
-use crate::{BRICK, Closure, FieldError, Grid, LIPSCHITZ_BAND_CELLS, Progress, Scan, Spline};
+use crate::{BRICK_EDGE_COEFFICIENTS, Closure, FieldError, Grid, LIPSCHITZ_BAND_CELLS, Progress, Scan, Spline};
 
 /// The distance to the triangles, without a sign (for the band search).
 struct Unsigned<'a>(&'a TriangleBvh);
@@ -131,7 +131,7 @@ fn hole_boxes(scan: &Scan, grid: &Grid) -> Vec<(DVec3, DVec3)> {
 
 /// The blocks that meet the box `lo..hi`.
 fn blocks_in(grid: &Grid, lo: DVec3, hi: DVec3) -> Vec<[u32; 3]> {
-    let extent = grid.dims.map(|n| n.div_ceil(BRICK as u32));
+    let extent = grid.dims.map(|n| n.div_ceil(BRICK_EDGE_COEFFICIENTS as u32));
     let (first, last) = (block_of(grid, lo, extent), block_of(grid, hi, extent));
     let mut out = Vec::new();
     for x in first[0]..=last[0] {
@@ -145,7 +145,7 @@ fn blocks_in(grid: &Grid, lo: DVec3, hi: DVec3) -> Vec<[u32; 3]> {
 }
 
 fn block_of(grid: &Grid, p: DVec3, extent: [u32; 3]) -> [u32; 3] {
-    let g = grid.to_grid(p) / BRICK as f64;
+    let g = grid.to_grid(p) / BRICK_EDGE_COEFFICIENTS as f64;
     [0, 1, 2].map(|d| (g[d].floor().max(0.0) as u32).min(extent[d] - 1))
 }
 

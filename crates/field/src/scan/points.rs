@@ -23,7 +23,7 @@ use rstar::RTree;
 use rstar::primitives::GeomWithData;
 
 use crate::basis::{segment_weight_derivatives, segment_weights};
-use crate::{BRICK, CoefficientBricks, FieldError, Grid, Progress, Spline};
+use crate::{BRICK_EDGE_COEFFICIENTS, CoefficientBricks, FieldError, Grid, Progress, Spline};
 
 /// The weights and the solver's limits of the points fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -482,7 +482,7 @@ fn to_spline(keys: &[u64], x: &[f64], grid: Grid) -> Result<Spline, FieldError> 
     let h = grid.h.min_element();
     let mut store = CoefficientBricks::new(grid.dims.map(|n| n + 2));
     let extent = store.extent().map(i64::from);
-    let b = BRICK as i64;
+    let b = BRICK_EDGE_COEFFICIENTS as i64;
     let mut bricks: HashMap<[u32; 3], Vec<f32>> = HashMap::new();
     for (&k, &v) in keys.iter().zip(x) {
         let a = key_cell(k);
@@ -492,9 +492,9 @@ fn to_spline(keys: &[u64], x: &[f64], grid: Grid) -> Result<Spline, FieldError> 
         let coord = a.map(|c| (c / b) as u32);
         let brick = bricks
             .entry(coord)
-            .or_insert_with(|| vec![f32::NAN; BRICK * BRICK * BRICK]);
+            .or_insert_with(|| vec![f32::NAN; BRICK_EDGE_COEFFICIENTS.pow(3)]);
         let m = a.map(|c| (c % b) as usize);
-        brick[(m[0] * BRICK + m[1]) * BRICK + m[2]] = (v * h) as f32;
+        brick[(m[0] * BRICK_EDGE_COEFFICIENTS + m[1]) * BRICK_EDGE_COEFFICIENTS + m[2]] = (v * h) as f32;
     }
     let mut coords: Vec<_> = bricks.keys().copied().collect();
     coords.sort_unstable_by_key(|&c| crate::morton_encode(c));

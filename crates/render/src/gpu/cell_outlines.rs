@@ -128,7 +128,7 @@ fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 }
 
 fn pipeline(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> wgpu::RenderPipeline {
-    let module = shaders::module(device, "cell outlines", shaders::CELL_OUTLINES);
+    let module = shaders::module(device, "cell outlines", &shaders::cell_outlines());
     let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some("cell outlines"),
         bind_group_layouts: &[Some(layout)],

@@ -10,7 +10,7 @@ use cellmarch_field::Spline;
 
 /// Storage buffers the shader reads the cells from.
 pub const CHUNKS: u32 = 4;
-const CELL_BYTES: u64 = 27 * 4;
+const CELL_BYTES: u64 = super::proposed_compact::CELL_WORDS as u64 * 4;
 
 /// The pass.
 pub struct Conventional {
@@ -76,7 +76,13 @@ impl Conventional {
             vertex_entry: "vs_main",
             fragment_entry: "fs_main",
         };
-        let pipeline = render_pipeline(&ctx.device, "conventional", shaders::CONVENTIONAL, &[&layout], raster);
+        let pipeline = render_pipeline(
+            &ctx.device,
+            "conventional",
+            &shaders::conventional(),
+            &[&layout],
+            raster,
+        );
         let refs: Vec<&wgpu::Buffer> = buffers.iter().collect();
         Ok(Self {
             bind_group: bind_group(&ctx.device, &layout, uniforms, &refs),

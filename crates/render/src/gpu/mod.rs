@@ -12,6 +12,8 @@ mod proposed_paper;
 mod shaders;
 mod targets;
 mod timing;
+#[cfg(test)]
+mod twins;
 mod uniforms;
 
 use std::time::Instant;
@@ -30,11 +32,13 @@ use proposed_compact::{CellShader, ProposedCompact};
 use proposed_paper::ProposedPaper;
 use targets::Targets;
 use timing::Timestamps;
-use uniforms::{FrameUniforms, PassWords};
+use uniforms::{FrameUniforms, PassParameters};
 
 use crate::{Camera, DrawOrder, Layout, Method, RenderError, RenderOutput, RenderSettings};
 
-/// The unit cube's 36 corner indices, as `CUBE` in `shaders/common.wgsl`.
+/// The unit cube's 36 corner indices: 12 triangles, counter-clockwise seen
+/// from outside, faces in order -x, +x, -y, +y, -z, +z (corner bits x = 1,
+/// y = 2, z = 4). The shaders' `CUBE` is generated from it.
 pub const CUBE: [u32; 36] = [
     0, 6, 2, 0, 4, 6, 1, 3, 7, 1, 7, 5, 0, 5, 4, 0, 1, 5, 2, 6, 7, 2, 7, 3, 0, 3, 1, 0, 2, 3, 4, 5, 7, 4, 7, 6,
 ];
@@ -153,7 +157,7 @@ impl GpuRenderer {
                 spline.grid(),
                 camera,
                 &settings,
-                PassWords::default(),
+                PassParameters::default(),
             )),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
@@ -424,15 +428,15 @@ impl GpuRenderer {
             camera.validate_for_cells()?;
         }
         let pass = match &self.pass {
-            Pass::Conventional(p) => PassWords {
+            Pass::Conventional(p) => PassParameters {
                 cells_per_chunk: p.chunk_cells(),
                 index_bits: 0,
             },
-            Pass::Compact(p) => PassWords {
+            Pass::Compact(p) => PassParameters {
                 cells_per_chunk: p.plan().per_chunk,
                 index_bits: p.plan().index_bits,
             },
-            Pass::Paper(_) => PassWords {
+            Pass::Paper(_) => PassParameters {
                 cells_per_chunk: 1,
                 index_bits: 0,
             },
@@ -538,59 +542,160 @@ impl ErrorScope {
 
 #[cfg(test)]
 mod tests {
+    use super::proposed_paper::{PAPER_VERTEX_ATTRIBUTES, PaperVertex};
     use super::*;
 
-    /// The byte offsets of `name`'s members as naga lays the WGSL struct out.
-    fn wgsl_layout(source: &str, name: &str) -> (Vec<u32>, u32) {
+    /// A struct's size and its members' names and byte offsets, in order.
+    #[derive(Debug, PartialEq)]
+    struct StructLayout {
+        size: usize,
+        members: Vec<(String, usize)>,
+    }
+
+    /// The [`StructLayout`] of the Rust struct `$ty`, whose every field must be
+    /// listed, in declaration order (a missing field fails to compile).
+    macro_rules! rust_layout {
+        ($ty:ident { $($field:ident),* $(,)? }) => {{
+            let _every_field = |v: $ty| {
+                let $ty { $($field: _),* } = v;
+            };
+            StructLayout {
+                size: size_of::<$ty>(),
+                members: vec![$((stringify!($field).to_string(), std::mem::offset_of!($ty, $field))),*],
+            }
+        }};
+    }
+
+    /// The struct `name` of `source` (validated first) and its layout by naga.
+    fn wgsl_struct(source: &str, name: &str) -> (naga::Module, naga::proc::Layouter, naga::Handle<naga::Type>) {
         let module = shaders::tests::validated(name, source);
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
-        let (handle, ty) = module
+        let handle = module
             .types
             .iter()
             .find(|(_, t)| t.name.as_deref() == Some(name))
-            .expect("struct exists");
-        match &ty.inner {
-            naga::TypeInner::Struct { members, span } => {
-                assert_eq!(*span, layouter[handle].size);
-                (members.iter().map(|m| m.offset).collect(), *span)
-            }
-            _ => panic!("{name} is not a struct"),
+            .unwrap_or_else(|| panic!("struct {name} exists"))
+            .0;
+        (module, layouter, handle)
+    }
+
+    fn struct_members(module: &naga::Module, handle: naga::Handle<naga::Type>) -> (&[naga::StructMember], u32) {
+        match &module.types[handle].inner {
+            naga::TypeInner::Struct { members, span } => (members, *span),
+            other => panic!("not a struct: {other:?}"),
         }
+    }
+
+    /// Fails unless the WGSL struct `name` of `source` has `rust`'s size and
+    /// members (names and offsets) as naga lays it out for a buffer.
+    fn assert_buffer_layout(source: &str, name: &str, rust: StructLayout) {
+        let (module, layouter, handle) = wgsl_struct(source, name);
+        let (members, span) = struct_members(&module, handle);
+        assert_eq!(span, layouter[handle].size);
+        let wgsl = StructLayout {
+            size: span as usize,
+            members: members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+                .collect(),
+        };
+        assert_eq!(wgsl, rust, "{name}: WGSL (left) and Rust (right) differ");
+    }
+
+    /// Fails unless the vertex input struct `name` of `source` reads `rust`'s
+    /// members through `attributes`: each WGSL member at its location finds
+    /// the attribute at the offset of the Rust field of its name, of its size.
+    fn assert_vertex_layout(source: &str, name: &str, rust: StructLayout, attributes: &[wgpu::VertexAttribute]) {
+        let (module, layouter, handle) = wgsl_struct(source, name);
+        let (members, _) = struct_members(&module, handle);
+        assert_eq!(members.len(), rust.members.len(), "{name}: members");
+        assert_eq!(attributes.len(), rust.members.len(), "{name}: attributes");
+        for m in members {
+            let member = m.name.clone().unwrap_or_default();
+            let Some(naga::Binding::Location { location, .. }) = m.binding else {
+                panic!("{name}.{member} has no location");
+            };
+            let attribute = attributes
+                .iter()
+                .find(|a| a.shader_location == location)
+                .unwrap_or_else(|| panic!("{name}.{member}: no attribute at location {location}"));
+            let offset = rust.members.iter().find(|(f, _)| *f == member).map(|(_, o)| *o);
+            assert_eq!(Some(attribute.offset as usize), offset, "{name}.{member}: offset");
+            assert_eq!(
+                attribute.format.size(),
+                u64::from(layouter[m.ty].size),
+                "{name}.{member}: size"
+            );
+        }
+        let end = attributes.iter().map(|a| a.offset + a.format.size()).max();
+        assert_eq!(
+            end,
+            Some(rust.size as u64),
+            "{name}: the attributes cover the Rust struct"
+        );
+    }
+
+    /// [`FrameUniforms`]'s layout.
+    fn frame_uniforms() -> StructLayout {
+        rust_layout!(FrameUniforms {
+            view_proj,
+            eye,
+            eye_pad,
+            forward,
+            step,
+            light,
+            ambient,
+            color,
+            shade,
+            h,
+            tolerance,
+            dims,
+            bisection,
+            cells_per_chunk,
+            max_steps,
+            index_bits,
+            image_width,
+            ray_base,
+            ray_base_pad,
+            ray_x,
+            ray_x_pad,
+            ray_y,
+            ray_y_pad,
+        })
     }
 
     #[test]
     fn frame_uniforms_match_the_wgsl_struct() {
-        let (offsets, size) = wgsl_layout(&shaders::compact(1, &[shaders::PROPOSED_COMPACT_PASS]), "Frame");
-        use std::mem::offset_of;
-        let rust = [
-            offset_of!(FrameUniforms, view_proj),
-            offset_of!(FrameUniforms, eye),
-            offset_of!(FrameUniforms, forward),
-            offset_of!(FrameUniforms, light),
-            offset_of!(FrameUniforms, color),
-            offset_of!(FrameUniforms, h),
-            offset_of!(FrameUniforms, dims),
-            offset_of!(FrameUniforms, limits),
-            offset_of!(FrameUniforms, ray_base),
-            offset_of!(FrameUniforms, ray_x),
-            offset_of!(FrameUniforms, ray_y),
-        ]
-        .map(|o| o as u32);
-        assert_eq!(offsets, rust);
-        assert_eq!(size as usize, size_of::<FrameUniforms>());
+        let source = shaders::compact(1, &[shaders::PROPOSED_COMPACT_PASS]);
+        assert_buffer_layout(&source, "Frame", frame_uniforms());
     }
 
     #[test]
-    fn cube_table_matches_the_wgsl_constant() {
-        let source = include_str!("../../../../shaders/common.wgsl");
-        let start = source.find("array<u32, 36>(").expect("CUBE in common.wgsl") + "array<u32, 36>(".len();
-        let end = start + source[start..].find(')').expect("closing parenthesis");
-        let wgsl: Vec<u32> = source[start..end]
-            .split(',')
-            .filter_map(|s| s.trim().trim_end_matches('u').parse().ok())
-            .collect();
-        assert_eq!(wgsl, CUBE.to_vec());
+    fn paper_vertices_match_the_wgsl_vertex_input() {
+        let rust = rust_layout!(PaperVertex {
+            position,
+            normal,
+            index
+        });
+        assert_vertex_layout(&shaders::proposed_paper(), "VsIn", rust, &PAPER_VERTEX_ATTRIBUTES);
+    }
+
+    #[test]
+    fn a_layout_check_fails_when_one_side_changes() {
+        let source = shaders::proposed_paper();
+        let moved = source.replacen("step: f32,", "step_moved: f32,", 1);
+        let rust = frame_uniforms;
+        assert_buffer_layout(&source, "Frame", rust());
+        let renamed = std::panic::catch_unwind(|| assert_buffer_layout(&moved, "Frame", rust()));
+        assert!(renamed.is_err(), "a renamed WGSL member must fail the check");
+        let grown = source.replacen("ray_y_pad: f32,", "ray_y_pad: f32,\n    extra: u32,", 1);
+        let grown = std::panic::catch_unwind(|| assert_buffer_layout(&grown, "Frame", rust()));
+        assert!(grown.is_err(), "a WGSL member added alone must fail the check");
+    }
+
+    #[test]
+    fn the_cube_faces_outwards() {
         // Counter-clockwise seen from outside: each triangle's normal points out of its face.
         for (t, tri) in CUBE.chunks(3).enumerate() {
             let c = |i: u32| glam::Vec3::new((i & 1) as f32, (i >> 1 & 1) as f32, (i >> 2 & 1) as f32);

@@ -19,6 +19,19 @@ use cellmarch_field::ActiveCells;
 /// Grids of at most this many cells store each cell index in 24 bits.
 pub const PACKED_INDEX_CELLS: u64 = 1 << 24;
 
+/// Words of one cell's coefficients in a chunk: its 27 Bernstein values, as f32 bits.
+pub const CELL_WORDS: u32 = 27;
+
+/// Words of one cell's surface box in a chunk (`SurfaceBox::pack`), after the indices.
+pub const BOX_WORDS: u32 = 2;
+
+/// [`ChunkPlan::index_bits`] of linear cell indices packed 4 per 3 words.
+pub const INDEX_BITS_PACKED: u32 = 24;
+/// [`ChunkPlan::index_bits`] of linear cell indices one word each.
+pub const INDEX_BITS_WORD: u32 = 32;
+/// [`ChunkPlan::index_bits`] of (i, j, k) in two words: `i | j << 16`, then `k`.
+pub const INDEX_BITS_IJK: u32 = 64;
+
 /// Cell indices packed as `cell_of_slot` in `shaders/compact_cells.wgsl` reads
 /// them: 24 bits each, little-endian bit order, 4 indices per 3 words.
 pub fn pack_24(ids: &[u32]) -> Vec<u32> {
@@ -293,9 +306,9 @@ impl ChunkPlan {
         min_chunks: u32,
     ) -> Result<Self, RenderError> {
         let index_bits = match grid_cells {
-            n if n <= PACKED_INDEX_CELLS => 24,
-            n if n <= u64::from(u32::MAX) => 32,
-            _ => 64,
+            n if n <= PACKED_INDEX_CELLS => INDEX_BITS_PACKED,
+            n if n <= u64::from(u32::MAX) => INDEX_BITS_WORD,
+            _ => INDEX_BITS_IJK,
         };
         let words = |per: u64| Self::words_for(per, index_bits, boxes);
         // Words stay 32-bit indices (a binding of at most 4 GiB).
@@ -326,13 +339,15 @@ impl ChunkPlan {
 
     /// Words of one chunk of `per` cells: coefficients, packed indices, boxes.
     fn words_for(per: u64, index_bits: u32, boxes: bool) -> u64 {
-        27 * per + Self::id_words_for(per, index_bits) + if boxes { 2 * per } else { 0 }
+        u64::from(CELL_WORDS) * per
+            + Self::id_words_for(per, index_bits)
+            + if boxes { u64::from(BOX_WORDS) * per } else { 0 }
     }
 
     fn id_words_for(per: u64, index_bits: u32) -> u64 {
         match index_bits {
-            24 => (per * 3).div_ceil(4),
-            32 => per,
+            INDEX_BITS_PACKED => (per * 3).div_ceil(4),
+            INDEX_BITS_WORD => per,
             _ => 2 * per,
         }
     }
@@ -351,11 +366,11 @@ impl ChunkPlan {
         for (m, &n) in slots.iter().enumerate() {
             let values = &active.cells()[n as usize].0;
             for (j, v) in values.iter().enumerate() {
-                words[27 * m + j] = v.to_bits();
+                words[CELL_WORDS as usize * m + j] = v.to_bits();
             }
         }
         let ids: Vec<u32> = match self.index_bits {
-            64 => slots
+            INDEX_BITS_IJK => slots
                 .iter()
                 .flat_map(|&n| {
                     let [i, j, k] = active.cell_index(n as usize);
@@ -366,14 +381,14 @@ impl ChunkPlan {
                 let linear = slots
                     .iter()
                     .map(|&n| linear_index(dims, active.cell_index(n as usize)) as u32);
-                if bits == 24 {
+                if bits == INDEX_BITS_PACKED {
                     pack_24(&linear.collect::<Vec<_>>())
                 } else {
                     linear.collect()
                 }
             }
         };
-        let id_start = 27 * per;
+        let id_start = CELL_WORDS as usize * per;
         words[id_start..id_start + ids.len()].copy_from_slice(&ids);
         let box_start = id_start + Self::id_words_for(per as u64, self.index_bits) as usize;
         words[box_start..box_start + boxes.len()].copy_from_slice(boxes);

@@ -10,7 +10,7 @@ use super::{BufferBytes, CUBE, check_binding, shaders};
 use crate::{GpuContext, RenderError};
 use cellmarch_field::ActiveCells;
 
-/// One vertex of the paper's layout.
+/// One vertex of the paper's layout: `VsIn` of `shaders/proposed_paper.wgsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct PaperVertex {
@@ -21,6 +21,11 @@ pub struct PaperVertex {
     /// The cell's index in the coefficient array, as the paper stores it (a float).
     pub index: f32,
 }
+
+/// How `VsIn` of `shaders/proposed_paper.wgsl` reads a [`PaperVertex`]
+/// (checked against naga's view of `VsIn` in a unit test).
+pub const PAPER_VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32];
 
 /// The pass.
 pub struct ProposedPaper {
@@ -73,7 +78,6 @@ impl ProposedPaper {
             usage: wgpu::BufferUsages::VERTEX,
         });
         let layout = bind_group_layout(&ctx.device, "proposed paper", 1);
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32];
         let raster = Raster {
             cull: wgpu::Face::Back,
             depth_compare: wgpu::CompareFunction::Less,
@@ -81,7 +85,7 @@ impl ProposedPaper {
             vertex_buffers: &[Some(wgpu::VertexBufferLayout {
                 array_stride: size_of::<PaperVertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &attributes,
+                attributes: &PAPER_VERTEX_ATTRIBUTES,
             })],
             vertex_entry: "vs_main",
             fragment_entry: "fs_main",
@@ -89,7 +93,7 @@ impl ProposedPaper {
         let pipeline = render_pipeline(
             &ctx.device,
             "proposed paper",
-            shaders::PROPOSED_PAPER,
+            &shaders::proposed_paper(),
             &[&layout],
             raster,
         );

@@ -6,39 +6,65 @@ use crate::settings::{ColorBy, MAX_STEPS};
 use crate::{Camera, RenderSettings};
 use cellmarch_field::Grid;
 
-/// Must be kept in sync with `Frame` in `shaders/common.wgsl`.
+/// Must be kept in sync with `Frame` in `shaders/common.wgsl` (the same fields,
+/// in the same order, at the same offsets: `tests::frame_uniforms_match_the_wgsl_struct`
+/// checks them against naga's layout). Each `vec3` of the WGSL is an `[_; 3]`
+/// here followed by the scalar that fills its 16 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniforms {
     /// View-projection of points relative to the grid's min corner.
     pub view_proj: [[f32; 4]; 4],
-    /// xyz: the eye relative to the grid's min corner.
-    pub eye: [f32; 4],
-    /// xyz: unit view direction; w: the step dd.
-    pub forward: [f32; 4],
-    /// xyz: unit direction towards the light; w: ambient share.
-    pub light: [f32; 4],
-    /// rgb: surface colour, linear; w: 1 to shade, 0 to colour by work.
-    pub color: [f32; 4],
-    /// xyz: cell edges; w: the `exact` tolerance in cell units.
-    pub h: [f32; 4],
-    /// xyz: cells per axis; w: bisection iterations.
-    pub dims: [u32; 4],
-    /// x: cells per storage chunk (conventional, compact); y: most steps of one ray;
-    /// z: bits per stored cell index (compact); w: image width.
-    pub limits: [u32; 4],
+    /// The eye relative to the grid's min corner.
+    pub eye: [f32; 3],
+    /// Padding.
+    pub eye_pad: f32,
+    /// Unit view direction.
+    pub forward: [f32; 3],
+    /// The march's step dd = diagonal / M.
+    pub step: f32,
+    /// Unit direction towards the light.
+    pub light: [f32; 3],
+    /// The ambient share of the shading.
+    pub ambient: f32,
+    /// Surface colour, linear RGB.
+    pub color: [f32; 3],
+    /// 1 to shade the surface, 0 to colour by work ([`ColorBy`]).
+    pub shade: u32,
+    /// Cell edges.
+    pub h: [f32; 3],
+    /// The `exact` tolerance, in cell units.
+    pub tolerance: f32,
+    /// Cells per axis.
+    pub dims: [u32; 3],
+    /// Bisection iterations after a sign change.
+    pub bisection: u32,
+    /// Cells per storage chunk (conventional, compact).
+    pub cells_per_chunk: u32,
+    /// Most steps of one ray ([`MAX_STEPS`]).
+    pub max_steps: u32,
+    /// Bits per stored cell index (compact).
+    pub index_bits: u32,
+    /// The image width in pixels.
+    pub image_width: u32,
     /// The ray through framebuffer position (x, y) is
-    /// normalize(ray_base + x ray_x + y ray_y) (xyz; w unused).
-    pub ray_base: [f32; 4],
+    /// normalize(ray_base + x ray_x + y ray_y).
+    pub ray_base: [f32; 3],
+    /// Padding.
+    pub ray_base_pad: f32,
     /// See `ray_base`.
-    pub ray_x: [f32; 4],
+    pub ray_x: [f32; 3],
+    /// Padding.
+    pub ray_x_pad: f32,
     /// See `ray_base`.
-    pub ray_y: [f32; 4],
+    pub ray_y: [f32; 3],
+    /// Padding.
+    pub ray_y_pad: f32,
 }
 
-/// The words of the uniforms that belong to one pass.
+/// The uniforms whose values depend on the pass, not on the frame.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct PassWords {
+pub struct PassParameters {
     /// Cells per storage chunk (conventional, compact).
     pub cells_per_chunk: u32,
     /// Bits per stored cell index (compact).
@@ -47,39 +73,45 @@ pub struct PassWords {
 
 impl FrameUniforms {
     /// The uniforms of one frame.
-    pub fn new(grid: &Grid, camera: &Camera, settings: &RenderSettings, pass: PassWords) -> Self {
+    pub fn new(grid: &Grid, camera: &Camera, settings: &RenderSettings, pass: PassParameters) -> Self {
         let frame = camera.frame();
         let (near, far) = camera.depth_range(grid.min, grid.max());
         let vp = camera.view_projection(grid.min, near, far).as_mat4().to_cols_array_2d();
         let light = settings.light_direction(&frame);
         let rays = camera.pixel_rays().linear();
         let dd = grid.diagonal() / f64::from(settings.steps);
-        let v4 = |v: DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
-        let c = settings.shading.color;
+        let v3 = |v: DVec3| v.as_vec3().to_array();
         Self {
             view_proj: vp,
-            eye: v4(camera.eye - grid.min, 1.0),
-            forward: v4(frame.forward, dd),
-            light: v4(light, settings.shading.ambient),
-            color: [
-                c[0] as f32,
-                c[1] as f32,
-                c[2] as f32,
-                shade_word(settings.shading.color_by),
-            ],
-            h: v4(grid.h, settings.tolerance),
-            dims: [grid.dims[0], grid.dims[1], grid.dims[2], settings.bisection],
-            limits: [pass.cells_per_chunk.max(1), MAX_STEPS, pass.index_bits, camera.width],
-            ray_base: v4(rays.base, 0.0),
-            ray_x: v4(rays.x, 0.0),
-            ray_y: v4(rays.y, 0.0),
+            eye: v3(camera.eye - grid.min),
+            eye_pad: 0.0,
+            forward: v3(frame.forward),
+            step: dd as f32,
+            light: v3(light),
+            ambient: settings.shading.ambient as f32,
+            color: settings.shading.color.map(|c| c as f32),
+            shade: shade_word(settings.shading.color_by),
+            h: v3(grid.h),
+            tolerance: settings.tolerance as f32,
+            dims: grid.dims,
+            bisection: settings.bisection,
+            cells_per_chunk: pass.cells_per_chunk.max(1),
+            max_steps: MAX_STEPS,
+            index_bits: pass.index_bits,
+            image_width: camera.width,
+            ray_base: v3(rays.base),
+            ray_base_pad: 0.0,
+            ray_x: v3(rays.x),
+            ray_x_pad: 0.0,
+            ray_y: v3(rays.y),
+            ray_y_pad: 0.0,
         }
     }
 }
 
-fn shade_word(by: ColorBy) -> f32 {
+fn shade_word(by: ColorBy) -> u32 {
     match by {
-        ColorBy::Surface => 1.0,
-        ColorBy::Work => 0.0,
+        ColorBy::Surface => 1,
+        ColorBy::Work => 0,
     }
 }

@@ -3,36 +3,10 @@
 #![allow(dead_code, reason = "each test file uses a different part")]
 
 use cellmarch_field::{ActiveCells, ActiveSearch, Closure, NoProgress, Scene, Spline, fit_scene};
-use cellmarch_render::{Camera, GpuContext, RenderOutput};
+use cellmarch_render::{Camera, RenderOutput};
+#[allow(unused_imports, reason = "each test file uses a different part")]
+pub use cellmarch_testkit::{gpu, gpu_with_binding_size};
 use glam::DVec3;
-
-/// The GPU (lavapipe in CI). Without one the test fails when
-/// `CELLMARCH_REQUIRE_GPU` is set (as `.ci/run` does), and is otherwise
-/// reported and skipped.
-pub fn gpu() -> Option<GpuContext> {
-    match GpuContext::from_env() {
-        Ok(ctx) => Some(ctx),
-        Err(e) => {
-            assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}");
-            eprintln!("note: no GPU adapter ({e}); install mesa-vulkan-drivers to run this test");
-            None
-        }
-    }
-}
-
-/// A device on the adapter of [`gpu`] whose storage bindings hold at most
-/// `binding_bytes` (lowered below the adapter's), so that large-field paths
-/// run on small fields; `None` as [`gpu`] says.
-pub fn gpu_with_binding_size(binding_bytes: u64) -> Option<GpuContext> {
-    let choice = match GpuContext::adapter_from_env() {
-        Ok(choice) => choice,
-        Err(e) => {
-            assert!(!cellmarch_testkit::gpu_required(), "CELLMARCH_REQUIRE_GPU is set: {e}");
-            return None;
-        }
-    };
-    Some(GpuContext::from_choice_with_binding_size(choice, binding_bytes).expect("a device with lower limits"))
-}
 
 /// A spherical shell of mid radius 0.7 and thickness `thickness`, positive inside the shell.
 pub struct Shell {
@@ -110,6 +84,20 @@ pub fn compare(a: &RenderOutput, b: &RenderOutput) -> Difference {
         diff.p99_depth = depths[(depths.len() - 1) * 99 / 100];
     }
     diff
+}
+
+/// The pixels of `a` on its outline: hit, next to a pixel not hit (or to the
+/// image's edge). A ray that grazes the surface is hit or missed as rounding
+/// goes, and only such rays lie there.
+pub fn outline(a: &RenderOutput) -> usize {
+    let (w, h) = (a.width as usize, a.height as usize);
+    (0..w * h)
+        .filter(|&n| a.is_hit(n))
+        .filter(|&n| {
+            let (x, y) = (n % w, n / w);
+            neighbours(x, y, w, h).count() < 9 || neighbours(x, y, w, h).any(|m| !a.is_hit(m))
+        })
+        .count()
 }
 
 fn neighbours(x: usize, y: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {

@@ -1,8 +1,10 @@
-//! The command line, as clap-derive types.
+//! The command line of the `cellmarch` binary, as clap-derive types: the
+//! subcommands, their flags and the flags' value parsers. It needs no GUI or
+//! GPU crate, so that the fuzz targets parse exactly what the binary parses.
 
 use std::path::PathBuf;
 
-use cellmarch_field::{FitMethod, PointsFitOptions};
+use cellmarch_field::{ActiveSearch, BernsteinCell, FitMethod, MonomialCell, PointsFitOptions};
 use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -240,12 +242,24 @@ pub enum MethodArg {
     Exact,
 }
 
+/// Bytes per active cell of `--layout paper` on the device: 27 f32 monomial
+/// coefficients in a storage buffer, and 36 vertices of 7 f32 (position,
+/// normal, cell index) in a vertex buffer.
+pub const PAPER_CELL_BYTES: usize = size_of::<MonomialCell>() + 36 * 7 * size_of::<f32>();
+
+/// Bytes per active cell of `--layout compact` on the device, on grids of up to
+/// 2^24 cells: 27 f32 Bernstein values and the cell index in 24 bits (see
+/// `cellmarch_render::Layout::Compact`).
+pub const COMPACT_CELL_BYTES: usize = size_of::<BernsteinCell>() + 3;
+
 /// The layouts of `proposed`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum LayoutArg {
-    /// The paper's SSBO + VBO (1116 bytes per active cell).
+    /// The paper's SSBO + VBO ([`PAPER_CELL_BYTES`] bytes per active cell).
+    #[value(help = format!("The paper's SSBO + VBO ({PAPER_CELL_BYTES} bytes per active cell)"))]
     Paper,
-    /// Cubes from the vertex shader (112 bytes per active cell).
+    /// Cubes from the vertex shader ([`COMPACT_CELL_BYTES`] bytes per active cell).
+    #[value(help = format!("Cubes from the vertex shader ({COMPACT_CELL_BYTES} bytes per active cell)"))]
     Compact,
 }
 
@@ -274,6 +288,14 @@ pub enum SearchKind {
     Exact,
     /// The paper's s^3 samples per cell.
     Sampled,
+}
+
+/// The library's active-cell search for `--active` and `--samples`.
+pub fn search(kind: SearchKind, samples: u32) -> ActiveSearch {
+    match kind {
+        SearchKind::Exact => ActiveSearch::Exact,
+        SearchKind::Sampled => ActiveSearch::Sampled { samples },
+    }
 }
 
 /// Where the field comes from: a file or a built-in scene.
@@ -448,6 +470,22 @@ mod tests {
         assert_eq!(parse_size("640x480").unwrap(), (640, 480));
         assert!(parse_size("0x480").is_err());
         assert!(parse_size("640").unwrap_err().contains("WxH"));
+    }
+
+    #[test]
+    fn the_layouts_bytes_per_cell_are_the_readmes() {
+        assert_eq!(PAPER_CELL_BYTES, 1116);
+        assert_eq!(COMPACT_CELL_BYTES, 111);
+        let help = |layout: LayoutArg| {
+            layout
+                .to_possible_value()
+                .and_then(|v| v.get_help().map(|h| h.to_string()))
+        };
+        assert_eq!(
+            help(LayoutArg::Compact).as_deref(),
+            Some("Cubes from the vertex shader (111 bytes per active cell)")
+        );
+        assert!(help(LayoutArg::Paper).is_some_and(|h| h.contains("(1116 bytes per active cell)")));
     }
 
     #[test]

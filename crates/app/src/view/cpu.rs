@@ -1,0 +1,303 @@
+//! The CPU renderer off the UI thread: one worker keeps the scene's cells and
+//! draws the newest frame asked for (older requests are dropped); the viewport
+//! shows the last frame until the new one arrives.
+
+use std::sync::Arc;
+#[cfg(test)]
+use std::sync::Mutex;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::time::Instant;
+
+use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
+use cellmarch_render::{
+    BufferBytes, Camera, CpuScene, RenderOutput, RenderSettings, SparseCells, dense_cells_checked, render_cpu,
+    render_sparse,
+};
+
+use crate::cli::MethodArg;
+use crate::render::cpu_cell_bytes;
+
+/// A frame to draw on the CPU: the scene's field and cells, and the view.
+pub struct CpuJob {
+    /// The scene's id: the worker makes its cells again when it changes.
+    pub scene: u64,
+    /// The field whose zero set is drawn.
+    pub spline: Arc<Spline>,
+    /// Its active cells.
+    pub active: Arc<ActiveCells>,
+    /// The method (`conventional` marches every cell).
+    pub method: MethodArg,
+    /// The camera, at the frame's size.
+    pub camera: Camera,
+    /// The renderer's settings.
+    pub settings: RenderSettings,
+}
+
+/// A frame drawn on the CPU.
+pub struct CpuFrame {
+    /// The frame.
+    pub frame: RenderOutput,
+    /// Milliseconds it took to draw (wall clock).
+    pub ms: f64,
+    /// The host bytes of the cells it was drawn from.
+    pub bytes: BufferBytes,
+}
+
+type Request = (u64, CpuJob);
+type Delivery = (u64, Result<CpuFrame, String>);
+
+/// The worker thread and the newest request the viewer waits for.
+pub struct CpuWorker {
+    next_id: u64,
+    pending: Option<u64>,
+    send: Sender<Request>,
+    receive: Receiver<Delivery>,
+    #[cfg(test)]
+    hold: Arc<Mutex<Hold>>,
+}
+
+impl CpuWorker {
+    /// A worker waiting for its first request; `repaint` wakes the UI when a
+    /// frame is done. The thread ends with the worker.
+    pub fn new(repaint: impl Fn() + Send + 'static) -> Self {
+        let (send, jobs) = channel::<Request>();
+        let (results, receive) = channel::<Delivery>();
+        #[cfg(test)]
+        let hold = Arc::new(Mutex::new(Hold::default()));
+        #[cfg(test)]
+        let worker_hold = Arc::clone(&hold);
+        std::thread::spawn(move || {
+            let mut cells = None;
+            while let Some((id, job)) = newest(&jobs) {
+                #[cfg(test)]
+                Hold::started(&worker_hold);
+                let result = draw(&mut cells, &job);
+                #[cfg(test)]
+                Hold::wait(&worker_hold);
+                if results.send((id, result)).is_err() {
+                    break;
+                }
+                repaint();
+            }
+        });
+        Self {
+            next_id: 0,
+            pending: None,
+            send,
+            receive,
+            #[cfg(test)]
+            hold,
+        }
+    }
+
+    /// Asks for `job`'s frame; the frames asked for before it are no longer wanted.
+    pub fn request(&mut self, job: CpuJob) {
+        self.next_id += 1;
+        self.pending = Some(self.next_id);
+        // The worker lives as long as `self`: the send fails only after a panic there.
+        let _ = self.send.send((self.next_id, job));
+    }
+
+    /// No frame is wanted any more (the GPU draws): one still being drawn is dropped.
+    pub fn cancel(&mut self) {
+        self.pending = None;
+    }
+
+    /// Whether a frame asked for has not arrived yet.
+    pub fn is_pending(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// The newest request's frame (or why it could not be drawn), once it is done.
+    pub fn poll(&mut self) -> Option<Result<CpuFrame, String>> {
+        while let Ok((id, result)) = self.receive.try_recv() {
+            if self.pending == Some(id) {
+                self.pending = None;
+                return Some(result);
+            }
+        }
+        None
+    }
+
+    /// Holds the worker (tests): it reports each request it takes on the first
+    /// receiver, and delivers that frame only after a message on the sender
+    /// (or once the sender is dropped).
+    #[cfg(test)]
+    pub fn hold(&self) -> (Receiver<()>, Sender<()>) {
+        let (started, on_start) = channel();
+        let (release, released) = channel();
+        *self.hold.lock().unwrap_or_else(|e| e.into_inner()) = Hold {
+            started: Some(started),
+            release: Some(released),
+        };
+        (on_start, release)
+    }
+}
+
+/// The newest request waiting, blocking until there is one; `None` once the
+/// viewer is gone.
+fn newest(jobs: &Receiver<Request>) -> Option<Request> {
+    let mut job = jobs.recv().ok()?;
+    while let Ok(newer) = jobs.try_recv() {
+        job = newer;
+    }
+    Some(job)
+}
+
+/// Draws `job`, making the cells it needs where `cells` are not those.
+fn draw(cells: &mut Option<CpuCells>, job: &CpuJob) -> Result<CpuFrame, String> {
+    if !cells.as_ref().is_some_and(|c| c.serve(job)) {
+        // The old cells go first: a dense grid can be large.
+        *cells = None;
+        *cells = Some(CpuCells::new(job)?);
+    }
+    let cells = cells.as_ref().expect("made above");
+    // A panic in the renderer is a bug, but it must not leave the viewer waiting.
+    let started = Instant::now();
+    let frame = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| cells.render(job)))
+        .map_err(|_| "the CPU renderer failed (a bug, please report it)".to_string())?;
+    Ok(CpuFrame {
+        frame,
+        ms: started.elapsed().as_secs_f64() * 1e3,
+        bytes: cells.bytes(),
+    })
+}
+
+/// A scene's cells for the CPU renderer: the sparse traversal's bricks, or
+/// every cell for `conventional`'s march of the whole domain.
+struct CpuCells {
+    scene: u64,
+    cells: CpuCellsKind,
+}
+
+enum CpuCellsKind {
+    Sparse(SparseCells),
+    Dense(Vec<BernsteinCell>),
+}
+
+impl CpuCells {
+    /// The cells `job` needs; the dense cells of `conventional` only where
+    /// they fit in the host's available memory.
+    fn new(job: &CpuJob) -> Result<Self, String> {
+        let cells = match job.method {
+            MethodArg::Conventional => {
+                CpuCellsKind::Dense(dense_cells_checked(&job.spline).map_err(|e| e.to_string())?)
+            }
+            _ => CpuCellsKind::Sparse(SparseCells::new(&job.active)),
+        };
+        Ok(Self {
+            scene: job.scene,
+            cells,
+        })
+    }
+
+    /// Whether these are the cells `job` needs.
+    fn serve(&self, job: &CpuJob) -> bool {
+        let dense = matches!(self.cells, CpuCellsKind::Dense(_));
+        self.scene == job.scene && dense == (job.method == MethodArg::Conventional)
+    }
+
+    fn render(&self, job: &CpuJob) -> RenderOutput {
+        match &self.cells {
+            CpuCellsKind::Sparse(cells) => render_sparse(cells, &job.camera, &job.settings),
+            CpuCellsKind::Dense(cells) => {
+                let dense = CpuScene::Dense {
+                    grid: *job.spline.grid(),
+                    cells,
+                };
+                render_cpu(&dense, &job.camera, &job.settings)
+            }
+        }
+    }
+
+    fn bytes(&self) -> BufferBytes {
+        match &self.cells {
+            CpuCellsKind::Sparse(cells) => cpu_cell_bytes(Some(cells), &[]),
+            CpuCellsKind::Dense(cells) => cpu_cell_bytes(None, cells),
+        }
+    }
+}
+
+/// Where a test holds the worker (see [`CpuWorker::hold`]).
+#[cfg(test)]
+#[derive(Default)]
+struct Hold {
+    started: Option<Sender<()>>,
+    release: Option<Receiver<()>>,
+}
+
+#[cfg(test)]
+impl Hold {
+    fn started(hold: &Mutex<Self>) {
+        if let Some(started) = &hold.lock().unwrap_or_else(|e| e.into_inner()).started {
+            let _ = started.send(());
+        }
+    }
+
+    fn wait(hold: &Mutex<Self>) {
+        let release = hold.lock().unwrap_or_else(|e| e.into_inner()).release.take();
+        if let Some(release) = release {
+            let _ = release.recv();
+            hold.lock().unwrap_or_else(|e| e.into_inner()).release = Some(release);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Duration;
+
+    use cellmarch_field::{ActiveSearch, NoProgress, Scene};
+
+    use super::*;
+    use crate::command_line::default_render_args;
+
+    fn job(scene: u64, spline: &Arc<Spline>, active: &Arc<ActiveCells>, width: u32) -> CpuJob {
+        let g = spline.grid();
+        CpuJob {
+            scene,
+            spline: Arc::clone(spline),
+            active: Arc::clone(active),
+            method: MethodArg::Proposed,
+            camera: Camera::framing(g.min, g.max(), width, 24),
+            settings: crate::render::settings(&default_render_args()),
+        }
+    }
+
+    fn wait(worker: &mut CpuWorker) -> Result<CpuFrame, String> {
+        for _ in 0..60_000 {
+            if let Some(done) = worker.poll() {
+                return done;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        panic!("no frame arrived");
+    }
+
+    #[test]
+    fn only_the_newest_request_is_drawn_and_delivered() {
+        let spline = Arc::new(cellmarch_field::fit_scene(Scene::Sphere, 16, &NoProgress).unwrap());
+        let active = Arc::new(spline.active_cells(ActiveSearch::Exact, &NoProgress));
+        let mut worker = CpuWorker::new(|| {});
+        let (started, release) = worker.hold();
+        worker.request(job(1, &spline, &active, 16));
+        started
+            .recv_timeout(Duration::from_secs(60))
+            .expect("the first is taken");
+        // While the worker holds the first, two more are asked for: only the last matters.
+        worker.request(job(1, &spline, &active, 20));
+        worker.request(job(1, &spline, &active, 32));
+        assert!(worker.poll().is_none() && worker.is_pending());
+        drop(release);
+        let frame = wait(&mut worker).expect("a frame");
+        assert_eq!(frame.frame.width, 32, "the newest request's frame");
+        assert!(!worker.is_pending());
+        // The first was drawn, then the newest: the middle one was dropped unseen.
+        let taken = 1 + started.try_iter().count();
+        assert_eq!(taken, 2, "{taken} requests drawn");
+        worker.request(job(1, &spline, &active, 16));
+        worker.cancel();
+        assert!(!worker.is_pending());
+        assert!(worker.poll().is_none(), "a cancelled frame is dropped");
+    }
+}
