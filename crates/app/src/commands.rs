@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::cli::{Cli, Command, search};
 use crate::input;
-use crate::progress::TerminalProgress;
+use crate::progress::{TerminalProgress, timed};
 
 /// Runs one command line.
 pub fn run(cli: Cli) -> Result<()> {
@@ -55,6 +55,7 @@ pub fn run(cli: Cli) -> Result<()> {
             if !isovalues.is_empty() {
                 report.levels = Some(LevelsReport::measure(&spline, &isovalues, &progress)?);
             }
+            report.peak_memory_bytes = cellmarch_field::peak_memory();
             if json {
                 say!("{}", serde_json::to_string_pretty(&report)?)?;
             } else {
@@ -89,13 +90,6 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn timed<T>(what: &str, f: impl FnOnce() -> T) -> T {
-    let started = Instant::now();
-    let out = f();
-    log::info!("{what}: {:.1} ms", started.elapsed().as_secs_f64() * 1e3);
-    out
-}
-
 /// What `cellmarch info` reports.
 #[derive(Debug, Serialize)]
 struct Info {
@@ -111,6 +105,9 @@ struct Info {
     sampled: SearchReport,
     #[serde(skip_serializing_if = "Option::is_none")]
     levels: Option<LevelsReport>,
+    /// The process's peak resident memory after everything above, where the
+    /// operating system reports it.
+    peak_memory_bytes: Option<u64>,
 }
 
 /// The isovalue index of the field and the active cells of each level asked.
@@ -218,6 +215,7 @@ impl Info {
             exact,
             sampled,
             levels: None,
+            peak_memory_bytes: None,
         }
     }
 
@@ -245,8 +243,11 @@ impl Info {
             };
             say!("{}", search_line(&label, r))?;
         }
-        match &self.levels {
-            Some(levels) => levels.print(),
+        if let Some(levels) = &self.levels {
+            levels.print()?;
+        }
+        match self.peak_memory_bytes {
+            Some(peak) => say!("peak memory   {}", cellmarch_field::human_bytes(peak)),
             None => Ok(()),
         }
     }

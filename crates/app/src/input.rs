@@ -4,12 +4,13 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use cellmarch_field::{
-    FitReport, Grid, Progress, Scan, ScanFitOptions, Scene, Spline, SurfaceDistances, fit_scan, fit_scene, fit_volume,
-    io, surface_distances,
+    FitReport, Grid, Progress, Scan, ScanFitOptions, Scene, Spline, SurfaceDistances, fit_scan, fit_scene,
+    fit_volume_in_place, io, surface_distances,
 };
 use glam::DVec3;
 
 use crate::cli::InputArgs;
+use crate::progress::timed;
 
 /// What fitting a scan did: the method, the solver, and how far the scan's
 /// vertices lie from the fitted surface.
@@ -121,15 +122,15 @@ fn vertex_distances(scan: &Scan, spline: &Spline) -> SurfaceDistances {
 }
 
 fn load_volume(path: &Path, args: &InputArgs) -> Result<Spline> {
-    let mut volume = io::read_volume_npy(path)?;
+    let mut volume = timed("read volume", || io::read_volume_npy_padded(path))?;
     if args.inside_negative {
-        volume.data.iter_mut().for_each(|v| *v = -*v);
+        volume.negate();
     }
-    let n = volume.dims.map(f64::from);
+    let dims = volume.dims();
     let (min, max) = match args.bounds {
         Some(b) => (DVec3::new(b[0], b[1], b[2]), DVec3::new(b[3], b[4], b[5])),
-        None => (DVec3::ZERO, DVec3::from_array(n)),
+        None => (DVec3::ZERO, DVec3::from_array(dims.map(f64::from))),
     };
-    let grid = Grid::new(volume.dims, min, max).with_context(|| format!("--bounds for {}", path.display()))?;
-    Ok(fit_volume(&volume, grid)?)
+    let grid = Grid::new(dims, min, max).with_context(|| format!("--bounds for {}", path.display()))?;
+    Ok(timed("fit volume", || fit_volume_in_place(volume, grid))?)
 }

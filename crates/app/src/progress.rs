@@ -1,4 +1,5 @@
-//! Progress bars on a terminal for steps that run longer than a second.
+//! Progress bars on a terminal for steps that run longer than a second, and
+//! the time of each phase in the log.
 
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -49,4 +50,12 @@ impl cellmarch_field::Progress for TerminalProgress {
             log::info!("{} done in {:.2} s", bar.message(), started.elapsed().as_secs_f64());
         }
     }
+}
+
+/// Runs `f`, logging how long it took (at `RUST_LOG=info`) as the phase `what`.
+pub(crate) fn timed<T>(what: &str, f: impl FnOnce() -> T) -> T {
+    let started = Instant::now();
+    let out = f();
+    log::info!("{what}: {:.1} ms", started.elapsed().as_secs_f64() * 1e3);
+    out
 }

@@ -16,6 +16,7 @@ use serde::Serialize;
 
 use crate::cli::{ColorByArg, DepthArg, LayoutArg, MethodArg, OrderArg, RenderArgs, search};
 use crate::input;
+use crate::progress::timed;
 
 /// Runs `cellmarch render`.
 pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Result<()> {
@@ -50,7 +51,10 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     camera.validate()?;
     let active = spline.active_cells(search(args.active, args.samples), progress);
     let frame = render_frame(choice, args, &spline, &active, &camera)?;
-    write_outputs(args, &frame.output)?;
+    timed("write outputs", || write_outputs(args, &frame.output))?;
+    if let Some(peak) = cellmarch_field::peak_memory() {
+        log::info!("peak memory: {}", human_bytes(peak));
+    }
     if let Some(path) = &args.stats {
         let stats = Stats::new(args, &spline, &active, &camera, &frame);
         write_json(path, &stats)?;
@@ -254,7 +258,7 @@ fn render_on_cpu(
     };
     let sparse = match settings.method {
         Method::Conventional => None,
-        _ => Some(SparseCells::new(active)),
+        _ => Some(timed("sparse cells", || SparseCells::new(active))),
     };
     let scene = CpuScene::Dense {
         grid: *spline.grid(),

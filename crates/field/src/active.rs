@@ -125,13 +125,17 @@ impl Spline {
             ActiveSearch::Exact => None,
             ActiveSearch::Sampled { samples } => Some(Sampler::new(samples)),
         };
+        let ranges = self.coefficients().brick_ranges();
         let chunks: Vec<Vec<(u64, BernsteinCell)>> = bricks
             .par_iter()
             .map(|&b| {
                 if progress.cancelled() {
                     return Vec::new();
                 }
-                let found = self.active_in_block(b, sampler.as_ref());
+                let found = match self.block_may_hold_zero(b, &ranges) {
+                    true => self.active_in_block(b, sampler.as_ref()),
+                    false => Vec::new(),
+                };
                 progress.advance(1);
                 found
             })
@@ -140,22 +144,37 @@ impl Spline {
         ActiveCells::from_chunks(*self.grid(), chunks)
     }
 
+    /// Whether a cell of brick `b` may hold the zero level, from the ranges of
+    /// the bricks its cells read (`b` and its next along each axis): a cell
+    /// with a missing coefficient is never active, so the other cells' values
+    /// all lie in those ranges.
+    fn block_may_hold_zero(&self, b: [u32; 3], ranges: &[(f32, f32)]) -> bool {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for corner in 0..8u32 {
+            let c = [b[0] + (corner >> 2 & 1), b[1] + (corner >> 1 & 1), b[2] + (corner & 1)];
+            if let Some(slot) = self.coefficients().slot(c) {
+                lo = lo.min(ranges[slot].0);
+                hi = hi.max(ranges[slot].1);
+            }
+        }
+        lo <= 0.0 && hi >= 0.0
+    }
+
     /// Active cells of the 8^3 block of cells whose first coefficients sit in brick `b`.
     fn active_in_block(&self, b: [u32; 3], sampler: Option<&Sampler>) -> Vec<(u64, BernsteinCell)> {
         let block = gather_block(self, b);
+        // The Bernstein values are averages of the B-spline coefficients: when those
+        // share one strict sign, so do the Bernstein values, and the cell is inactive.
+        // The block's 3x3x3 ranges find the other cells in three separable passes.
+        let ranges = CellRanges::of_block(&block);
         let mut found = Vec::new();
         for (cell, local) in block_cells(self.grid().dims, b) {
+            if !ranges.may_contain_zero(local) {
+                continue;
+            }
             let Some(c) = gather_cell(&block, local) else {
                 continue;
             };
-            // The Bernstein values are averages of the B-spline coefficients: when those
-            // share one strict sign, so do the Bernstein values, and the cell is inactive.
-            let (lo, hi) = c
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-            if lo > 0.0 || hi < 0.0 {
-                continue;
-            }
             let bern = BernsteinCell::from_bspline(&c);
             let active = bern.may_contain_zero() && sampler.is_none_or(|s| s.sign_change(&bern));
             if active {
@@ -202,6 +221,69 @@ pub(crate) fn gather_cell(block: &[f32], p: [usize; 3]) -> Option<[f64; 27]> {
         *v = f64::from(value);
     }
     Some(c)
+}
+
+/// Cells along each axis of a brick.
+const CELLS: usize = BRICK_EDGE_COEFFICIENTS;
+
+/// The range of the 27 B-spline coefficients of each cell of a brick, from its
+/// block of coefficients: a running minimum and maximum of width 3 along z,
+/// then y, then x. A missing (NaN) coefficient widens its cells' ranges to
+/// everything, so that those cells are left to [`gather_cell`] to drop.
+struct CellRanges {
+    lo: [f32; CELLS * CELLS * CELLS],
+    hi: [f32; CELLS * CELLS * CELLS],
+}
+
+impl CellRanges {
+    fn of_block(block: &[f32]) -> Self {
+        let mut lo = [0.0f32; BLOCK * BLOCK * BLOCK];
+        let mut hi = [0.0f32; BLOCK * BLOCK * BLOCK];
+        for ((l, h), &v) in lo.iter_mut().zip(&mut hi).zip(block) {
+            (*l, *h) = if v.is_nan() {
+                (f32::NEG_INFINITY, f32::INFINITY)
+            } else {
+                (v, v)
+            };
+        }
+        Self {
+            lo: running_3d(&lo, |a, b| if b < a { b } else { a }),
+            hi: running_3d(&hi, |a, b| if b > a { b } else { a }),
+        }
+    }
+
+    /// Whether the cell at brick-local position `p` may hold the zero level:
+    /// no strict sign shared by its coefficients.
+    fn may_contain_zero(&self, p: [usize; 3]) -> bool {
+        let n = (p[0] * CELLS + p[1]) * CELLS + p[2];
+        self.lo[n] <= 0.0 && self.hi[n] >= 0.0
+    }
+}
+
+/// `pick` (the smaller or the larger of two) over each 3x3x3 window of a
+/// `BLOCK`^3 array (C order), giving a `CELLS`^3 array: window (x, y, z)
+/// covers x..x + 3, y..y + 3, z..z + 3.
+fn running_3d(
+    block: &[f32; BLOCK * BLOCK * BLOCK],
+    pick: impl Fn(f32, f32) -> f32 + Copy,
+) -> [f32; CELLS * CELLS * CELLS] {
+    let window = |v: &[f32], at: usize, stride: usize| pick(pick(v[at], v[at + stride]), v[at + 2 * stride]);
+    let mut along_z = [0.0f32; BLOCK * BLOCK * CELLS];
+    for (row, out) in along_z.chunks_exact_mut(CELLS).enumerate() {
+        for (z, o) in out.iter_mut().enumerate() {
+            *o = window(block, row * BLOCK + z, 1);
+        }
+    }
+    let mut along_y = [0.0f32; BLOCK * CELLS * CELLS];
+    for x in 0..BLOCK {
+        for y in 0..CELLS {
+            for z in 0..CELLS {
+                along_y[(x * CELLS + y) * CELLS + z] = window(&along_z, (x * BLOCK + y) * CELLS + z, CELLS);
+            }
+        }
+    }
+    let plane = CELLS * CELLS;
+    std::array::from_fn(|n| window(&along_y, n, plane))
 }
 
 /// Evaluates a Bernstein cell on a uniform s^3 lattice, one axis at a time.
@@ -324,6 +406,85 @@ mod tests {
             let s = fit_scene(scene, 40, &NoProgress).unwrap();
             check_properties(&s, Some(2.0));
         }
+    }
+
+    /// The search as it was before the block ranges: every cell's 27
+    /// coefficients gathered and tested one by one, in Morton order.
+    fn cell_by_cell(spline: &Spline, search: ActiveSearch) -> Vec<(u64, BernsteinCell)> {
+        let sampler = match search {
+            ActiveSearch::Exact => None,
+            ActiveSearch::Sampled { samples } => Some(Sampler::new(samples)),
+        };
+        let dims = spline.grid().dims;
+        let mut found = Vec::new();
+        for i in 0..dims[0] {
+            for j in 0..dims[1] {
+                for k in 0..dims[2] {
+                    let Some(c) = spline.cell_bspline([i, j, k]) else {
+                        continue;
+                    };
+                    let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    if lo > 0.0 || hi < 0.0 {
+                        continue;
+                    }
+                    let bern = BernsteinCell::from_bspline(&c);
+                    if bern.may_contain_zero() && sampler.as_ref().is_none_or(|s| s.sign_change(&bern)) {
+                        found.push((morton_encode([i, j, k]), bern));
+                    }
+                }
+            }
+        }
+        found.sort_unstable_by_key(|&(key, _)| key);
+        found
+    }
+
+    fn check_same_as_cell_by_cell(spline: &Spline) {
+        for search in [ActiveSearch::Exact, ActiveSearch::Sampled { samples: 4 }] {
+            let found = spline.active_cells(search, &NoProgress);
+            let want = cell_by_cell(spline, search);
+            assert_eq!(found.keys(), want.iter().map(|w| w.0).collect::<Vec<_>>(), "{search:?}");
+            assert!(found.cells().iter().zip(&want).all(|(a, b)| *a == b.1), "{search:?}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(10))]
+        #[test]
+        fn the_block_ranges_keep_exactly_the_cells_tested_one_by_one_on_random_volumes(
+            seed in 0u64..1000,
+            offset in -0.6f32..0.6,
+            dims in prop::array::uniform3(1u32..21),
+        ) {
+            // Smooth random volumes (sums of a few waves), so that some cells hold the level.
+            let mut rng = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let mut next = || {
+                rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (rng >> 40) as f32 / (1u64 << 24) as f32
+            };
+            let waves: Vec<[f32; 4]> = (0..3).map(|_| [next() * 2.0, next() * 2.0, next() * 2.0, next() * 6.0]).collect();
+            let mut data = Vec::new();
+            for i in 0..dims[0] {
+                for j in 0..dims[1] {
+                    for k in 0..dims[2] {
+                        let p = [i, j, k].map(|v| v as f32);
+                        let v: f32 = waves.iter().map(|w| (w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3]).sin()).sum();
+                        data.push(v / 3.0 + offset);
+                    }
+                }
+            }
+            let grid = Grid::new(dims, DVec3::ZERO, DVec3::from_array(dims.map(f64::from))).unwrap();
+            let spline = crate::fit_volume(&crate::Volume::new(dims, data).unwrap(), grid).unwrap();
+            check_same_as_cell_by_cell(&spline);
+        }
+    }
+
+    #[test]
+    fn the_block_ranges_keep_exactly_the_cells_tested_one_by_one_on_the_built_in_scenes() {
+        for scene in Scene::ALL {
+            check_same_as_cell_by_cell(&fit_scene(scene, 40, &NoProgress).unwrap());
+        }
+        check_same_as_cell_by_cell(&random_spline([17, 9, 24], 0.2, 5));
     }
 
     #[test]

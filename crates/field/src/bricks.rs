@@ -1,6 +1,9 @@
 //! Sparse storage of spline coefficients in bricks of 8^3.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+use rayon::prelude::*;
 
 /// Coefficients along one edge of a brick of [`CoefficientBricks`].
 pub const BRICK_EDGE_COEFFICIENTS: usize = 8;
@@ -15,7 +18,7 @@ const BRICK_LEN: usize = BRICK_EDGE_COEFFICIENTS.pow(3);
 #[derive(Debug, Clone)]
 pub struct CoefficientBricks {
     extent: [u32; 3],
-    slots: HashMap<[u32; 3], u32>,
+    slots: HashMap<[u32; 3], u32, BuildHasherDefault<BrickHasher>>,
     coords: Vec<[u32; 3]>,
     values: Vec<f32>,
 }
@@ -39,7 +42,7 @@ impl CoefficientBricks {
     pub fn new(extent: [u32; 3]) -> Self {
         Self {
             extent,
-            slots: HashMap::new(),
+            slots: HashMap::default(),
             coords: Vec::new(),
             values: Vec::new(),
         }
@@ -57,6 +60,11 @@ impl CoefficientBricks {
     /// Every stored (not NaN) value.
     pub fn stored_values(&self) -> impl Iterator<Item = f32> + '_ {
         self.values.iter().copied().filter(|v| !v.is_nan())
+    }
+
+    /// [`CoefficientBricks::stored_values`] in parallel, in no fixed order.
+    pub fn par_stored_values(&self) -> impl ParallelIterator<Item = f32> + '_ {
+        self.values.par_iter().copied().filter(|v| !v.is_nan())
     }
 
     /// The number of coefficients along each axis.
@@ -84,6 +92,28 @@ impl CoefficientBricks {
     /// The brick coordinates, in the order the bricks were inserted.
     pub fn brick_coords(&self) -> &[[u32; 3]] {
         &self.coords
+    }
+
+    /// The smallest and largest stored (not NaN) value of each brick, in the
+    /// order of [`CoefficientBricks::brick_coords`]; (inf, -inf) for a brick
+    /// that holds none.
+    pub(crate) fn brick_ranges(&self) -> Vec<(f32, f32)> {
+        self.values
+            .par_chunks(BRICK_LEN)
+            .map(|brick| {
+                brick
+                    .iter()
+                    .filter(|v| !v.is_nan())
+                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                        (lo.min(v), hi.max(v))
+                    })
+            })
+            .collect()
+    }
+
+    /// Where brick `coord` is in the order of [`CoefficientBricks::brick_coords`], if stored.
+    pub(crate) fn slot(&self, coord: [u32; 3]) -> Option<usize> {
+        self.slots.get(&coord).map(|&slot| slot as usize)
     }
 
     /// The 512 values of brick `coord`, if stored.
@@ -173,35 +203,47 @@ impl CoefficientBricks {
 
     /// Builds bricks from a dense array of shape `extent` in C order.
     pub fn from_dense(extent: [u32; 3], dense: &[f32]) -> Self {
-        let mut store = Self::new(extent);
+        Self::from_dense_vec(extent, dense.to_vec())
+    }
+
+    /// [`CoefficientBricks::from_dense`] of an array it takes: every brick is
+    /// stored, in x-major order, in parallel, and the array is released slab
+    /// by slab as its bricks fill (from the last slab along x back), so that
+    /// the two are together only a slab of bricks larger than one.
+    pub fn from_dense_vec(extent: [u32; 3], mut dense: Vec<f32>) -> Self {
         let [ex, ey, ez] = extent.map(|n| n as usize);
         assert_eq!(dense.len(), ex * ey * ez, "dense array does not match the extent");
-        let be = store.brick_extent();
-        let mut brick = vec![f32::NAN; BRICK_LEN];
-        for bx in 0..be[0] {
-            for by in 0..be[1] {
-                for bz in 0..be[2] {
-                    brick.fill(f32::NAN);
-                    for x in 0..BRICK_EDGE_COEFFICIENTS {
-                        for y in 0..BRICK_EDGE_COEFFICIENTS {
-                            for z in 0..BRICK_EDGE_COEFFICIENTS {
-                                let (a, b, c) = (
-                                    bx as usize * BRICK_EDGE_COEFFICIENTS + x,
-                                    by as usize * BRICK_EDGE_COEFFICIENTS + y,
-                                    bz as usize * BRICK_EDGE_COEFFICIENTS + z,
-                                );
-                                if a < ex && b < ey && c < ez {
-                                    brick[(x * BRICK_EDGE_COEFFICIENTS + y) * BRICK_EDGE_COEFFICIENTS + z] =
-                                        dense[(a * ey + b) * ez + c];
-                                }
-                            }
-                        }
-                    }
-                    store.insert_brick([bx, by, bz], &brick);
-                }
-            }
+        let be = extent.map(|n| n.div_ceil(BRICK_EDGE_COEFFICIENTS as u32));
+        let slab_bricks = be[1] as usize * be[2] as usize;
+        let coords: Vec<[u32; 3]> = (0..be[0])
+            .flat_map(|bx| (0..be[1]).flat_map(move |by| (0..be[2]).map(move |bz| [bx, by, bz])))
+            .collect();
+        let slots = coords.iter().enumerate().map(|(n, &c)| (c, n as u32)).collect();
+        // Zeroed memory is mapped as it is first written, slab by slab.
+        let mut values = vec![0.0f32; coords.len() * BRICK_LEN];
+        let slab_len = slab_bricks * BRICK_LEN;
+        for bx in (0..be[0] as usize).rev() {
+            let first_plane = bx * BRICK_EDGE_COEFFICIENTS;
+            values[bx * slab_len..(bx + 1) * slab_len]
+                .par_chunks_mut(BRICK_LEN)
+                .enumerate()
+                .for_each(|(n, brick)| {
+                    let origin = [
+                        first_plane,
+                        n / be[2] as usize * BRICK_EDGE_COEFFICIENTS,
+                        n % be[2] as usize * BRICK_EDGE_COEFFICIENTS,
+                    ];
+                    fill_brick(brick, &dense, [ex, ey, ez], origin);
+                });
+            dense.truncate(first_plane * ey * ez);
+            dense.shrink_to_fit();
         }
-        store
+        Self {
+            extent,
+            slots,
+            coords,
+            values,
+        }
     }
 
     /// The number of coefficients inside the extent that are stored.
@@ -217,6 +259,51 @@ impl CoefficientBricks {
             n += along[0] * along[1] * along[2];
         }
         n
+    }
+}
+
+/// Hashes brick coordinates for the brick map: a multiply-rotate mix of their
+/// words, several times faster than the standard library's SipHash on the
+/// lookups of the active-cell search (the keys are not chosen by an adversary).
+#[derive(Default)]
+struct BrickHasher(u64);
+
+impl Hasher for BrickHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for word in bytes.chunks(4) {
+            let mut w = [0u8; 4];
+            w[..word.len()].copy_from_slice(word);
+            self.write_u32(u32::from_le_bytes(w));
+        }
+    }
+
+    fn write_u32(&mut self, v: u32) {
+        self.0 = (self.0.rotate_left(21) ^ u64::from(v)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+
+    fn write_usize(&mut self, v: usize) {
+        self.write_u32(v as u32);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0 ^ (self.0 >> 29)
+    }
+}
+
+/// Copies the brick of coefficients starting at `origin` out of a dense array
+/// of shape `extent`, NaN beyond the extent.
+fn fill_brick(brick: &mut [f32], dense: &[f32], [ex, ey, ez]: [usize; 3], origin: [usize; 3]) {
+    const E: usize = BRICK_EDGE_COEFFICIENTS;
+    let run = E.min(ez.saturating_sub(origin[2]));
+    for (row, out) in brick.chunks_exact_mut(E).enumerate() {
+        let (a, b) = (origin[0] + row / E, origin[1] + row % E);
+        if a < ex && b < ey {
+            let start = (a * ey + b) * ez + origin[2];
+            out[..run].copy_from_slice(&dense[start..start + run]);
+            out[run..].fill(f32::NAN);
+        } else {
+            out.fill(f32::NAN);
+        }
     }
 }
 

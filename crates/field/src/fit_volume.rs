@@ -53,124 +53,290 @@ impl Volume {
     }
 }
 
-/// Host bytes per (padded) cell while a volume is fitted: the samples and the
-/// three passes in f64, the coefficients in f32 twice.
-const FIT_BYTES_PER_CELL: u64 = 4 * 8 + 2 * 4;
+/// Host bytes per coefficient while a volume is fitted: the padded samples,
+/// which become the coefficients in place, and the coefficient bricks they are
+/// moved into (the padded array is released slab by slab as the bricks fill).
+const FIT_BYTES_PER_COEFFICIENT: u64 = 4 + 4;
+
+/// A volume's samples inside a margin one coefficient wide on every side: an
+/// array of shape (nx + 2, ny + 2, nz + 2) in C order, sample (i, j, k) at
+/// (i + 1, j + 1, k + 1), zero in the margin. [`fit_volume_in_place`] turns it
+/// into the spline's coefficients without a second array, and readers fill it
+/// row by row ([`PaddedVolume::row_mut`]), so that a volume is held once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaddedVolume {
+    dims: [u32; 3],
+    data: Vec<f32>,
+}
+
+impl PaddedVolume {
+    /// Zero samples for a volume of `dims`, refused where the fit would not fit
+    /// in the host's available memory.
+    pub fn zeroed(dims: [u32; 3]) -> Result<Self, FieldError> {
+        if dims.contains(&0) {
+            return Err(FieldError::bad_parameter(
+                "volume",
+                format!("shape {dims:?} has an empty axis; expected 1 or more samples each"),
+            ));
+        }
+        let coefficients = dims.iter().try_fold(1u64, |n, &d| n.checked_mul(u64::from(d) + 2));
+        let too_large = || FieldError::TooLarge {
+            what: format!("fitting a {dims:?} volume"),
+            needed: u64::MAX,
+            limit: usize::MAX as u64,
+        };
+        let coefficients = coefficients.ok_or_else(too_large)?;
+        crate::memory::check_available(
+            || format!("fitting a {dims:?} volume on this machine's available memory"),
+            coefficients.saturating_mul(FIT_BYTES_PER_COEFFICIENT),
+        )?;
+        let len = usize::try_from(coefficients).map_err(|_| too_large())?;
+        Ok(Self {
+            dims,
+            data: vec![0.0; len],
+        })
+    }
+
+    /// The samples of `volume`, copied inside the margin.
+    pub fn from_volume(volume: &Volume) -> Result<Self, FieldError> {
+        let samples: u64 = volume.dims.iter().map(|&d| u64::from(d)).product();
+        if samples != volume.data.len() as u64 {
+            return Err(FieldError::bad_parameter(
+                "volume",
+                format!(
+                    "shape {:?} needs {samples} samples, got {}",
+                    volume.dims,
+                    volume.data.len()
+                ),
+            ));
+        }
+        let mut padded = Self::zeroed(volume.dims)?;
+        let [_, ny, nz] = volume.dims;
+        for (row, samples) in volume.data.chunks_exact(nz as usize).enumerate() {
+            let (i, j) = (row as u64 / u64::from(ny), row as u64 % u64::from(ny));
+            padded.row_mut(i as u32, j as u32).copy_from_slice(samples);
+        }
+        Ok(padded)
+    }
+
+    /// Samples along x, y, z.
+    pub fn dims(&self) -> [u32; 3] {
+        self.dims
+    }
+
+    /// The nz samples of row (i, j), along z.
+    pub fn row_mut(&mut self, i: u32, j: u32) -> &mut [f32] {
+        let start = self.index(i, j, 0);
+        &mut self.data[start..start + self.dims[2] as usize]
+    }
+
+    /// The sample at (i, j, k).
+    pub fn get(&self, i: u32, j: u32, k: u32) -> f32 {
+        self.data[self.index(i, j, k)]
+    }
+
+    /// Every sample negated (f -> -f), for volumes whose inside is negative.
+    pub fn negate(&mut self) {
+        self.data.par_iter_mut().for_each(|v| *v = -*v);
+    }
+
+    /// Bytes of the array.
+    pub fn bytes(&self) -> u64 {
+        self.data.len() as u64 * 4
+    }
+
+    /// The samples without the margin.
+    pub fn to_volume(&self) -> Volume {
+        let [nx, ny, nz] = self.dims.map(|d| d as usize);
+        let [_, ey, ez] = self.extent();
+        let mut data = Vec::with_capacity(nx * ny * nz);
+        for plane in self.data.chunks_exact(ey * ez).skip(1).take(nx) {
+            for row in plane.chunks_exact(ez).skip(1).take(ny) {
+                data.extend_from_slice(&row[1..=nz]);
+            }
+        }
+        Volume { dims: self.dims, data }
+    }
+
+    /// The planes i = 0..nx, in order, for filling in parallel.
+    pub(crate) fn par_planes_mut(&mut self) -> impl IndexedParallelIterator<Item = PlaneMut<'_>> {
+        let [nx, _, nz] = self.dims.map(|d| d as usize);
+        let [_, ey, ez] = self.extent();
+        self.data
+            .par_chunks_mut(ey * ez)
+            .skip(1)
+            .take(nx)
+            .map(move |data| PlaneMut { data, ez, nz })
+    }
+
+    fn extent(&self) -> [usize; 3] {
+        self.dims.map(|d| d as usize + 2)
+    }
+
+    fn index(&self, i: u32, j: u32, k: u32) -> usize {
+        let [_, ey, ez] = self.extent();
+        ((i as usize + 1) * ey + j as usize + 1) * ez + k as usize + 1
+    }
+}
+
+/// One plane of a [`PaddedVolume`], margin included.
+pub(crate) struct PlaneMut<'a> {
+    data: &'a mut [f32],
+    ez: usize,
+    nz: usize,
+}
+
+impl PlaneMut<'_> {
+    /// The nz samples of row j.
+    pub(crate) fn row_mut(&mut self, j: usize) -> &mut [f32] {
+        let start = (j + 1) * self.ez + 1;
+        &mut self.data[start..start + self.nz]
+    }
+}
 
 /// The spline on `grid` (whose dims must equal the volume's) that interpolates
 /// every sample at its cell centre.
 pub fn fit_volume(volume: &Volume, grid: Grid) -> Result<Spline, FieldError> {
+    fit_volume_in_place(PaddedVolume::from_volume(volume)?, grid)
+}
+
+/// [`fit_volume`] of padded samples, solved in place in f32: one tridiagonal
+/// solve per grid line, along z and y plane by plane (a plane stays in cache
+/// for both), then along x over whole planes, in parallel; then moved into
+/// coefficient bricks.
+pub fn fit_volume_in_place(volume: PaddedVolume, grid: Grid) -> Result<Spline, FieldError> {
     if volume.dims != grid.dims {
         return Err(FieldError::bad_parameter(
             "volume",
             format!("shape {:?} does not match the grid's {:?}", volume.dims, grid.dims),
         ));
     }
-    let padded: u64 = grid.dims.iter().map(|&n| u64::from(n) + 2).product();
-    crate::memory::check_available(
-        || format!("fitting a {:?} volume on this machine's available memory", volume.dims),
-        padded.saturating_mul(FIT_BYTES_PER_CELL),
-    )?;
+    let extent = volume.extent();
     let [nx, ny, nz] = volume.dims.map(|d| d as usize);
-    let samples: Vec<f64> = volume.data.par_iter().map(|&v| f64::from(v)).collect();
-    let along_z = solve_middle_axis(&samples, nx * ny, nz, 1);
-    let along_y = solve_middle_axis(&along_z, nx, ny, nz + 2);
-    let along_x = solve_middle_axis(&along_y, 1, nx, (ny + 2) * (nz + 2));
-    let dense: Vec<f32> = along_x.par_iter().map(|&v| v as f32).collect();
+    let mut data = volume.data;
+    let plane = extent[1] * extent[2];
+    let (along_z, along_y) = (ThomasFactors::new(nz), ThomasFactors::new(ny));
+    data.par_chunks_mut(plane)
+        .skip(1)
+        .take(nx)
+        .for_each(|plane| solve_plane(plane, [ny, nz], extent[2], &along_z, &along_y));
+    solve_along_x(&mut data, nx, plane, &ThomasFactors::new(nx));
     let extent = grid.dims.map(|n| n + 2);
-    Spline::new(grid, CoefficientBricks::from_dense(extent, &dense))
+    Spline::new(grid, CoefficientBricks::from_dense_vec(extent, data))
 }
 
-/// Solves the interpolation along the middle axis of an array of shape
-/// (outer, n, inner), giving shape (outer, n + 2, inner).
-fn solve_middle_axis(src: &[f64], outer: usize, n: usize, inner: usize) -> Vec<f64> {
-    let mut dst = vec![0.0; outer * (n + 2) * inner];
-    let factors = thomas_factors(n);
-    let solve = |(s, d): (&[f64], &mut [f64])| solve_slab(s, d, n, inner, &factors);
-    if outer > 1 {
-        src.par_chunks(n * inner)
-            .zip(dst.par_chunks_mut((n + 2) * inner))
-            .for_each(solve);
-    } else {
-        // One slab: split it by columns of the inner axis instead.
-        let cols = inner.div_ceil(rayon::current_num_threads().max(1) * 4).max(1);
-        let parts: Vec<(usize, Vec<f64>)> = (0..inner.div_ceil(cols))
-            .into_par_iter()
-            .map(|p| {
-                let (lo, hi) = (p * cols, ((p + 1) * cols).min(inner));
-                let w = hi - lo;
-                let mut s = vec![0.0; n * w];
-                for m in 0..n {
-                    s[m * w..(m + 1) * w].copy_from_slice(&src[m * inner + lo..m * inner + hi]);
-                }
-                let mut d = vec![0.0; (n + 2) * w];
-                solve_slab(&s, &mut d, n, w, &factors);
-                (lo, d)
+/// Lines along z solved together: their values are transposed into rows of this
+/// many lanes, so that one solve runs across all of them.
+const LINES_PER_GROUP: usize = 16;
+
+/// Values per row of the solve along x: each parallel task takes this many of
+/// every plane's values.
+const X_LANES: usize = 4096;
+
+/// Solves the lines along z of plane `plane` (rows 1..=ny of `ez` values), then
+/// its lines along y (every column, the ghosts along z included).
+fn solve_plane(plane: &mut [f32], [ny, nz]: [usize; 2], ez: usize, along_z: &ThomasFactors, along_y: &ThomasFactors) {
+    let mut block = vec![0.0f32; ez * LINES_PER_GROUP];
+    for first in (1..=ny).step_by(LINES_PER_GROUP) {
+        let lines = LINES_PER_GROUP.min(ny + 1 - first);
+        let line = |l: usize| (first + l) * ez..(first + l + 1) * ez;
+        for l in 0..lines {
+            for (m, &v) in plane[line(l)].iter().enumerate() {
+                block[m * LINES_PER_GROUP + l] = v;
+            }
+        }
+        solve_rows(&mut block.chunks_mut(LINES_PER_GROUP).collect::<Vec<_>>(), nz, along_z);
+        for l in 0..lines {
+            for (m, v) in plane[line(l)].iter_mut().enumerate() {
+                *v = block[m * LINES_PER_GROUP + l];
+            }
+        }
+    }
+    let mut rows: Vec<&mut [f32]> = plane.chunks_mut(ez).collect();
+    solve_rows(&mut rows, ny, along_y);
+}
+
+/// Solves the lines along x: the planes split into columns of [`X_LANES`]
+/// values, one parallel task per column.
+fn solve_along_x(data: &mut [f32], nx: usize, plane: usize, along_x: &ThomasFactors) {
+    let columns = plane.div_ceil(X_LANES);
+    let mut tasks: Vec<Vec<&mut [f32]>> = (0..columns).map(|_| Vec::with_capacity(nx + 2)).collect();
+    for plane in data.chunks_mut(plane) {
+        for (task, part) in tasks.iter_mut().zip(plane.chunks_mut(X_LANES)) {
+            task.push(part);
+        }
+    }
+    tasks
+        .into_par_iter()
+        .for_each(|mut rows| solve_rows(&mut rows, nx, along_x));
+}
+
+/// The reciprocal pivots 1 / (6 - c'_{i-1}) of the Thomas algorithm for the
+/// interior unknowns c_1..c_{n-2} of a line of n samples; they are also its
+/// super-diagonal factors c'_i.
+struct ThomasFactors {
+    inv_pivot: Vec<f32>,
+}
+
+impl ThomasFactors {
+    fn new(n: usize) -> Self {
+        let mut prev = 0.0f64;
+        let inv_pivot = (0..n.saturating_sub(2))
+            .map(|_| {
+                prev = 1.0 / (6.0 - prev);
+                prev as f32
             })
             .collect();
-        for (lo, d) in parts {
-            let w = d.len() / (n + 2);
-            for m in 0..n + 2 {
-                dst[m * inner + lo..m * inner + lo + w].copy_from_slice(&d[m * w..(m + 1) * w]);
-            }
-        }
+        Self { inv_pivot }
     }
-    dst
 }
 
-/// The reciprocal pivots 1 / (6 - c'_{i-1}) and the super-diagonal factors c'_i of
-/// the Thomas algorithm for the interior unknowns c_1..c_{n-2}.
-fn thomas_factors(n: usize) -> (Vec<f64>, Vec<f64>) {
-    let m = n.saturating_sub(2);
-    let mut inv_pivot = vec![0.0; m];
-    let mut upper = vec![0.0; m];
-    let mut prev = 0.0;
-    for i in 0..m {
-        inv_pivot[i] = 1.0 / (6.0 - prev);
-        upper[i] = inv_pivot[i];
-        prev = upper[i];
-    }
-    (inv_pivot, upper)
-}
-
-/// Solves every line of one slab (n rows of `inner` values) into n + 2 rows.
-fn solve_slab(src: &[f64], dst: &mut [f64], n: usize, inner: usize, factors: &(Vec<f64>, Vec<f64>)) {
-    let row = |m: usize| m * inner..(m + 1) * inner;
-    // Storage row a holds c_{a-1}; c_0 = v_0 and c_{n-1} = v_{n-1}.
-    dst[row(1)].copy_from_slice(&src[row(0)]);
-    dst[row(n)].copy_from_slice(&src[row(n - 1)]);
-    let (inv_pivot, upper) = factors;
-    // Forward sweep over interior unknowns c_1..c_{n-2} (storage rows 2..n-1).
+/// Solves, lane by lane, the lines held in `rows`: row a holds c_{a-1} of every
+/// lane, rows 1..=n hold the samples on entry. With a zero second difference at
+/// both ends, c_0 = v_0 and c_{n-1} = v_{n-1}; each interior equation
+/// (c_{i-1} + 6 c_i + c_{i+1}) / 8 = v_i is solved by the Thomas algorithm in
+/// place; the ghost rows 0 and n + 1 extrapolate linearly.
+fn solve_rows(rows: &mut [&mut [f32]], n: usize, factors: &ThomasFactors) {
+    let pivots = &factors.inv_pivot;
+    // Forward sweep: row i + 1 holds unknown c_i; row i holds d'_{i-1}, or v_0.
     for i in 1..n.saturating_sub(1) {
-        for x in 0..inner {
-            let mut rhs = 8.0 * src[(i) * inner + x];
-            if i == 1 {
-                rhs -= src[x];
-            } else {
-                rhs -= dst[i * inner + x];
+        let (done, rest) = rows.split_at_mut(i + 1);
+        let (row, after) = rest.split_first_mut().expect("row i + 1 exists");
+        let (prev, pivot) = (&*done[i], pivots[i - 1]);
+        if i == n - 2 {
+            let last = &*after[0];
+            for ((v, &p), &l) in row.iter_mut().zip(prev).zip(last) {
+                *v = (8.0 * *v - p - l) * pivot;
             }
-            if i == n - 2 {
-                rhs -= src[(n - 1) * inner + x];
-            }
-            dst[(i + 1) * inner + x] = rhs * inv_pivot[i - 1];
-        }
-    }
-    // Back substitution.
-    for i in (1..n.saturating_sub(2)).rev() {
-        for x in 0..inner {
-            let next = dst[(i + 2) * inner + x];
-            dst[(i + 1) * inner + x] -= upper[i - 1] * next;
-        }
-    }
-    // Ghost coefficients from the zero second difference; a single cell is constant.
-    for x in 0..inner {
-        if n == 1 {
-            dst[x] = dst[inner + x];
-            dst[2 * inner + x] = dst[inner + x];
         } else {
-            dst[x] = 2.0 * dst[inner + x] - dst[2 * inner + x];
-            dst[(n + 1) * inner + x] = 2.0 * dst[n * inner + x] - dst[(n - 1) * inner + x];
+            for (v, &p) in row.iter_mut().zip(prev) {
+                *v = (8.0 * *v - p) * pivot;
+            }
         }
+    }
+    // Back substitution: c_i = d'_i - c'_i c_{i+1}, the last interior unknown as it is.
+    for i in (1..n.saturating_sub(2)).rev() {
+        let (head, tail) = rows.split_at_mut(i + 2);
+        let (row, next, upper) = (&mut *head[i + 1], &*tail[0], pivots[i - 1]);
+        for (v, &x) in row.iter_mut().zip(next) {
+            *v -= upper * x;
+        }
+    }
+    // Ghost coefficients from the zero second difference; a single sample is constant.
+    let (first_inner, last_inner) = if n == 1 { (1, 1) } else { (2, n - 1) };
+    extrapolate(rows, 0, 1, first_inner);
+    extrapolate(rows, n + 1, n, last_inner);
+}
+
+/// Row `ghost` = 2 row `edge` - row `inner` (row `edge` where both are one row).
+fn extrapolate(rows: &mut [&mut [f32]], ghost: usize, edge: usize, inner: usize) {
+    for m in 0..rows[ghost].len() {
+        let value = if edge == inner {
+            rows[edge][m]
+        } else {
+            2.0 * rows[edge][m] - rows[inner][m]
+        };
+        rows[ghost][m] = value;
     }
 }
 
@@ -215,6 +381,8 @@ mod tests {
         check_interpolates([1, 2, 3]);
         check_interpolates([4, 1, 1]);
         check_interpolates([3, 3, 40]);
+        // Several groups of lines along z and several columns of the solve along x.
+        check_interpolates([3, 37, 130]);
     }
 
     #[test]

@@ -63,10 +63,10 @@ pub use bricks::{BRICK_EDGE_COEFFICIENTS, CoefficientBricks};
 pub use cell_poly::{BernsteinCell, MonomialCell};
 pub use error::FieldError;
 pub use fit_scene::{LIPSCHITZ_BAND_CELLS, fit_closure, fit_scene};
-pub use fit_volume::{Volume, fit_volume};
+pub use fit_volume::{PaddedVolume, Volume, fit_volume, fit_volume_in_place};
 pub use grid::Grid;
 pub use iso_index::IsoIndex;
-pub use memory::{available_memory, check_available, human as human_bytes};
+pub use memory::{available_memory, check_available, human as human_bytes, peak_memory};
 pub use morton::{morton_decode, morton_encode};
 pub use progress::{NoProgress, Progress};
 pub use scan::{

@@ -42,6 +42,21 @@ pub fn check_available(what: impl FnOnce() -> String, needed: u64) -> Result<(),
     Ok(())
 }
 
+/// The most resident memory this process has held so far (its high-water mark,
+/// `VmHWM`), where the operating system reports it (Linux).
+pub fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line
+        .trim_start_matches("VmHWM:")
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kib * 1024)
+}
+
 /// `bytes` for people: "3.2 GB".
 pub fn human(bytes: u64) -> String {
     let b = bytes as f64;
@@ -65,5 +80,16 @@ mod tests {
         let err = check_available(|| "everything".into(), u64::MAX).unwrap_err();
         assert!(err.to_string().contains("everything"), "{err}");
         assert_eq!(human(3_200_000_000), "3.2 GB");
+    }
+
+    #[test]
+    fn the_peak_grows_with_what_was_touched() {
+        let Some(before) = peak_memory() else {
+            assert!(!cfg!(target_os = "linux"), "Linux reports VmHWM");
+            return;
+        };
+        let touched = vec![1u8; 64 << 20];
+        let after = peak_memory().expect("reported before");
+        assert!(after >= before && after >= touched.len() as u64, "{before} -> {after}");
     }
 }

@@ -95,9 +95,10 @@ pub fn clip_box(c: &[f64; 27]) -> Option<(DVec3, DVec3)> {
     let (mut lo, mut hi) = (DVec3::ZERO, DVec3::ONE);
     for _ in 0..MAX_ROUNDS {
         let sub = restrict(c, lo, hi);
+        let slabs = slab_ranges(&sub);
         let (mut new_lo, mut new_hi) = (lo, hi);
         for axis in 0..3 {
-            let (s, e) = axis_range(&sub, axis, slack)?;
+            let (s, e) = axis_range(&slabs[axis], slack)?;
             let width = hi[axis] - lo[axis];
             new_lo[axis] = lo[axis] + width * s;
             new_hi[axis] = lo[axis] + width * e;
@@ -117,6 +118,10 @@ fn restrict(c: &[f64; 27], lo: DVec3, hi: DVec3) -> [f64; 27] {
     let mut t = *c;
     for (axis, stride) in [9, 3, 1].into_iter().enumerate() {
         let (a, b) = (lo[axis], hi[axis]);
+        // The whole axis maps each value to itself (exactly): nothing to do.
+        if a == 0.0 && b == 1.0 {
+            continue;
+        }
         axis_map(&mut t, stride, |v| {
             let blossom =
                 |s: f64, u: f64| v[0] * (1.0 - s) * (1.0 - u) + v[1] * (s * (1.0 - u) + u * (1.0 - s)) + v[2] * s * u;
@@ -126,18 +131,24 @@ fn restrict(c: &[f64; 27], lo: DVec3, hi: DVec3) -> [f64; 27] {
     t
 }
 
-/// The range of `axis` (0: x) in [0, 1] where the polynomial can vanish, by the
-/// hulls of the slabs' smallest and largest control values.
-fn axis_range(c: &[f64; 27], axis: usize, slack: f64) -> Option<(f64, f64)> {
-    let mut low = [f64::INFINITY; 3];
-    let mut high = [f64::NEG_INFINITY; 3];
+/// The smallest and largest control value of each slab along each axis:
+/// `[axis][slab]`, slab i of axis x holding the values with x index i.
+fn slab_ranges(c: &[f64; 27]) -> [[(f64, f64); 3]; 3] {
+    let mut ranges = [[(f64::INFINITY, f64::NEG_INFINITY); 3]; 3];
     for (n, &v) in c.iter().enumerate() {
-        let slab = [n / 9, n / 3 % 3, n % 3][axis];
-        low[slab] = low[slab].min(v);
-        high[slab] = high[slab].max(v);
+        for (axis, slab) in [n / 9, n / 3 % 3, n % 3].into_iter().enumerate() {
+            let r = &mut ranges[axis][slab];
+            *r = (r.0.min(v), r.1.max(v));
+        }
     }
-    let (a0, a1) = hull_nonpositive(low.map(|v| v - slack))?;
-    let (b0, b1) = hull_nonpositive(high.map(|v| -(v + slack)))?;
+    ranges
+}
+
+/// The range of an axis in [0, 1] where the polynomial can vanish, by the
+/// hulls of its slabs' smallest and largest control values.
+fn axis_range(slabs: &[(f64, f64); 3], slack: f64) -> Option<(f64, f64)> {
+    let (a0, a1) = hull_nonpositive(slabs.map(|r| r.0 - slack))?;
+    let (b0, b1) = hull_nonpositive(slabs.map(|r| -(r.1 + slack)))?;
     let (s, e) = (a0.max(b0), a1.min(b1));
     (s <= e).then_some((s, e))
 }

@@ -7,6 +7,7 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 
 use cellmarch_field::{ActiveCells, IsoIndex, Progress, Spline};
+use rayon::prelude::*;
 
 use crate::cli::search;
 use crate::cli::{InputArgs, SearchKind};
@@ -36,23 +37,33 @@ pub struct Histogram {
 pub const HISTOGRAM_BINS: usize = 64;
 
 impl Histogram {
-    /// The histogram of `spline`'s stored coefficients.
+    /// The histogram of `spline`'s stored coefficients, counted in parallel.
     pub fn of(spline: &Spline) -> Self {
-        let (lo, hi) = spline
-            .coefficients()
-            .stored_values()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+        let values = || spline.coefficients().par_stored_values();
+        let lo = values().reduce(|| f32::INFINITY, f32::min);
+        let hi = values().reduce(|| f32::NEG_INFINITY, f32::max);
         let (lo, hi) = if lo <= hi {
             (f64::from(lo), f64::from(hi))
         } else {
             (0.0, 0.0)
         };
-        let mut counts = vec![0u64; HISTOGRAM_BINS];
         let width = (hi - lo).max(f64::MIN_POSITIVE);
-        for v in spline.coefficients().stored_values() {
-            let bin = ((f64::from(v) - lo) / width * HISTOGRAM_BINS as f64) as usize;
-            counts[bin.min(HISTOGRAM_BINS - 1)] += 1;
-        }
+        let counts = values()
+            .fold(
+                || vec![0u64; HISTOGRAM_BINS],
+                |mut counts, v| {
+                    let bin = ((f64::from(v) - lo) / width * HISTOGRAM_BINS as f64) as usize;
+                    counts[bin.min(HISTOGRAM_BINS - 1)] += 1;
+                    counts
+                },
+            )
+            .reduce(
+                || vec![0u64; HISTOGRAM_BINS],
+                |mut a, b| {
+                    a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
+                    a
+                },
+            );
         Self {
             range: (lo, hi),
             counts,

@@ -395,6 +395,7 @@ impl ViewRenderer {
 
     fn show_cpu_frame(&mut self, drawn: CpuFrame, full_width: u32) {
         let CpuFrame { frame, ms, bytes } = drawn;
+        log::info!("cpu frame {}x{}: {ms:.1} ms", frame.width, frame.height);
         if frame.width == full_width {
             self.full_frame_ms = ms;
         }
