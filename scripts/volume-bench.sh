@@ -29,7 +29,7 @@ for n in "${sizes[@]}"; do
   [ -s "$volume" ] || "$target/release/examples/blobs" "$n" "$volume"
   for run in 1 2 3; do
     RUST_LOG=info /usr/bin/time -v "$target/release/cellmarch" render "$volume" --method exact --cpu \
-      --size 512x512 -o "$work/blobs-$n.png" 2>"$work/blobs-$n.run$run.log" >/dev/null
+      --size 512x512 -o "$work/blobs-$n.png" >"$work/blobs-$n.run$run.log" 2>&1
   done
   # The viewer: from its start to the screenshot of its first frame (then it quits).
   RUST_LOG=info scripts/with-display.sh /usr/bin/time -v "$target/release/cellmarch" view "$volume" \
