@@ -84,10 +84,10 @@ mod tests {
 
     #[test]
     fn the_peak_grows_with_what_was_touched() {
-        let Some(before) = peak_memory() else {
-            assert!(!cfg!(target_os = "linux"), "Linux reports VmHWM");
+        if !cfg!(target_os = "linux") {
             return;
-        };
+        }
+        let before = peak_memory().expect("Linux reports VmHWM");
         let touched = vec![1u8; 64 << 20];
         let after = peak_memory().expect("reported before");
         assert!(after >= before && after >= touched.len() as u64, "{before} -> {after}");
