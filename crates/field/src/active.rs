@@ -167,7 +167,7 @@ impl Spline {
         // share one strict sign, so do the Bernstein values, and the cell is inactive.
         // The block's 3x3x3 ranges find the other cells in three separable passes.
         let ranges = CellRanges::of_block(&block);
-        let mut found = Vec::new();
+        let mut found = Vec::with_capacity(64);
         for (cell, local) in block_cells(self.grid().dims, b) {
             if !ranges.may_contain_zero(local) {
                 continue;
@@ -197,28 +197,57 @@ pub(crate) fn gather_block(spline: &Spline, b: [u32; 3]) -> Vec<f32> {
     block
 }
 
+/// The block-local position of each Morton index within a brick: bits 0, 3,
+/// 6 give x, bits 1, 4, 7 give y, bits 2, 5, 8 give z (as [`morton_decode`]).
+const BRICK_MORTON: [[u8; 3]; BRICK_EDGE_COEFFICIENTS.pow(3)] = {
+    let mut table = [[0u8; 3]; BRICK_EDGE_COEFFICIENTS.pow(3)];
+    let mut local = 0;
+    while local < table.len() {
+        let mut axis = 0;
+        while axis < 3 {
+            let mut bit = 0;
+            while 3 * bit + axis < 9 {
+                table[local][axis] |= (((local >> (3 * bit + axis)) & 1) << bit) as u8;
+                bit += 1;
+            }
+            axis += 1;
+        }
+        local += 1;
+    }
+    table
+};
+
 /// The cells of brick `b` inside a grid of `dims` cells, in Morton order: each
 /// cell's index and its block-local position.
 pub(crate) fn block_cells(dims: [u32; 3], b: [u32; 3]) -> impl Iterator<Item = ([u32; 3], [usize; 3])> {
-    (0..BRICK_EDGE_COEFFICIENTS.pow(3) as u64).filter_map(move |local| {
-        let p = morton_decode(local);
-        let cell = [0, 1, 2].map(|d| b[d] * BRICK_EDGE_COEFFICIENTS as u32 + p[d]);
-        (0..3)
-            .all(|d| cell[d] < dims[d])
-            .then_some((cell, p.map(|v| v as usize)))
+    BRICK_MORTON.iter().filter_map(move |p| {
+        let cell = [0, 1, 2].map(|d| b[d] * BRICK_EDGE_COEFFICIENTS as u32 + u32::from(p[d]));
+        (0..3).all(|d| cell[d] < dims[d]).then_some((cell, p.map(usize::from)))
     })
 }
 
+/// Where each of a cell's 27 coefficients lies in its block, from the first.
+const CELL_OFFSETS: [usize; 27] = {
+    let mut offsets = [0; 27];
+    let mut n = 0;
+    while n < 27 {
+        offsets[n] = ((n / 9) * BLOCK + n / 3 % 3) * BLOCK + n % 3;
+        n += 1;
+    }
+    offsets
+};
+
 /// The 27 coefficients of the cell at block-local position `p`, unless one is missing.
 pub(crate) fn gather_cell(block: &[f32], p: [usize; 3]) -> Option<[f64; 27]> {
-    const S: usize = BLOCK;
+    let first = (p[0] * BLOCK + p[1]) * BLOCK + p[2];
+    let window = &block[first..=first + CELL_OFFSETS[26]];
+    let values: [f32; 27] = std::array::from_fn(|n| window[CELL_OFFSETS[n]]);
+    if values.iter().any(|v| v.is_nan()) {
+        return None;
+    }
     let mut c = [0.0f64; 27];
-    for (n, v) in c.iter_mut().enumerate() {
-        let value = block[((p[0] + n / 9) * S + p[1] + n / 3 % 3) * S + p[2] + n % 3];
-        if value.is_nan() {
-            return None;
-        }
-        *v = f64::from(value);
+    for (d, &v) in c.iter_mut().zip(&values) {
+        *d = f64::from(v);
     }
     Some(c)
 }
@@ -246,10 +275,14 @@ impl CellRanges {
                 (v, v)
             };
         }
-        Self {
-            lo: running_3d(&lo, |a, b| if b < a { b } else { a }),
-            hi: running_3d(&hi, |a, b| if b > a { b } else { a }),
-        }
+        // Filled in place: the arrays are kilobytes, and moving them cost more than the passes.
+        let mut ranges = Self {
+            lo: [0.0; CELLS * CELLS * CELLS],
+            hi: [0.0; CELLS * CELLS * CELLS],
+        };
+        running_3d(&lo, |a, b| if b < a { b } else { a }, &mut ranges.lo);
+        running_3d(&hi, |a, b| if b > a { b } else { a }, &mut ranges.hi);
+        ranges
     }
 
     /// Whether the cell at brick-local position `p` may hold the zero level:
@@ -266,7 +299,8 @@ impl CellRanges {
 fn running_3d(
     block: &[f32; BLOCK * BLOCK * BLOCK],
     pick: impl Fn(f32, f32) -> f32 + Copy,
-) -> [f32; CELLS * CELLS * CELLS] {
+    out: &mut [f32; CELLS * CELLS * CELLS],
+) {
     let window = |v: &[f32], at: usize, stride: usize| pick(pick(v[at], v[at + stride]), v[at + 2 * stride]);
     let mut along_z = [0.0f32; BLOCK * BLOCK * CELLS];
     for (row, out) in along_z.chunks_exact_mut(CELLS).enumerate() {
@@ -283,7 +317,9 @@ fn running_3d(
         }
     }
     let plane = CELLS * CELLS;
-    std::array::from_fn(|n| window(&along_y, n, plane))
+    for (n, o) in out.iter_mut().enumerate() {
+        *o = window(&along_y, n, plane);
+    }
 }
 
 /// Evaluates a Bernstein cell on a uniform s^3 lattice, one axis at a time.
@@ -485,6 +521,24 @@ mod tests {
             check_same_as_cell_by_cell(&fit_scene(scene, 40, &NoProgress).unwrap());
         }
         check_same_as_cell_by_cell(&random_spline([17, 9, 24], 0.2, 5));
+    }
+
+    #[test]
+    fn the_brick_tables_give_morton_positions_and_coefficient_offsets() {
+        for (local, p) in BRICK_MORTON.iter().enumerate() {
+            assert_eq!(p.map(u32::from), morton_decode(local as u64), "Morton index {local}");
+        }
+        let mut block = vec![0.0f32; BLOCK * BLOCK * BLOCK];
+        for (n, v) in block.iter_mut().enumerate() {
+            *v = n as f32;
+        }
+        let c = gather_cell(&block, [1, 2, 3]).expect("no NaN");
+        for (n, &v) in c.iter().enumerate() {
+            let at = ((1 + n / 9) * BLOCK + 2 + n / 3 % 3) * BLOCK + 3 + n % 3;
+            assert_eq!(v, at as f64, "coefficient {n}");
+        }
+        block[((1 + 2) * BLOCK + 2 + 1) * BLOCK + 3] = f32::NAN;
+        assert_eq!(gather_cell(&block, [1, 2, 3]), None);
     }
 
     #[test]

@@ -67,6 +67,20 @@ impl CoefficientBricks {
         self.values.par_iter().copied().filter(|v| !v.is_nan())
     }
 
+    /// The values of the stored bricks in slices of `len` (the last shorter),
+    /// NaN where a brick holds no value, for passes that keep per-slice state.
+    pub fn par_value_slices(&self, len: usize) -> impl IndexedParallelIterator<Item = &[f32]> + '_ {
+        self.values.par_chunks(len.max(1))
+    }
+
+    /// The smallest and largest stored value, NaN left out; (inf, -inf) when none is stored.
+    pub fn stored_range(&self) -> (f32, f32) {
+        self.values.par_chunks(BRICK_LEN).map(value_range).reduce(
+            || (f32::INFINITY, f32::NEG_INFINITY),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        )
+    }
+
     /// The number of coefficients along each axis.
     pub fn extent(&self) -> [u32; 3] {
         self.extent
@@ -98,17 +112,7 @@ impl CoefficientBricks {
     /// order of [`CoefficientBricks::brick_coords`]; (inf, -inf) for a brick
     /// that holds none.
     pub(crate) fn brick_ranges(&self) -> Vec<(f32, f32)> {
-        self.values
-            .par_chunks(BRICK_LEN)
-            .map(|brick| {
-                brick
-                    .iter()
-                    .filter(|v| !v.is_nan())
-                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-                        (lo.min(v), hi.max(v))
-                    })
-            })
-            .collect()
+        self.values.par_chunks(BRICK_LEN).map(value_range).collect()
     }
 
     /// Where brick `coord` is in the order of [`CoefficientBricks::brick_coords`], if stored.
@@ -307,9 +311,55 @@ fn fill_brick(brick: &mut [f32], dense: &[f32], [ex, ey, ez]: [usize; 3], origin
     }
 }
 
+/// The smallest and largest value of `values`, NaN left out ((inf, -inf) when
+/// all are NaN), in lanes that the compiler turns into vector min and max.
+fn value_range(values: &[f32]) -> (f32, f32) {
+    const LANES: usize = 16;
+    // `v < lo` is false for a NaN v: NaN never replaces a bound.
+    let (mut lo, mut hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
+    let mut take = |lane: usize, v: f32| {
+        lo[lane] = if v < lo[lane] { v } else { lo[lane] };
+        hi[lane] = if v > hi[lane] { v } else { hi[lane] };
+    };
+    let chunks = values.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, &v) in chunk.iter().enumerate() {
+            take(lane, v);
+        }
+    }
+    for (lane, &v) in rest.iter().enumerate() {
+        take(lane, v);
+    }
+    (
+        lo.into_iter().fold(f32::INFINITY, f32::min),
+        hi.into_iter().fold(f32::NEG_INFINITY, f32::max),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn value_ranges_leave_out_nan_as_a_filtered_fold_does() {
+        // Lengths around the lane count, NaN at scattered places, and all NaN.
+        for len in [0, 1, 15, 16, 17, 512, 1000] {
+            let values: Vec<f32> = (0..len)
+                .map(|i| match i % 7 {
+                    3 => f32::NAN,
+                    _ => ((i * 37 % 101) as f32 - 50.0) * 0.25,
+                })
+                .collect();
+            let finite = values.iter().filter(|v| !v.is_nan());
+            let expected = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+            assert_eq!(value_range(&values), expected, "{len} values");
+            let nans = vec![f32::NAN; len];
+            assert_eq!(value_range(&nans), (f32::INFINITY, f32::NEG_INFINITY), "{len} NaN");
+        }
+    }
 
     fn sample_dense(extent: [u32; 3]) -> Vec<f32> {
         let n = extent.iter().map(|&e| e as usize).product::<usize>();

@@ -18,15 +18,21 @@ fn tensor_map(input: &[f64; 27], map: impl Fn([f64; 3]) -> [f64; 3]) -> [f64; 27
 
 /// Applies a linear map of three values to every line of a 3x3x3 tensor along
 /// the axis with index stride `stride` (9: x, 3: y, 1: z).
+#[inline(always)]
 pub(crate) fn axis_map(t: &mut [f64; 27], stride: usize, map: impl Fn([f64; 3]) -> [f64; 3]) {
-    for base in 0..27 {
-        // `base` is the first element of a line along the axis with this stride.
-        if !(base / stride).is_multiple_of(3) {
-            continue;
-        }
-        let line = [t[base], t[base + stride], t[base + 2 * stride]];
-        for (n, v) in map(line).into_iter().enumerate() {
-            t[base + n * stride] = v;
+    // The lines start at the 3x3 positions the other two axes span.
+    let (outer, inner) = match stride {
+        9 => (3, 1),
+        3 => (9, 1),
+        _ => (9, 3),
+    };
+    for a in 0..3 {
+        for b in 0..3 {
+            let base = a * outer + b * inner;
+            let line = [t[base], t[base + stride], t[base + 2 * stride]];
+            for (n, v) in map(line).into_iter().enumerate() {
+                t[base + n * stride] = v;
+            }
         }
     }
 }

@@ -135,10 +135,16 @@ fn restrict(c: &[f64; 27], lo: DVec3, hi: DVec3) -> [f64; 27] {
 /// `[axis][slab]`, slab i of axis x holding the values with x index i.
 fn slab_ranges(c: &[f64; 27]) -> [[(f64, f64); 3]; 3] {
     let mut ranges = [[(f64::INFINITY, f64::NEG_INFINITY); 3]; 3];
-    for (n, &v) in c.iter().enumerate() {
-        for (axis, slab) in [n / 9, n / 3 % 3, n % 3].into_iter().enumerate() {
-            let r = &mut ranges[axis][slab];
-            *r = (r.0.min(v), r.1.max(v));
+    // Constant bounds, so that the loops unroll and the ranges stay in registers.
+    for i in 0..3 {
+        for j in 0..3 {
+            for k in 0..3 {
+                let v = c[i * 9 + j * 3 + k];
+                for (axis, slab) in [i, j, k].into_iter().enumerate() {
+                    let r = &mut ranges[axis][slab];
+                    *r = (r.0.min(v), r.1.max(v));
+                }
+            }
         }
     }
     ranges

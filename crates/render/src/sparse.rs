@@ -117,7 +117,7 @@ impl SparseCells {
                 (brick, bit, n as u32)
             })
             .collect();
-        order.sort_unstable();
+        order.par_sort_unstable();
         let cells: Vec<Cell> = order
             .par_iter()
             .map(|&(_, _, n)| {
@@ -159,12 +159,16 @@ impl SparseCells {
             }
         }
         mark_distances(&mut table, brick_dims);
-        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        for n in 0..active.len() {
-            let c = DVec3::from_array(active.cell_index(n).map(f64::from));
-            lo = lo.min(c);
-            hi = hi.max(c + 1.0);
-        }
+        let (lo, hi) = (0..active.len())
+            .into_par_iter()
+            .map(|n| {
+                let c = DVec3::from_array(active.cell_index(n).map(f64::from));
+                (c, c + 1.0)
+            })
+            .reduce(
+                || (DVec3::INFINITY, DVec3::NEG_INFINITY),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
         Self {
             grid,
             brick_dims,

@@ -2,6 +2,7 @@
 //! draws the newest frame asked for (older requests are dropped); the viewport
 //! shows the last frame until the new one arrives.
 
+use crate::progress::timed;
 use std::sync::Arc;
 #[cfg(test)]
 use std::sync::Mutex;
@@ -183,7 +184,7 @@ impl CpuCells {
             MethodArg::Conventional => {
                 CpuCellsKind::Dense(dense_cells_checked(&job.spline).map_err(|e| e.to_string())?)
             }
-            _ => CpuCellsKind::Sparse(SparseCells::new(&job.active)),
+            _ => CpuCellsKind::Sparse(timed("sparse cells", || SparseCells::new(&job.active))),
         };
         Ok(Self {
             scene: job.scene,

@@ -6,7 +6,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 
-use cellmarch_field::{ActiveCells, IsoIndex, Progress, Spline};
+use cellmarch_field::{ActiveCells, BRICK_EDGE_COEFFICIENTS, IsoIndex, Progress, Spline};
+
+use crate::progress::timed;
 use rayon::prelude::*;
 
 use crate::cli::search;
@@ -36,34 +38,44 @@ pub struct Histogram {
 /// Bins of [`Histogram`].
 pub const HISTOGRAM_BINS: usize = 64;
 
+/// Values a [`Histogram`] counts at most. Its bars are drawn relative to the
+/// tallest, and counting every coefficient of a 512^3 volume (137 million)
+/// took longer than fitting it.
+pub const HISTOGRAM_SAMPLES: usize = 1 << 22;
+
 impl Histogram {
-    /// The histogram of `spline`'s stored coefficients, counted in parallel.
+    /// The histogram of `spline`'s stored coefficients, counted in parallel:
+    /// the range over all of them (by bricks, in vector lanes), the bins over
+    /// at most [`HISTOGRAM_SAMPLES`] of them, evenly strided.
     pub fn of(spline: &Spline) -> Self {
-        let values = || spline.coefficients().par_stored_values();
-        let lo = values().reduce(|| f32::INFINITY, f32::min);
-        let hi = values().reduce(|| f32::NEG_INFINITY, f32::max);
+        let (lo, hi) = spline.coefficients().stored_range();
         let (lo, hi) = if lo <= hi {
             (f64::from(lo), f64::from(hi))
         } else {
             (0.0, 0.0)
         };
-        let width = (hi - lo).max(f64::MIN_POSITIVE);
-        let counts = values()
-            .fold(
-                || vec![0u64; HISTOGRAM_BINS],
-                |mut counts, v| {
-                    let bin = ((f64::from(v) - lo) / width * HISTOGRAM_BINS as f64) as usize;
+        let per_unit = HISTOGRAM_BINS as f64 / (hi - lo).max(f64::MIN_POSITIVE);
+        let stored = spline.coefficients().brick_count() * BRICK_EDGE_COEFFICIENTS.pow(3);
+        let stride = stored.div_ceil(HISTOGRAM_SAMPLES).max(1);
+        let counts = spline
+            .coefficients()
+            .par_value_slices(stride.next_multiple_of(1 << 16))
+            .map(|slice| {
+                let mut counts = [0u64; HISTOGRAM_BINS];
+                for &v in slice.iter().step_by(stride).filter(|v| !v.is_nan()) {
+                    let bin = ((f64::from(v) - lo) * per_unit) as usize;
                     counts[bin.min(HISTOGRAM_BINS - 1)] += 1;
-                    counts
-                },
-            )
+                }
+                counts
+            })
             .reduce(
-                || vec![0u64; HISTOGRAM_BINS],
+                || [0u64; HISTOGRAM_BINS],
                 |mut a, b| {
                     a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
                     a
                 },
-            );
+            )
+            .to_vec();
         Self {
             range: (lo, hi),
             counts,
@@ -117,8 +129,10 @@ impl Progress for JobProgress {
     }
 
     fn advance(&self, units: u64) {
+        // No repaint: while a job runs the panel repaints itself a few times a
+        // second (`LOADING_REPAINT`); a repaint per step kept the UI drawing
+        // without pause, on the cores the job needs (lavapipe draws on the CPU).
         self.done.fetch_add(units, Ordering::Relaxed);
-        (self.repaint)();
     }
 
     fn finish(&self) {}
@@ -297,7 +311,7 @@ fn make_scene(
         None => {
             let spline = crate::input::load(&at_zero(&request.input), progress).map_err(|e| format!("{e:#}"))?;
             Fitted {
-                histogram: Arc::new(Histogram::of(&spline)),
+                histogram: Arc::new(timed("histogram", || Histogram::of(&spline))),
                 spline: Arc::new(spline),
                 id,
             }
@@ -306,7 +320,7 @@ fn make_scene(
     let iso = request.input.iso;
     let search = search(request.active, request.samples);
     if iso == 0.0 {
-        let active = base.spline.active_cells(search, progress);
+        let active = timed("active cells", || base.spline.active_cells(search, progress));
         return Ok(Made {
             spline: Arc::clone(&base.spline),
             base,
@@ -359,6 +373,25 @@ mod tests {
             std::thread::sleep(std::time::Duration::from_millis(1));
         }
         panic!("no job ended");
+    }
+
+    #[test]
+    fn the_histogram_spans_the_coefficients_and_counts_each_once() {
+        let spline = cellmarch_field::fit_scene(cellmarch_field::Scene::Torus, 24, &cellmarch_field::NoProgress)
+            .expect("the torus fits");
+        let values: Vec<f32> = spline.coefficients().par_stored_values().collect();
+        let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let histogram = Histogram::of(&spline);
+        assert_eq!(histogram.range, (f64::from(lo), f64::from(hi)));
+        // Fewer values than HISTOGRAM_SAMPLES: every one is counted, in its bin.
+        assert!(values.len() < HISTOGRAM_SAMPLES);
+        assert_eq!(histogram.counts.iter().sum::<u64>(), values.len() as u64);
+        let lowest = values
+            .iter()
+            .filter(|&&v| f64::from(v) < histogram.range.0 + 1e-9)
+            .count() as u64;
+        assert!(histogram.counts[0] >= lowest && histogram.counts[HISTOGRAM_BINS - 1] >= 1);
     }
 
     #[test]

@@ -123,7 +123,10 @@ impl Viewer {
         // Once a frame was drawn (or found not to fit) and nothing is loading
         // or being drawn on the CPU.
         if self.screenshot.asked || self.current_scene().is_none() || self.dirty || !self.is_idle() {
-            ctx.request_repaint();
+            // The loader and the CPU worker wake the UI when they finish; this
+            // only covers a wake-up missed. A repaint at once, every frame, kept
+            // the window drawing (on lavapipe, on the CPU) beside the job.
+            ctx.request_repaint_after(std::time::Duration::from_secs(1));
             return;
         }
         self.screenshot.asked = true;

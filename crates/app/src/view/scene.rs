@@ -4,6 +4,10 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+/// How often the panel redraws its progress bar while a job runs: often enough
+/// to read, seldom enough to leave the cores to the job.
+const LOADING_REPAINT: std::time::Duration = std::time::Duration::from_millis(500);
+
 use egui::Ui;
 
 use super::loader::{Loader, Scene, SceneRequest};
@@ -122,7 +126,7 @@ impl SceneState {
         }
         self.isovalue_row(ui);
         if let Some(progress) = self.loader.progress() {
-            ui.ctx().request_repaint_after(std::time::Duration::from_millis(100));
+            ui.ctx().request_repaint_after(LOADING_REPAINT);
             let (phase, done) = progress.state();
             ui.add(egui::ProgressBar::new(done).text(phase).show_percentage());
         }
