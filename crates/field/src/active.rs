@@ -275,7 +275,7 @@ impl CellRanges {
                 (v, v)
             };
         }
-        // Filled in place: the arrays are kilobytes, and moving them cost more than the passes.
+        // Filled in place, not returned and moved: each array is 2 KB.
         let mut ranges = Self {
             lo: [0.0; CELLS * CELLS * CELLS],
             hi: [0.0; CELLS * CELLS * CELLS],

@@ -67,10 +67,11 @@ impl CoefficientBricks {
         self.values.par_iter().copied().filter(|v| !v.is_nan())
     }
 
-    /// The values of the stored bricks in slices of `len` (the last shorter),
-    /// NaN where a brick holds no value, for passes that keep per-slice state.
-    pub fn par_value_slices(&self, len: usize) -> impl IndexedParallelIterator<Item = &[f32]> + '_ {
-        self.values.par_chunks(len.max(1))
+    /// About `at_most` of the stored values, evenly strided (NaN left out), in
+    /// parallel; every one where fewer are stored.
+    pub fn par_sampled_values(&self, at_most: usize) -> impl ParallelIterator<Item = f32> + '_ {
+        let stride = self.values.len().div_ceil(at_most.max(1)).max(1);
+        self.values.par_iter().step_by(stride).copied().filter(|v| !v.is_nan())
     }
 
     /// The smallest and largest stored value, NaN left out; (inf, -inf) when none is stored.

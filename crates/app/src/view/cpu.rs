@@ -2,7 +2,6 @@
 //! draws the newest frame asked for (older requests are dropped); the viewport
 //! shows the last frame until the new one arrives.
 
-use crate::progress::timed;
 use std::sync::Arc;
 #[cfg(test)]
 use std::sync::Mutex;
@@ -16,6 +15,7 @@ use cellmarch_render::{
 };
 
 use crate::cli::MethodArg;
+use crate::progress::timed;
 use crate::render::cpu_cell_bytes;
 
 /// A frame to draw on the CPU: the scene's field and cells, and the view.

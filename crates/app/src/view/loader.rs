@@ -6,13 +6,12 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 
-use cellmarch_field::{ActiveCells, BRICK_EDGE_COEFFICIENTS, IsoIndex, Progress, Spline};
-
-use crate::progress::timed;
+use cellmarch_field::{ActiveCells, IsoIndex, Progress, Spline};
 use rayon::prelude::*;
 
 use crate::cli::search;
 use crate::cli::{InputArgs, SearchKind};
+use crate::progress::timed;
 
 /// What decides a scene: the input and the active-cell search.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,27 +54,25 @@ impl Histogram {
             (0.0, 0.0)
         };
         let per_unit = HISTOGRAM_BINS as f64 / (hi - lo).max(f64::MIN_POSITIVE);
-        let stored = spline.coefficients().brick_count() * BRICK_EDGE_COEFFICIENTS.pow(3);
-        let stride = stored.div_ceil(HISTOGRAM_SAMPLES).max(1);
         let counts = spline
             .coefficients()
-            .par_value_slices(stride.next_multiple_of(1 << 16))
-            .map(|slice| {
-                let mut counts = [0u64; HISTOGRAM_BINS];
-                for &v in slice.iter().step_by(stride).filter(|v| !v.is_nan()) {
+            .par_sampled_values(HISTOGRAM_SAMPLES)
+            .fold(
+                // A Vec, not an array: the accumulator moves with every value.
+                || vec![0u64; HISTOGRAM_BINS],
+                |mut counts, v| {
                     let bin = ((f64::from(v) - lo) * per_unit) as usize;
                     counts[bin.min(HISTOGRAM_BINS - 1)] += 1;
-                }
-                counts
-            })
+                    counts
+                },
+            )
             .reduce(
-                || [0u64; HISTOGRAM_BINS],
+                || vec![0u64; HISTOGRAM_BINS],
                 |mut a, b| {
                     a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
                     a
                 },
-            )
-            .to_vec();
+            );
         Self {
             range: (lo, hi),
             counts,

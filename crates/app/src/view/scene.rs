@@ -4,14 +4,14 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// How often the panel redraws its progress bar while a job runs: often enough
-/// to read, seldom enough to leave the cores to the job.
-const LOADING_REPAINT: std::time::Duration = std::time::Duration::from_millis(500);
-
 use egui::Ui;
 
 use super::loader::{Loader, Scene, SceneRequest};
 use crate::cli::SearchKind;
+
+/// How often the panel redraws its progress bar while a job runs: often enough
+/// to read, seldom enough to leave the cores to the job.
+const LOADING_REPAINT: std::time::Duration = std::time::Duration::from_millis(500);
 
 /// Grid resolutions offered.
 pub const RESOLUTIONS: [u32; 6] = [32, 64, 128, 256, 512, 1024];
