@@ -13,7 +13,7 @@ use std::ffi::OsString;
 use std::os::unix::ffi::OsStringExt;
 use std::path::Path;
 
-use cellmarch_field::{ActiveSearch, FieldError, Grid, NoProgress, Scan, fit_volume, io};
+use cellmarch_field::{ActiveSearch, FieldError, Grid, NoProgress, Scan, fit_volume, fit_volume_in_place, io};
 use clap::Parser;
 
 /// The command line of the `cellmarch` binary: its own crate, so that fuzzing
@@ -54,6 +54,67 @@ pub fn npy(data: &[u8]) {
         }
     });
     names_the_file(read, "fuzz.npy");
+}
+
+/// NRRD volumes (`.nrrd`, `.nhdr`): an accepted volume has one finite sample
+/// per voxel, all within its value range (both ends reached), and a small one
+/// is placed on a grid (where its frame allows one), fitted and searched for
+/// its active cells. A header may name a detached data file: it is looked for
+/// relative to the working folder, and only a regular file is read.
+pub fn nrrd(data: &[u8]) {
+    let read = io::read_nrrd_bytes(data, Path::new("fuzz.nrrd")).map(check_dense_file);
+    names_the_file(read, "fuzz.nrrd");
+}
+
+/// NIfTI-1 volumes (plain or gzipped): an accepted volume has one finite
+/// sample per voxel within its value range, and a small one is placed by its
+/// frame, fitted and searched.
+pub fn nifti(data: &[u8]) {
+    let read = io::read_nifti_bytes(data, Path::new("fuzz.nii"), 0).map(check_dense_file);
+    names_the_file(read, "fuzz.nii");
+}
+
+/// The checks every accepted dense volume file passes.
+fn check_dense_file(file: io::DenseVolumeFile) {
+    let values = &file.samples.values;
+    let samples: u64 = file.samples.dims.iter().map(|&d| u64::from(d)).product();
+    assert_eq!(values.len() as u64, samples);
+    assert!(values.iter().all(|v| v.is_finite()), "a sample is not finite");
+    assert_eq!(file.metadata.dims, file.samples.dims);
+    let [lo, hi] = file.metadata.value_range;
+    assert!(
+        values.iter().all(|&v| (lo..=hi).contains(&f64::from(v))),
+        "a sample outside [{lo}, {hi}]"
+    );
+    assert!(values.iter().any(|&v| f64::from(v) == lo) && values.iter().any(|&v| f64::from(v) == hi));
+    if samples <= SMALL_FIELD_CELLS
+        && let Ok(placed) = io::place_samples(file.samples, &file.metadata.frame)
+    {
+        let spline = fit_volume_in_place(placed.volume, placed.grid).expect("placed finite samples fit");
+        spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    }
+}
+
+/// OpenVDB files through vdb-rs: no panic escapes (vdb-rs's are caught), an
+/// error names the file, an accepted grid has finite known voxels, and a small
+/// one is fitted in its band and searched.
+pub fn vdb(data: &[u8]) {
+    let read = io::read_vdb_bytes(data, Path::new("fuzz.vdb"), None).map(|vdb| {
+        let mut finite = true;
+        vdb.band.for_each_known(|_, v| finite &= v.is_finite());
+        assert!(finite, "a voxel is not finite");
+        assert!(vdb.band.voxel_count() > 0);
+        if vdb.band.voxel_count() <= SMALL_FIELD_CELLS {
+            let (first, _) = vdb.band.index_bounds().expect("known voxels");
+            let voxel = glam::DVec3::from_array(vdb.frame.spacing());
+            if let Ok(grid) = cellmarch_field::band_grid(&vdb.band, vdb.frame.origin, voxel)
+                && let Ok(spline) = cellmarch_field::fit_band(&vdb.band, grid, first)
+            {
+                spline.active_cells(ActiveSearch::Exact, &NoProgress);
+            }
+        }
+    });
+    names_the_file(read, "fuzz.vdb");
 }
 
 /// `.cmf` fields: an accepted field evaluates finite (or outside its stored

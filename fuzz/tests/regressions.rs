@@ -35,8 +35,11 @@ fn replay(target: &str, check: fn(&[u8])) {
 #[test]
 fn every_targets_corpus_passes() {
     type Check = fn(&[u8]);
-    let targets: [(&str, Check); 5] = [
+    let targets: [(&str, Check); 8] = [
         ("npy", cellmarch_fuzz::npy),
+        ("nrrd", cellmarch_fuzz::nrrd),
+        ("nifti", cellmarch_fuzz::nifti),
+        ("vdb", cellmarch_fuzz::vdb),
         ("cmf", cellmarch_fuzz::cmf),
         ("obj", cellmarch_fuzz::obj),
         ("ply", cellmarch_fuzz::ply),

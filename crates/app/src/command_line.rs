@@ -84,7 +84,13 @@ fn input_words(w: &mut Words, input: &InputArgs, d: &InputArgs) {
         w.value_if("--bounds", &b.map(|v| v.to_string()).join(","), true);
     }
     w.flag_if("--inside-negative", input.inside_negative);
-    w.number_if("--iso", input.iso, input.iso != d.iso);
+    if let Some(iso) = input.iso {
+        w.number_if("--iso", iso, true);
+    }
+    if let Some(grid) = &input.grid {
+        w.value_if("--grid", grid, true);
+    }
+    w.number_if("--volume", input.volume, input.volume != d.volume);
     if let Some(fit) = input.fit {
         w.value_if("--fit", &enum_name(fit), true);
     }
@@ -182,7 +188,7 @@ mod tests {
             let mut args = default_render_args();
             args.input.scene = Some("torus".into());
             args.input.res = res;
-            args.input.iso = iso;
+            args.input.iso = Some(iso);
             args.eye = Some(eye);
             args.target = Some(target);
             args.fov = fov;

@@ -9,6 +9,7 @@ use serde::Serialize;
 use crate::cli::{Cli, Command, search};
 use crate::input;
 use crate::progress::{TerminalProgress, timed};
+use crate::volume_report::SourceReport;
 
 /// Runs one command line.
 pub fn run(cli: Cli) -> Result<()> {
@@ -43,15 +44,23 @@ pub fn run(cli: Cli) -> Result<()> {
             if let Some(bad) = isovalues.iter().find(|c| !c.is_finite()) {
                 bail!("--isovalues: {bad} is not a finite number");
             }
-            if !isovalues.is_empty() && input.iso != 0.0 {
+            if !isovalues.is_empty() && input.iso.is_some() {
                 bail!(
                     "--iso and --isovalues together: give every level in --isovalues (they are levels of the field as loaded)"
                 );
             }
             let started = Instant::now();
-            let spline = input::load(&input, &progress)?;
+            let loaded = input::load_at_zero(&input, &progress)?;
             let fit_ms = started.elapsed().as_secs_f64() * 1e3;
+            let level = loaded.level(&input);
+            let source = (loaded.volume.as_ref()).map(|v| SourceReport::of(v, level, input.iso.is_some()));
+            let spline = if level == 0.0 {
+                loaded.spline
+            } else {
+                loaded.spline.level_set(level)
+            };
             let mut report = Info::measure(&spline, samples, fit_ms, &progress);
+            report.source = source;
             if !isovalues.is_empty() {
                 report.levels = Some(LevelsReport::measure(&spline, &isovalues, &progress)?);
             }
@@ -93,6 +102,9 @@ pub fn run(cli: Cli) -> Result<()> {
 /// What `cellmarch info` reports.
 #[derive(Debug, Serialize)]
 struct Info {
+    /// A volume file's own metadata.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    source: Option<SourceReport>,
     dims: [u32; 3],
     bounds_min: [f64; 3],
     bounds_max: [f64; 3],
@@ -204,6 +216,7 @@ impl Info {
         let exact = run(ActiveSearch::Exact, None);
         let sampled = run(ActiveSearch::Sampled { samples }, Some(samples));
         Self {
+            source: None,
             dims: g.dims,
             bounds_min: g.min.to_array(),
             bounds_max: g.max().to_array(),
@@ -221,6 +234,9 @@ impl Info {
 
     fn print(&self) -> std::io::Result<()> {
         let v = |a: [f64; 3]| format!("{}, {}, {}", a[0], a[1], a[2]);
+        if let Some(source) = &self.source {
+            source.print()?;
+        }
         say!(
             "dims          {} x {} x {} ({} cells)",
             self.dims[0],

@@ -1,11 +1,12 @@
-//! Turning an INPUT (a scene, a `.npy` volume, a `.cmf` field or a scan) into a spline.
+//! Turning an INPUT (a scene, a volume file, a `.cmf` field or a scan) into a spline.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use cellmarch_field::io::{VdbGridSummary, VolumeKind, VolumeMetadata};
 use cellmarch_field::{
-    FitReport, Grid, Progress, Scan, ScanFitOptions, Scene, Spline, SurfaceDistances, fit_scan, fit_scene,
-    fit_volume_in_place, io, surface_distances,
+    FitReport, Grid, Progress, Scan, ScanFitOptions, Scene, Spline, SurfaceDistances, band_grid, fit_band, fit_scan,
+    fit_scene, fit_volume_in_place, io, surface_distances,
 };
 use glam::DVec3;
 
@@ -21,51 +22,202 @@ pub struct ScanSummary {
     pub distances: SurfaceDistances,
 }
 
+/// A volume file's own description and the level drawn by default.
+#[derive(Debug, Clone)]
+pub struct VolumeSource {
+    /// What the file says about itself.
+    pub metadata: VolumeMetadata,
+    /// The level drawn without `--iso`: 0 for a signed distance, Otsu's
+    /// threshold for intensities.
+    pub default_level: f64,
+    /// Where the file's frame was not kept as it is, what was done.
+    pub note: Option<String>,
+    /// An OpenVDB file's grids.
+    pub grids: Vec<VdbGridSummary>,
+}
+
+/// A spline at level 0 as fitted or loaded, and what its source said.
+pub struct Loaded {
+    /// The field (its level 0 is not yet shifted to `--iso`).
+    pub spline: Spline,
+    /// For a scan, what its fit did.
+    pub scan: Option<ScanSummary>,
+    /// For a NIfTI, NRRD or OpenVDB file, its metadata.
+    pub volume: Option<VolumeSource>,
+}
+
+impl Loaded {
+    /// The level drawn: `--iso` where given, else the source's default (0 but for intensity volumes).
+    pub fn level(&self, args: &InputArgs) -> f64 {
+        args.iso
+            .unwrap_or_else(|| self.volume.as_ref().map_or(0.0, |v| v.default_level))
+    }
+}
+
 /// The spline of `args`, fitted or loaded.
 pub fn load(args: &InputArgs, progress: &dyn Progress) -> Result<Spline> {
     Ok(load_with_summary(args, progress)?.0)
 }
 
-/// The spline of `args` (shifted to its `--iso`), and for a scan what its fit did.
+/// The spline of `args` (shifted to its level), and for a scan what its fit did.
 pub fn load_with_summary(args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, Option<ScanSummary>)> {
-    let (spline, summary) = load_at_zero(args, progress)?;
-    if args.iso == 0.0 {
-        Ok((spline, summary))
+    let loaded = load_at_zero(args, progress)?;
+    let level = loaded.level(args);
+    if args.iso.is_none() && level != 0.0 {
+        eprintln!("note: level {level} (Otsu's threshold of the samples; --iso to choose another)");
+    }
+    if level == 0.0 {
+        Ok((loaded.spline, loaded.scan))
     } else {
-        Ok((spline.level_set(args.iso), summary))
+        Ok((loaded.spline.level_set(level), loaded.scan))
     }
 }
 
-fn load_at_zero(args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, Option<ScanSummary>)> {
+/// The spline of `args` at level 0 (no `--iso` applied) and what its source said.
+pub fn load_at_zero(args: &InputArgs, progress: &dyn Progress) -> Result<Loaded> {
+    let plain = |spline: Spline| Loaded {
+        spline,
+        scan: None,
+        volume: None,
+    };
     if let Some(name) = &args.scene {
-        return Ok((load_scene(name, args, progress)?, None));
+        return Ok(plain(load_scene(name, args, progress)?));
     }
-    let path = args
-        .path
-        .as_deref()
-        .context("no INPUT given: pass a .npy volume, a .cmf field, an .obj or .ply scan, or --scene NAME")?;
-    match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("npy") => Ok((load_volume(path, args)?, None)),
-        Some("obj" | "ply") => load_scan(path, args, progress).map(|(s, r)| (s, Some(r))),
-        Some("cmf") => {
-            if args.bounds.is_some() || args.inside_negative {
-                bail!(
-                    "{}: --bounds and --inside-negative apply to .npy volumes, not to a .cmf field",
-                    path.display()
-                );
-            }
-            Ok((io::load_cmf(path)?, None))
+    let path = args.path.as_deref().context(
+        "no INPUT given: pass a volume (.npy, .nii, .nii.gz, .nrrd, .nhdr, .vdb), a .cmf field, an .obj or .ply scan, \
+         or --scene NAME",
+    )?;
+    let kind = InputKind::of(path)?;
+    check_flags(kind, path, args)?;
+    match kind {
+        InputKind::Npy => Ok(plain(load_volume(path, args)?)),
+        InputKind::Scan => load_scan(path, args, progress).map(|(spline, summary)| Loaded {
+            spline,
+            scan: Some(summary),
+            volume: None,
+        }),
+        InputKind::Cmf => Ok(plain(io::load_cmf(path)?)),
+        InputKind::Nifti | InputKind::Nrrd => load_dense_file(path, kind, args),
+        InputKind::Vdb => load_vdb(path, args),
+    }
+}
+
+/// The kinds of INPUT file, by extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum InputKind {
+    Npy,
+    Nifti,
+    Nrrd,
+    Vdb,
+    Cmf,
+    Scan,
+}
+
+impl InputKind {
+    fn of(path: &Path) -> Result<Self> {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let extension = name.rsplit_once('.').map(|(_, e)| e).unwrap_or("");
+        Ok(match extension {
+            _ if name.ends_with(".nii.gz") => Self::Nifti,
+            "npy" => Self::Npy,
+            "nii" => Self::Nifti,
+            "nrrd" | "nhdr" => Self::Nrrd,
+            "vdb" => Self::Vdb,
+            "cmf" => Self::Cmf,
+            "obj" | "ply" => Self::Scan,
+            _ => bail!(
+                "{}: unknown input type; expected a volume (.npy, .nii, .nii.gz, .nrrd, .nhdr, .vdb), a .cmf field, \
+                 or an .obj or .ply scan",
+                path.display()
+            ),
+        })
+    }
+}
+
+/// Refuses flags that do not apply to the input's kind, naming both.
+fn check_flags(kind: InputKind, path: &Path, args: &InputArgs) -> Result<()> {
+    let file = path.display();
+    if args.inside_negative && !matches!(kind, InputKind::Npy | InputKind::Nifti | InputKind::Nrrd) {
+        bail!("{file}: --inside-negative applies to .npy, NIfTI and NRRD volumes (a VDB level set is flipped already)");
+    }
+    if args.bounds.is_some() && !matches!(kind, InputKind::Npy | InputKind::Scan) {
+        bail!("{file}: --bounds applies to .npy volumes and scans; this file gives its own bounds");
+    }
+    if args.grid.is_some() && kind != InputKind::Vdb {
+        bail!("{file}: --grid applies to OpenVDB (.vdb) files");
+    }
+    if args.volume != 0 && kind != InputKind::Nifti {
+        bail!("{file}: --volume applies to 4D NIfTI files");
+    }
+    Ok(())
+}
+
+/// A NIfTI or NRRD volume, on the grid its own frame gives.
+fn load_dense_file(path: &Path, kind: InputKind, args: &InputArgs) -> Result<Loaded> {
+    let file = timed("read volume", || match kind {
+        InputKind::Nifti => io::read_nifti(path, args.volume),
+        _ => io::read_nrrd(path),
+    })?;
+    let metadata = file.metadata;
+    let default_level = if args.inside_negative {
+        0.0
+    } else {
+        io::default_level(file.samples.values.iter().copied(), metadata.value_range)
+    };
+    let placed =
+        io::place_samples(file.samples, &metadata.frame).with_context(|| format!("placing {}", path.display()))?;
+    if let Some(note) = &placed.note {
+        eprintln!("note: {}: {note}", path.display());
+    }
+    let mut volume = placed.volume;
+    if args.inside_negative {
+        volume.negate();
+    }
+    let spline = timed("fit volume", || fit_volume_in_place(volume, placed.grid))?;
+    Ok(Loaded {
+        spline,
+        scan: None,
+        volume: Some(VolumeSource {
+            metadata,
+            default_level,
+            note: placed.note,
+            grids: Vec::new(),
+        }),
+    })
+}
+
+/// An OpenVDB grid, fitted in its narrow band.
+fn load_vdb(path: &Path, args: &InputArgs) -> Result<Loaded> {
+    let vdb = timed("read volume", || io::read_vdb(path, args.grid.as_deref()))?;
+    let (first, _) = vdb
+        .band
+        .index_bounds()
+        .context("an OpenVDB grid without active voxels")?;
+    let voxel = glam::DVec3::from_array(vdb.frame.spacing());
+    let grid =
+        band_grid(&vdb.band, vdb.frame.origin, voxel).with_context(|| format!("the grid of {}", path.display()))?;
+    let spline = timed("fit band", || fit_band(&vdb.band, grid, first))?;
+    let default_level = match vdb.metadata.kind {
+        VolumeKind::SignedDistance => 0.0,
+        VolumeKind::Intensity => {
+            let mut values = Vec::new();
+            vdb.band.for_each_known(|_, v| values.push(v));
+            io::default_level(values.into_iter(), vdb.metadata.value_range)
         }
-        _ => bail!(
-            "{}: unknown input type; expected a .npy volume, a .cmf field, or an .obj or .ply scan",
-            path.display()
-        ),
-    }
+    };
+    Ok(Loaded {
+        spline,
+        scan: None,
+        volume: Some(VolumeSource {
+            metadata: vdb.metadata,
+            default_level,
+            note: None,
+            grids: vdb.grids,
+        }),
+    })
 }
 
 /// The grid a built-in scene will be fitted on, known before the fit (`None`
@@ -81,8 +233,8 @@ pub fn scene_grid(args: &InputArgs) -> Option<Grid> {
 
 fn load_scene(name: &str, args: &InputArgs, progress: &dyn Progress) -> Result<Spline> {
     let scene = Scene::from_name(name).with_context(|| format!("--scene {name}: no such scene"))?;
-    if args.inside_negative {
-        bail!("--inside-negative applies to .npy volumes, not to --scene {name}");
+    if args.inside_negative || args.grid.is_some() || args.volume != 0 {
+        bail!("--inside-negative, --grid and --volume apply to volume files, not to --scene {name}");
     }
     match args.bounds {
         None => Ok(fit_scene(scene, args.res, progress)?),
@@ -94,12 +246,6 @@ fn load_scene(name: &str, args: &InputArgs, progress: &dyn Progress) -> Result<S
 }
 
 fn load_scan(path: &Path, args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, ScanSummary)> {
-    if args.inside_negative {
-        bail!(
-            "{}: --inside-negative applies to .npy volumes, not to a scan",
-            path.display()
-        );
-    }
     let scan = io::read_scan(path)?;
     let grid = match args.bounds {
         None => scan.domain(args.res),

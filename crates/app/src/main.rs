@@ -18,6 +18,7 @@ mod input;
 mod progress;
 mod render;
 mod view;
+mod volume_report;
 
 use clap::{CommandFactory, FromArgMatches};
 

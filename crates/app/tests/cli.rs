@@ -126,7 +126,10 @@ fn bad_input_gives_one_clear_message() {
     );
     assert!(fails(&["info", "--scene", "sphere", "--res", "0"]).contains("--res"));
     assert!(fails(&["info", junk, "--bounds", "1,2,3"]).contains("six"));
-    assert!(fails(&["info", "thing.stl"]).contains("expected a .npy volume, a .cmf field, or an .obj or .ply scan"));
+    assert!(
+        fails(&["info", "thing.stl"])
+            .contains("expected a volume (.npy, .nii, .nii.gz, .nrrd, .nhdr, .vdb), a .cmf field")
+    );
     assert!(fails(&["export", "--scene", "sphere", "--res", "8"]).contains("--coefficients"));
     assert!(fails(&["info"]).contains("no INPUT given"));
     let png = dir.path().join("x.png");
@@ -736,4 +739,69 @@ fn conventional_on_the_cpu_past_the_host_memory_is_refused_naming_res_and_the_by
     assert!(err.contains("--res 4096"), "{err}");
     assert!(err.contains("7.4 TB"), "the 4096^3 cells' 27 f32 each: {err}");
     assert_eq!(err.lines().count(), 1, "one message, before the fit: {err}");
+}
+
+#[test]
+fn info_reports_each_volume_files_own_metadata() {
+    let Some(shared) = cellmarch_testkit::shared_dir() else {
+        return;
+    };
+    let volumes = shared.join("data/volumes");
+    let info = |name: &str| -> serde_json::Value {
+        let path = volumes.join(name);
+        serde_json::from_str(&ok(&["info", path.to_str().unwrap(), "--json"])).unwrap()
+    };
+    let head = info("someones_anatomy.nii.gz");
+    let s = &head["source"];
+    assert_eq!(s["format"], "NIfTI-1");
+    assert_eq!(s["datatype"], "uint8");
+    assert_eq!(s["dims"], serde_json::json!([57, 67, 56]));
+    assert_eq!(s["voxel_size"], serde_json::json!([2.75, 2.75, 2.75]));
+    assert_eq!(s["origin"], serde_json::json!([-78.0, -91.0, -91.0]));
+    assert_eq!(s["level_from"], "Otsu's threshold of the samples");
+    assert_eq!(head["bounds_min"], serde_json::json!([-79.375, -92.375, -92.375]));
+    let ball = info("BallBinary30x30x30.nrrd");
+    assert_eq!(ball["source"]["format"], "NRRD");
+    assert_eq!(ball["source"]["datatype"], "short");
+    assert_eq!(ball["source"]["value_range"], serde_json::json!([0.0, 257.0]));
+    assert_eq!(ball["source"]["level"], 128.5);
+    let sphere = info("sphere.vdb");
+    let s = &sphere["source"];
+    assert_eq!(s["format"], "OpenVDB");
+    assert_eq!(s["kind"], "signed distance");
+    assert_eq!(s["level"], 0.0);
+    assert_eq!(s["grids"][0]["name"], "ls_sphere");
+    assert_eq!(s["grids"][0]["class"], "level set");
+    assert_eq!(s["grids"][0]["active_voxels"], 270_638);
+    assert!(sphere["exact"]["active_cells"].as_u64().unwrap() > 50_000);
+}
+
+#[test]
+fn bad_volume_files_give_one_message_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let cases = [
+        (write("cut.nii", &[0u8; 100]), "truncated"),
+        (write("junk.nii.gz", b"\x1f\x8b\x08junk"), "gzip"),
+        (write("junk.vdb", b"not an openvdb file at all"), "OpenVDB"),
+        (write("junk.nrrd", b"NRRD0004\ntype: short\n"), "junk.nrrd"),
+    ];
+    for (path, word) in &cases {
+        let err = fails(&["info", path]);
+        assert!(err.contains(path.as_str()) && err.contains(word), "{path}: {err}");
+        assert_eq!(err.lines().filter(|l| l.starts_with("error")).count(), 1, "{err}");
+    }
+    let Some(shared) = cellmarch_testkit::shared_dir() else {
+        return;
+    };
+    let sphere = shared.join("data/volumes/sphere.vdb");
+    let err = fails(&["info", sphere.to_str().unwrap(), "--grid", "density"]);
+    assert!(err.contains("--grid density") && err.contains("ls_sphere"), "{err}");
+    let head = shared.join("data/volumes/someones_anatomy.nii.gz");
+    assert!(fails(&["info", head.to_str().unwrap(), "--volume", "2"]).contains("--volume 2"));
+    assert!(fails(&["info", head.to_str().unwrap(), "--bounds", "0,0,0,1,1,1"]).contains("--bounds"));
 }

@@ -301,8 +301,9 @@ pub fn search(kind: SearchKind, samples: u32) -> ActiveSearch {
 /// Where the field comes from: a file or a built-in scene.
 #[derive(Debug, Clone, PartialEq, Args)]
 pub struct InputArgs {
-    /// A `.npy` volume (f32/f64, C order, shape (nx, ny, nz), cell-centred), a `.cmf` field,
-    /// or a scan: `.obj` or `.ply` mesh, or `.ply` point cloud with normals.
+    /// A volume: `.npy` (f32/f64, C order, shape (nx, ny, nz), cell-centred), NIfTI (`.nii`,
+    /// `.nii.gz`), NRRD (`.nrrd`, `.nhdr`) or OpenVDB (`.vdb`); a `.cmf` field; or a scan: `.obj`
+    /// or `.ply` mesh, or `.ply` point cloud with normals.
     #[arg(value_name = "INPUT", conflicts_with = "scene")]
     pub path: Option<PathBuf>,
     /// A built-in scene instead of a file.
@@ -319,8 +320,17 @@ pub struct InputArgs {
     #[arg(long)]
     pub inside_negative: bool,
     /// The isovalue c: the surface is f = c, inside where f > c (after --inside-negative).
-    #[arg(long, default_value_t = 0.0, value_parser = finite, allow_hyphen_values = true)]
-    pub iso: f64,
+    /// Default: 0, or for an intensity volume (NIfTI, NRRD, a VDB fog volume) Otsu's threshold
+    /// of its samples, printed.
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    pub iso: Option<f64>,
+    /// The grid of an OpenVDB file to draw (default: the first level set, else the first
+    /// float grid; `info` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub grid: Option<String>,
+    /// The volume of a 4D NIfTI file to draw, from 0.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub volume: u32,
     /// How a scan is fitted (default: distance for a mesh, points for a point cloud).
     #[arg(long, value_enum)]
     pub fit: Option<FitArg>,

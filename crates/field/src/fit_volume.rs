@@ -211,6 +211,14 @@ pub fn fit_volume_in_place(volume: PaddedVolume, grid: Grid) -> Result<Spline, F
             format!("shape {:?} does not match the grid's {:?}", volume.dims, grid.dims),
         ));
     }
+    let extent = grid.dims.map(|n| n + 2);
+    Spline::new(grid, CoefficientBricks::from_dense_vec(extent, solve_in_place(volume)))
+}
+
+/// The coefficients of the spline that interpolates `volume`'s samples, as a
+/// dense C-order array of shape (nx + 2, ny + 2, nz + 2), solved in the
+/// samples' own array.
+pub(crate) fn solve_in_place(volume: PaddedVolume) -> Vec<f32> {
     let extent = volume.extent();
     let [nx, ny, nz] = volume.dims.map(|d| d as usize);
     let mut data = volume.data;
@@ -221,8 +229,7 @@ pub fn fit_volume_in_place(volume: PaddedVolume, grid: Grid) -> Result<Spline, F
         .take(nx)
         .for_each(|plane| solve_plane(plane, [ny, nz], extent[2], &along_z, &along_y));
     solve_along_x(&mut data, nx, plane, &ThomasFactors::new(nx));
-    let extent = grid.dims.map(|n| n + 2);
-    Spline::new(grid, CoefficientBricks::from_dense_vec(extent, data))
+    data
 }
 
 /// Lines along z solved together: their values are transposed into rows of this

@@ -90,6 +90,10 @@ pub struct Scene {
     pub histogram: Arc<Histogram>,
     /// Counts fitted or loaded fields: scenes of one base differ only in the isovalue.
     pub base_id: u64,
+    /// The level drawn without an isovalue asked: 0, or an intensity volume's Otsu threshold.
+    pub default_level: f64,
+    /// The isovalue drawn.
+    pub level: f64,
     /// The field whose zero set is drawn: `base` minus the isovalue.
     pub spline: Arc<Spline>,
     /// Its active cells.
@@ -142,6 +146,7 @@ impl Progress for JobProgress {
 /// What a job makes.
 struct Made {
     base: Fitted,
+    level: f64,
     spline: Arc<Spline>,
     active: Arc<ActiveCells>,
 }
@@ -152,6 +157,7 @@ struct Fitted {
     spline: Arc<Spline>,
     histogram: Arc<Histogram>,
     id: u64,
+    default_level: f64,
 }
 
 /// The isovalue index of the latest field that needed one, by the field's id;
@@ -233,6 +239,7 @@ impl Loader {
                 spline: Arc::clone(&s.base),
                 histogram: Arc::clone(&s.histogram),
                 id: s.base_id,
+                default_level: s.default_level,
             });
         self.in_flight = Some((id, request.clone(), Arc::clone(&progress)));
         let send = self.send.clone();
@@ -266,6 +273,8 @@ impl Loader {
                     base: made.base.spline,
                     histogram: made.base.histogram,
                     base_id: made.base.id,
+                    default_level: made.base.default_level,
+                    level: made.level,
                     spline: made.spline,
                     active: made.active,
                     id,
@@ -288,7 +297,7 @@ fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
 /// The input at isovalue 0: what decides the fitted field.
 fn at_zero(input: &InputArgs) -> InputArgs {
     InputArgs {
-        iso: 0.0,
+        iso: None,
         ..input.clone()
     }
 }
@@ -306,20 +315,24 @@ fn make_scene(
     let base = match reuse {
         Some(fitted) => fitted,
         None => {
-            let spline = crate::input::load(&at_zero(&request.input), progress).map_err(|e| format!("{e:#}"))?;
+            let loaded = crate::input::load_at_zero(&request.input, progress).map_err(|e| format!("{e:#}"))?;
+            let default_level = loaded.level(&at_zero(&request.input));
+            let spline = loaded.spline;
             Fitted {
                 histogram: Arc::new(timed("histogram", || Histogram::of(&spline))),
                 spline: Arc::new(spline),
                 id,
+                default_level,
             }
         }
     };
-    let iso = request.input.iso;
+    let iso = request.input.iso.unwrap_or(base.default_level);
     let search = search(request.active, request.samples);
     if iso == 0.0 {
         let active = timed("active cells", || base.spline.active_cells(search, progress));
         return Ok(Made {
             spline: Arc::clone(&base.spline),
+            level: iso,
             base,
             active: Arc::new(active),
         });
@@ -341,6 +354,7 @@ fn make_scene(
         .map_err(|e| e.to_string())?;
     Ok(Made {
         spline: Arc::new(base.spline.level_set(iso)),
+        level: iso,
         base,
         active: Arc::new(active),
     })

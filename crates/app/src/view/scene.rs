@@ -153,7 +153,10 @@ impl SceneState {
                 }
             });
         ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut self.path_text).hint_text(".npy, .cmf, .obj or .ply"));
+            ui.add(
+                egui::TextEdit::singleline(&mut self.path_text)
+                    .hint_text(".npy, .nii(.gz), .nrrd, .vdb, .cmf, .obj, .ply"),
+            );
             if ui.button("Load").clicked() {
                 let path = PathBuf::from(self.path_text.trim());
                 self.load_file(path);
@@ -163,9 +166,10 @@ impl SceneState {
 
     /// The isovalue slider over the field's coefficient range, its histogram behind it.
     fn isovalue_row(&mut self, ui: &mut Ui) {
-        let Some(histogram) = self.current.as_ref().map(|s| Arc::clone(&s.histogram)) else {
+        let Some((histogram, drawn)) = self.current.as_ref().map(|s| (Arc::clone(&s.histogram), s.level)) else {
             return;
         };
+        let wanted = self.wanted.input.iso.unwrap_or(drawn);
         let (lo, hi) = histogram.range;
         let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width().min(300.0), 32.0), egui::Sense::hover());
         let most = histogram.counts.iter().copied().max().unwrap_or(1).max(1) as f32;
@@ -182,14 +186,14 @@ impl SceneState {
             painter.rect_filled(r, 0.0, ui.visuals().widgets.inactive.bg_fill);
         }
         if hi > lo {
-            let at = rect.min.x + ((self.wanted.input.iso - lo) / (hi - lo)).clamp(0.0, 1.0) as f32 * rect.width();
+            let at = rect.min.x + ((wanted - lo) / (hi - lo)).clamp(0.0, 1.0) as f32 * rect.width();
             painter.vline(at, rect.y_range(), ui.visuals().selection.stroke);
         }
-        let mut iso = self.wanted.input.iso;
+        let mut iso = wanted;
         let range = lo.min(iso)..=hi.max(iso);
         ui.add_enabled(hi > lo, egui::Slider::new(&mut iso, range).text("isovalue"));
-        if iso != self.wanted.input.iso {
-            self.wanted.input.iso = iso;
+        if iso != wanted {
+            self.wanted.input.iso = Some(iso);
         }
     }
 }

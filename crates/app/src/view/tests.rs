@@ -344,6 +344,51 @@ fn a_dropped_field_file_becomes_the_scene() {
     assert_ne!(colors(&h), sphere, "the torus is on screen");
 }
 
+/// A shared volume file (`../shared/data/volumes`), where the shared folder is beside the checkout.
+fn shared_volume(name: &str) -> Option<std::path::PathBuf> {
+    Some(cellmarch_testkit::shared_dir()?.join("data/volumes").join(name))
+}
+
+#[test]
+fn dropped_nifti_nrrd_and_vdb_files_load_at_their_default_levels() {
+    let mut h = harness(args(500));
+    settle(&mut h);
+    let mut last = colors(&h);
+    // (file, its grid's dims, the level drawn without --iso)
+    let files: [(&str, [u32; 3], Option<f64>); 3] = [
+        ("BallBinary30x30x30.nrrd", [30, 30, 30], Some(128.5)),
+        ("someones_anatomy.nii.gz", [57, 67, 56], None),
+        ("sphere.vdb", [125, 125, 125], Some(0.0)),
+    ];
+    for (name, dims, level) in files {
+        let Some(path) = shared_volume(name) else { return };
+        h.input_mut()
+            .dropped_files
+            .push(std::sync::Arc::new(Dropped(path.clone())));
+        settle(&mut h);
+        assert!(h.state().error.is_none(), "{name}: {:?}", h.state().error);
+        let scene = h.state().current_scene().expect("a scene");
+        assert_eq!(scene.spline.grid().dims, dims, "{name}");
+        assert!(scene.active.len() > 100, "{name}: {} active cells", scene.active.len());
+        if let Some(level) = level {
+            assert!((scene.level - level).abs() < 1e-9, "{name}: level {}", scene.level);
+        }
+        assert_eq!(scene.level, scene.default_level, "{name}: no isovalue was asked");
+        // The isovalue slider starts at the level drawn.
+        let slider = h.get_by_role_and_label(Role::Slider, "isovalue");
+        let shown = egui_kittest::kittest::NodeT::accesskit_node(&slider)
+            .numeric_value()
+            .expect("a slider value");
+        assert!(
+            (shown - scene.level).abs() < 1e-6 * scene.level.abs().max(1.0),
+            "{name}: slider {shown}"
+        );
+        let now = colors(&h);
+        assert_ne!(now, last, "{name} is on screen");
+        last = now;
+    }
+}
+
 #[test]
 fn a_refit_runs_in_the_background_and_keeps_the_last_field_on_screen() {
     let mut h = harness(args(500));
@@ -608,7 +653,7 @@ fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surfac
         .set_value_accesskit(0.15);
     settle(&mut h);
     let v = h.state();
-    assert_eq!(v.args.input.iso, 0.15);
+    assert_eq!(v.args.input.iso, Some(0.15));
     assert_eq!(
         v.renderer.renderers_made(),
         renderers,
