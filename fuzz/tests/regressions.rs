@@ -58,3 +58,35 @@ fn command_words_split_at_nul_after_the_program_name() {
     let bad = cellmarch_fuzz::command_words(b"render\0--size\x000x5");
     assert!(cellmarch_fuzz::cli::Cli::try_parse_from(bad).is_err());
 }
+
+/// Inputs that crashed or hung the `vdb` target as they were found: mutations
+/// of the shared `sphere.vdb` (which stays out of this repository), kept as the
+/// bytes that differ, "offset value" a line, in `regressions/vdb-sphere-patches/`.
+#[test]
+fn vdb_mutations_of_the_shared_sphere_pass_their_check() {
+    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/volumes/sphere.vdb");
+    let Ok(sphere) = std::fs::read(&shared) else {
+        assert!(
+            std::env::var_os("CELLMARCH_REQUIRE_SHARED").is_none(),
+            "{} is missing",
+            shared.display()
+        );
+        return;
+    };
+    let folder = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("regressions/vdb-sphere-patches");
+    let mut patches: Vec<PathBuf> = std::fs::read_dir(&folder)
+        .expect("the patches' folder")
+        .map(|e| e.expect("an entry").path())
+        .collect();
+    patches.sort();
+    assert!(!patches.is_empty());
+    for patch in patches {
+        let mut bytes = sphere.clone();
+        for line in std::fs::read_to_string(&patch).expect("a patch").lines() {
+            let (offset, value) = line.split_once(' ').expect("offset value");
+            bytes[offset.parse::<usize>().expect("an offset")] = value.parse().expect("a byte");
+        }
+        let outcome = std::panic::catch_unwind(|| cellmarch_fuzz::vdb(&bytes));
+        assert!(outcome.is_ok(), "{} fails its check", patch.display());
+    }
+}

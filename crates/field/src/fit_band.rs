@@ -86,6 +86,26 @@ impl BandVolume {
         Ok(())
     }
 
+    /// Sets every voxel of the leaf at `origin` (a multiple of
+    /// [`LEAF_EDGE_VOXELS`] on each axis: an OpenVDB tile) to `value`.
+    pub fn fill_leaf(&mut self, origin: [i32; 3], value: f32) -> Result<(), FieldError> {
+        if !value.is_finite() || origin.iter().any(|o| o.rem_euclid(LEAF_EDGE_VOXELS) != 0) {
+            return Err(FieldError::bad_parameter(
+                "band tile",
+                format!("a tile of {value} at {origin:?}; expected a finite value at a multiple of {LEAF_EDGE_VOXELS}"),
+            ));
+        }
+        let leaf = self.leaves.entry(origin).or_insert_with(|| Leaf {
+            values: Box::new([0.0; LEAF_VOXELS]),
+            known: [0; LEAF_VOXELS / 64],
+        });
+        let before: u32 = leaf.known.iter().map(|w| w.count_ones()).sum();
+        self.voxels += (LEAF_VOXELS as u32 - before) as u64;
+        leaf.known = [u64::MAX; LEAF_VOXELS / 64];
+        leaf.values.fill(value);
+        Ok(())
+    }
+
     /// The value at voxel `index` where it is known.
     pub fn get(&self, index: [i32; 3]) -> Option<f32> {
         let (origin, slot) = leaf_slot(index);
@@ -145,6 +165,28 @@ impl BandVolume {
         if let OffBand::Constant(c) = &mut self.off_band {
             *c = -*c;
         }
+    }
+
+    /// Where the band's own (trilinear) interpolant crosses zero on the voxel
+    /// edges: between each two neighbouring known voxels of opposite sign, the
+    /// point on the edge where the linear blend of their values is zero, in
+    /// voxel index coordinates.
+    pub fn zero_crossings(&self) -> Vec<DVec3> {
+        let mut crossings = Vec::new();
+        self.for_each_known(|i, v| {
+            for d in 0..3 {
+                let mut j = i;
+                j[d] += 1;
+                if let Some(w) = self.get(j)
+                    && (v > 0.0) != (w > 0.0)
+                {
+                    let mut p = DVec3::new(i[0].into(), i[1].into(), i[2].into());
+                    p[d] += f64::from(v) / f64::from(v - w);
+                    crossings.push(p);
+                }
+            }
+        });
+        crossings
     }
 
     /// Calls `f(index, value)` for every known voxel.

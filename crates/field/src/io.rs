@@ -6,6 +6,7 @@ mod cmf;
 mod nifti;
 mod npy;
 mod nrrd;
+mod scalar;
 mod scan;
 mod vdb;
 mod volume_file;

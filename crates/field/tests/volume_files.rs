@@ -52,21 +52,11 @@ fn radius_along(spline: &Spline, dir: DVec3, near: f64, far: f64) -> f64 {
 /// voxel edges).
 fn file_radii(vdb: &io::VdbVolume) -> Vec<f64> {
     let voxel = DVec3::from_array(vdb.frame.spacing());
-    let mut radii = Vec::new();
-    vdb.band.for_each_known(|i, v| {
-        for d in 0..3 {
-            let mut j = i;
-            j[d] += 1;
-            if let Some(w) = vdb.band.get(j)
-                && (v > 0.0) != (w > 0.0)
-            {
-                let mut p = DVec3::new(i[0].into(), i[1].into(), i[2].into());
-                p[d] += f64::from(v) / f64::from(v - w);
-                radii.push((vdb.frame.origin + p * voxel).length());
-            }
-        }
-    });
-    radii
+    let crossings = vdb.band.zero_crossings();
+    crossings
+        .iter()
+        .map(|&p| (vdb.frame.origin + p * voxel).length())
+        .collect()
 }
 
 #[test]
@@ -321,4 +311,55 @@ fn bad_nifti_files_are_refused_naming_the_file_and_the_fault() {
     }
     let err = io::read_nifti(&good, 1).unwrap_err().to_string();
     assert!(err.contains("--volume 1"), "{err}");
+}
+
+/// Two small balls 1500 voxels apart: the band's box has 3.4e9 cells, which a
+/// dense fit could not hold (13.6 GB of samples), while the band fit stores
+/// the few bricks near the balls.
+#[test]
+fn memory_follows_the_band_not_its_box() {
+    let mut band = cellmarch_field::BandVolume::new(cellmarch_field::OffBand::SignedDistance { background: 3.0 });
+    for centre in [[0i32, 0, 0], [1500, 1500, 1500]] {
+        for x in -14..=14 {
+            for y in -14..=14 {
+                for z in -14..=14 {
+                    let d = 10.0 - f64::from(x * x + y * y + z * z).sqrt();
+                    if d.abs() < 3.0 {
+                        band.set([centre[0] + x, centre[1] + y, centre[2] + z], d as f32)
+                            .unwrap();
+                    }
+                }
+            }
+        }
+    }
+    let (first, _) = band.index_bounds().unwrap();
+    let grid = band_grid(&band, DVec3::ZERO, DVec3::ONE).unwrap();
+    assert!(grid.cell_count() > 3_000_000_000, "{:?}", grid.dims);
+    let spline = fit_band(&band, grid, first).unwrap();
+    let bricks = spline.coefficients().brick_count();
+    println!(
+        "{:?} cells: {bricks} bricks, {} bytes of coefficients, {} bytes of leaves",
+        grid.dims,
+        spline.coefficients().bytes(),
+        band.bytes()
+    );
+    assert!(bricks < 200, "{bricks} bricks");
+    // Both balls are there, at radius 10 voxels.
+    for centre in [DVec3::ZERO, DVec3::splat(1500.0)] {
+        for dir in [DVec3::X, DVec3::NEG_Y, DVec3::new(0.6, 0.0, 0.8)] {
+            let r = {
+                let (mut lo, mut hi) = (8.0, 12.0);
+                for _ in 0..50 {
+                    let mid = 0.5 * (lo + hi);
+                    if spline.eval(centre + dir * mid).unwrap() > 0.0 {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
+                }
+                lo
+            };
+            assert!((r - 10.0).abs() < 0.05, "radius {r} at {centre} along {dir}");
+        }
+    }
 }

@@ -92,22 +92,12 @@ fn radial_errors(out: &RenderOutput, cam: &Camera, centre: DVec3, radius: f64, i
 /// The radius of the file's own zero crossings (linear between band voxels of opposite sign).
 fn crossing_radius(vdb: &io::VdbVolume) -> f64 {
     let voxel = DVec3::from_array(vdb.frame.spacing());
-    let (mut sum, mut count) = (0.0, 0);
-    vdb.band.for_each_known(|i, v| {
-        for d in 0..3 {
-            let mut j = i;
-            j[d] += 1;
-            if let Some(w) = vdb.band.get(j)
-                && (v > 0.0) != (w > 0.0)
-            {
-                let mut p = DVec3::new(i[0].into(), i[1].into(), i[2].into());
-                p[d] += f64::from(v) / f64::from(v - w);
-                sum += (vdb.frame.origin + p * voxel).length();
-                count += 1;
-            }
-        }
-    });
-    sum / f64::from(count)
+    let crossings = vdb.band.zero_crossings();
+    crossings
+        .iter()
+        .map(|&p| (vdb.frame.origin + p * voxel).length())
+        .sum::<f64>()
+        / crossings.len() as f64
 }
 
 #[test]

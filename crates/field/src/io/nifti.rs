@@ -8,6 +8,7 @@ use glam::DVec3;
 use nifti::{Endianness, NiftiHeader, NiftiType};
 
 use crate::FieldError;
+use crate::io::scalar::{ScalarType, decode_scalars};
 use crate::io::{DenseVolumeFile, FileSamples, VolumeKind, VolumeMetadata, VoxelFrame};
 
 /// Bytes of a NIfTI-1 header.
@@ -66,6 +67,7 @@ struct Layout {
     header: NiftiHeader,
     dims: [u32; 3],
     datatype: NiftiType,
+    sample: ScalarType,
     item: usize,
     /// Where the chosen volume's samples start.
     offset: u64,
@@ -99,7 +101,8 @@ impl Layout {
         let datatype = header
             .data_type()
             .map_err(|_| format!("datatype code {} is not a NIfTI type", header.datatype))?;
-        let item = bytes_per_sample(datatype)?;
+        let sample = scalar_type(datatype)?;
+        let item = sample.bytes() as usize;
         let vox_offset = header.vox_offset;
         if !(vox_offset.is_finite() && vox_offset >= HEADER_BYTES as f32 && vox_offset < 1e12) {
             return Err(format!(
@@ -112,6 +115,7 @@ impl Layout {
             header,
             dims,
             datatype,
+            sample,
             item,
             offset,
             volumes,
@@ -151,12 +155,19 @@ fn spatial_dims(dim: &[u16; 8]) -> Result<([u32; 3], u32), String> {
     Ok(([size(1), size(2), size(3)], size(4)))
 }
 
-fn bytes_per_sample(datatype: NiftiType) -> Result<usize, String> {
+/// The scalar type of a NIfTI datatype; others (complex, RGB, float128) are refused.
+fn scalar_type(datatype: NiftiType) -> Result<ScalarType, String> {
     Ok(match datatype {
-        NiftiType::Uint8 | NiftiType::Int8 => 1,
-        NiftiType::Int16 | NiftiType::Uint16 => 2,
-        NiftiType::Int32 | NiftiType::Uint32 | NiftiType::Float32 => 4,
-        NiftiType::Int64 | NiftiType::Uint64 | NiftiType::Float64 => 8,
+        NiftiType::Uint8 => ScalarType::U8,
+        NiftiType::Int8 => ScalarType::I8,
+        NiftiType::Int16 => ScalarType::I16,
+        NiftiType::Uint16 => ScalarType::U16,
+        NiftiType::Int32 => ScalarType::I32,
+        NiftiType::Uint32 => ScalarType::U32,
+        NiftiType::Float32 => ScalarType::F32,
+        NiftiType::Int64 => ScalarType::I64,
+        NiftiType::Uint64 => ScalarType::U64,
+        NiftiType::Float64 => ScalarType::F64,
         other => {
             return Err(format!(
                 "datatype {other:?} is not read; expected a scalar type (u8, i8, i16, u16, i32, u32, i64, u64, f32, f64)"
@@ -178,11 +189,9 @@ fn decode(bytes: &[u8], layout: &Layout) -> Result<DenseVolumeFile, String> {
         )
     })?;
     let (slope, inter) = scaling(&layout.header);
-    let mut values = Vec::with_capacity(layout.voxels() as usize);
+    let mut values = vec![0.0f32; layout.voxels() as usize];
     let little = layout.header.endianness == Endianness::Little;
-    for raw in data.chunks_exact(layout.item) {
-        values.push((sample(raw, layout.datatype, little) * slope + inter) as f32);
-    }
+    decode_scalars(data, layout.sample, little, &mut values, |v| (v * slope + inter) as f32);
     if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
         let [nx, ny, _] = layout.dims.map(|d| d as usize);
         return Err(format!(
@@ -222,31 +231,6 @@ fn scaling(header: &NiftiHeader) -> (f64, f64) {
         (slope, inter)
     } else {
         (1.0, 0.0)
-    }
-}
-
-fn sample(raw: &[u8], datatype: NiftiType, little: bool) -> f64 {
-    macro_rules! read {
-        ($t:ty) => {{
-            let b = raw.try_into().expect("one sample's bytes");
-            (if little {
-                <$t>::from_le_bytes(b)
-            } else {
-                <$t>::from_be_bytes(b)
-            }) as f64
-        }};
-    }
-    match datatype {
-        NiftiType::Uint8 => f64::from(raw[0]),
-        NiftiType::Int8 => f64::from(raw[0] as i8),
-        NiftiType::Int16 => read!(i16),
-        NiftiType::Uint16 => read!(u16),
-        NiftiType::Int32 => read!(i32),
-        NiftiType::Uint32 => read!(u32),
-        NiftiType::Int64 => read!(i64),
-        NiftiType::Uint64 => read!(u64),
-        NiftiType::Float32 => read!(f32),
-        _ => read!(f64),
     }
 }
 

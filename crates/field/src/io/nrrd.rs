@@ -20,6 +20,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::FieldError;
+use crate::io::scalar::{ScalarType as SampleType, decode_scalars};
 use crate::io::{DenseVolumeFile, FileSamples, VolumeKind, VolumeMetadata, VoxelFrame};
 
 /// Reads a NRRD volume: a `.nrrd` (header and data in one file) or a `.nhdr`
@@ -54,9 +55,6 @@ const MAX_DETAIL_CHARS: usize = 200;
 
 /// The most `key:=value` pairs kept in the details.
 const MAX_KEY_VALUES: usize = 8;
-
-/// Values decoded per parallel task.
-const DECODE_CHUNK: usize = 1 << 16;
 
 /// The header as written: its version line, its fields and its key/value pairs.
 struct Header {
@@ -258,21 +256,6 @@ fn shortened(text: &str) -> String {
     }
 }
 
-/// A sample type of NRRD (all but `block`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum SampleType {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    I64,
-    U64,
-    F32,
-    F64,
-}
-
 /// Every spelling of each type that NRRD accepts.
 const TYPE_NAMES: &[(SampleType, &[&str])] = &[
     (SampleType::I8, &["signed char", "int8", "int8_t"]),
@@ -357,16 +340,6 @@ impl SampleType {
             SampleType::U64 => "ulonglong",
             SampleType::F32 => "float",
             SampleType::F64 => "double",
-        }
-    }
-
-    /// Bytes per sample.
-    fn bytes(self) -> u64 {
-        match self {
-            SampleType::I8 | SampleType::U8 => 1,
-            SampleType::I16 | SampleType::U16 => 2,
-            SampleType::I32 | SampleType::U32 | SampleType::F32 => 4,
-            SampleType::I64 | SampleType::U64 | SampleType::F64 => 8,
         }
     }
 
@@ -1002,46 +975,9 @@ fn gunzip(data: &[u8], skip: u64, needed: u64) -> Result<Vec<u8>, String> {
     }
 }
 
-/// Decodes raw samples of the layout's type and byte order into `values`, in parallel.
+/// Raw or gunzipped samples in the header's type and byte order.
 fn decode_binary(raw: &[u8], layout: &Layout, values: &mut [f32]) {
-    let little = layout.little_endian;
-    macro_rules! decode_as {
-        ($t:ty) => {
-            decode_chunks(raw, values, |b| {
-                (if little {
-                    <$t>::from_le_bytes(b)
-                } else {
-                    <$t>::from_be_bytes(b)
-                }) as f32
-            })
-        };
-    }
-    match layout.sample {
-        SampleType::I8 => decode_as!(i8),
-        SampleType::U8 => decode_as!(u8),
-        SampleType::I16 => decode_as!(i16),
-        SampleType::U16 => decode_as!(u16),
-        SampleType::I32 => decode_as!(i32),
-        SampleType::U32 => decode_as!(u32),
-        SampleType::I64 => decode_as!(i64),
-        SampleType::U64 => decode_as!(u64),
-        SampleType::F32 => decode_as!(f32),
-        SampleType::F64 => decode_as!(f64),
-    }
-}
-
-/// `values[n] = convert(the n-th N bytes of raw)`, in parallel chunks.
-fn decode_chunks<const N: usize>(raw: &[u8], values: &mut [f32], convert: impl Fn([u8; N]) -> f32 + Sync) {
-    values
-        .par_chunks_mut(DECODE_CHUNK)
-        .zip(raw.par_chunks(DECODE_CHUNK * N))
-        .for_each(|(out, bytes)| {
-            for (v, b) in out.iter_mut().zip(bytes.chunks_exact(N)) {
-                let mut sample = [0u8; N];
-                sample.copy_from_slice(b);
-                *v = convert(sample);
-            }
-        });
+    decode_scalars(raw, layout.sample, layout.little_endian, values, |v| v as f32);
 }
 
 /// Whether ascii data of `text` can hold `count` values (each takes a

@@ -16,7 +16,7 @@ use glam::DVec3;
 use vdb_rs::{GridDescriptor, Map, MetadataValue, VdbLevel, VdbReader};
 
 use crate::io::{VolumeKind, VolumeMetadata, VoxelFrame};
-use crate::{BandVolume, FieldError, OffBand};
+use crate::{BandVolume, FieldError, LEAF_EDGE_VOXELS, OffBand};
 
 /// One grid of an OpenVDB file, as `cellmarch info` lists it.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,7 +47,7 @@ pub struct VdbVolume {
 }
 
 /// The largest number of voxels an active tile may expand into.
-const MAX_TILE_VOXELS: u64 = 1 << 28;
+const MAX_TILE_VOXELS: u64 = 1 << 24;
 
 /// Lists the grids of an OpenVDB file, in file order.
 pub fn read_vdb_grids(path: &Path) -> Result<Vec<VdbGridSummary>, FieldError> {
@@ -225,24 +225,27 @@ fn read_grid<R: std::io::Read + std::io::Seek>(
     Ok((band, frame_of(&transform)?, stored.to_string()))
 }
 
-/// Puts every active voxel and tile into `band`.
+/// Puts every active voxel and tile into `band`; tiles fill whole leaves.
 fn collect(items: impl Iterator<Item = ([f32; 3], f32, VdbLevel)>, band: &mut BandVolume) -> Result<(), String> {
     let mut expanded = 0u64;
+    let leaf = LEAF_EDGE_VOXELS;
     for (coord, value, level) in items {
         let origin = coord.map(|c| c as i32);
         let edge = level.scale() as i32;
-        if edge > 1 {
-            expanded += (edge as u64).pow(3);
-            if expanded > MAX_TILE_VOXELS {
-                return Err(format!(
-                    "active tiles hold more than {MAX_TILE_VOXELS} voxels; expected a narrow band"
-                ));
-            }
+        if edge == 1 {
+            band.set(origin, value).map_err(|e| e.to_string())?;
+            continue;
         }
-        for x in 0..edge {
-            for y in 0..edge {
-                for z in 0..edge {
-                    band.set([origin[0] + x, origin[1] + y, origin[2] + z], value)
+        expanded += (edge as u64).pow(3);
+        if expanded > MAX_TILE_VOXELS {
+            return Err(format!(
+                "active tiles hold more than {MAX_TILE_VOXELS} voxels; expected a narrow band"
+            ));
+        }
+        for x in (0..edge).step_by(leaf as usize) {
+            for y in (0..edge).step_by(leaf as usize) {
+                for z in (0..edge).step_by(leaf as usize) {
+                    band.fill_leaf([origin[0] + x, origin[1] + y, origin[2] + z], value)
                         .map_err(|e| e.to_string())?;
                 }
             }
