@@ -248,9 +248,12 @@ pub fn band_grid(band: &BandVolume, origin: DVec3, voxel_size: DVec3) -> Result<
 pub fn fit_band(band: &BandVolume, grid: Grid, first: [i32; 3]) -> Result<Spline, FieldError> {
     let extent = grid.dims.map(|n| n + 2);
     let bricks = touched_bricks(band, first, extent);
+    // The bricks, and a window's samples and coefficients per thread.
+    let window_bytes = 2 * ((WINDOW + 2).pow(3) * 4) as u64;
     crate::memory::check_available(
         || format!("fitting {} coefficient bricks of a narrow band", bricks.len()),
-        bricks.len() as u64 * (BRICK_EDGE_COEFFICIENTS.pow(3) as u64 * 4 + 32),
+        bricks.len() as u64 * (BRICK_EDGE_COEFFICIENTS.pow(3) as u64 * 4 + 32)
+            + rayon::current_num_threads() as u64 * window_bytes,
     )?;
     let solved: Vec<([u32; 3], Vec<f32>)> = bricks
         .into_par_iter()
@@ -298,7 +301,7 @@ fn solve_brick(band: &BandVolume, first: [i32; 3], coord: [u32; 3]) -> Vec<f32> 
     // Storage index a = 8 b + t is cell a - 1; the window's first cell is 8 b - 1 - m.
     let window_first = [0, 1, 2].map(|d| i64::from(first[d]) + i64::from(coord[d]) * e - 1 - m);
     let samples = window_samples(band, window_first);
-    let volume = PaddedVolume::from_volume(&samples).expect("a window of finite samples");
+    let volume = PaddedVolume::from_counted_volume(&samples);
     let dense = solve_in_place(volume);
     let ext = WINDOW + 2;
     let offset = WINDOW_MARGIN_VOXELS + 1;

@@ -111,12 +111,30 @@ impl PaddedVolume {
             ));
         }
         let mut padded = Self::zeroed(volume.dims)?;
+        padded.copy_rows(volume);
+        Ok(padded)
+    }
+
+    /// [`PaddedVolume::from_volume`] of a small volume whose memory the
+    /// caller has already counted (a band fit's window): no check of the host's
+    /// memory, which costs more than the copy.
+    pub(crate) fn from_counted_volume(volume: &Volume) -> Self {
+        let len = volume.dims.iter().map(|&d| d as usize + 2).product();
+        let mut padded = Self {
+            dims: volume.dims,
+            data: vec![0.0; len],
+        };
+        padded.copy_rows(volume);
+        padded
+    }
+
+    /// Copies `volume`'s samples (of this array's dims) inside the margin.
+    fn copy_rows(&mut self, volume: &Volume) {
         let [_, ny, nz] = volume.dims;
         for (row, samples) in volume.data.chunks_exact(nz as usize).enumerate() {
             let (i, j) = (row as u64 / u64::from(ny), row as u64 % u64::from(ny));
-            padded.row_mut(i as u32, j as u32).copy_from_slice(samples);
+            self.row_mut(i as u32, j as u32).copy_from_slice(samples);
         }
-        Ok(padded)
     }
 
     /// Samples along x, y, z.
