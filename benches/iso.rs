@@ -57,8 +57,8 @@ fn bench_iso(c: &mut Criterion) {
     let started = Instant::now();
     let index = IsoIndex::new(&spline, &NoProgress);
     println!(
-        "{res}^3 volume: index of {} cells built in {:.0} ms, {:.1} MB on the host",
-        index.len(),
+        "{res}^3 volume: index of {} bricks built in {:.0} ms, {:.1} MB on the host",
+        index.brick_count(),
         started.elapsed().as_secs_f64() * 1e3,
         index.bytes() as f64 / 1e6
     );

@@ -57,7 +57,7 @@ pub fn run(cli: Cli) -> Result<()> {
             let spline = if level == 0.0 {
                 loaded.spline
             } else {
-                loaded.spline.level_set(level)
+                loaded.spline.into_level_set(level)
             };
             let mut report = Info::measure(&spline, samples, fit_ms, &progress);
             report.source = source;
@@ -125,7 +125,7 @@ struct Info {
 /// The isovalue index of the field and the active cells of each level asked.
 #[derive(Debug, Serialize)]
 struct LevelsReport {
-    indexed_cells: usize,
+    indexed_bricks: usize,
     index_bytes: u64,
     index_ms: f64,
     levels: Vec<LevelReport>,
@@ -157,7 +157,7 @@ impl LevelsReport {
             })
             .collect::<Result<_>>()?;
         Ok(Self {
-            indexed_cells: index.len(),
+            indexed_bricks: index.brick_count(),
             index_bytes: index.bytes(),
             index_ms,
             levels,
@@ -166,8 +166,8 @@ impl LevelsReport {
 
     fn print(&self) -> std::io::Result<()> {
         say!(
-            "isovalue index {} cells, {} bytes on the host, built in {:.0} ms",
-            self.indexed_cells,
+            "isovalue index {} bricks, {} bytes on the host, built in {:.0} ms",
+            self.indexed_bricks,
             self.index_bytes,
             self.index_ms
         )?;

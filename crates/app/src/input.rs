@@ -12,6 +12,7 @@ use glam::DVec3;
 
 use crate::cli::InputArgs;
 use crate::progress::timed;
+use rayon::prelude::*;
 
 /// What fitting a scan did: the method, the solver, and how far the scan's
 /// vertices lie from the fitted surface.
@@ -28,7 +29,8 @@ pub struct VolumeSource {
     /// What the file says about itself.
     pub metadata: VolumeMetadata,
     /// The level drawn without `--iso`: 0 for a signed distance, Otsu's
-    /// threshold for intensities.
+    /// threshold for intensities (where `--iso` is given, that level: the
+    /// threshold's pass over the samples is skipped).
     pub default_level: f64,
     /// Where the file's frame was not kept as it is, what was done.
     pub note: Option<String>,
@@ -69,7 +71,7 @@ pub fn load_with_summary(args: &InputArgs, progress: &dyn Progress) -> Result<(S
     if level == 0.0 {
         Ok((loaded.spline, loaded.scan))
     } else {
-        Ok((loaded.spline.level_set(level), loaded.scan))
+        Ok((loaded.spline.into_level_set(level), loaded.scan))
     }
 }
 
@@ -162,13 +164,15 @@ fn load_dense_file(path: &Path, kind: InputKind, args: &InputArgs) -> Result<Loa
         _ => io::read_nrrd(path),
     })?;
     let metadata = file.metadata;
-    let default_level = if args.inside_negative {
-        0.0
-    } else {
-        io::default_level(file.samples.values.iter().copied(), metadata.value_range)
+    let default_level = match args.iso {
+        Some(iso) => iso,
+        None if args.inside_negative => 0.0,
+        None => timed("default level", || {
+            io::default_level(file.samples.values.par_iter().copied(), metadata.value_range)
+        }),
     };
-    let placed =
-        io::place_samples(file.samples, &metadata.frame).with_context(|| format!("placing {}", path.display()))?;
+    let placed = timed("place samples", || io::place_samples(file.samples, &metadata.frame))
+        .with_context(|| format!("placing {}", path.display()))?;
     if let Some(note) = &placed.note {
         eprintln!("note: {}: {note}", path.display());
     }
@@ -200,12 +204,13 @@ fn load_vdb(path: &Path, args: &InputArgs) -> Result<Loaded> {
     let grid =
         band_grid(&vdb.band, vdb.frame.origin, voxel).with_context(|| format!("the grid of {}", path.display()))?;
     let spline = timed("fit band", || fit_band(&vdb.band, grid, first))?;
-    let default_level = match vdb.metadata.kind {
-        VolumeKind::SignedDistance => 0.0,
-        VolumeKind::Intensity => {
+    let default_level = match (args.iso, vdb.metadata.kind) {
+        (Some(iso), _) => iso,
+        (None, VolumeKind::SignedDistance) => 0.0,
+        (None, VolumeKind::Intensity) => {
             let mut values = Vec::new();
             vdb.band.for_each_known(|_, v| values.push(v));
-            io::default_level(values.into_iter(), vdb.metadata.value_range)
+            io::default_level(values.into_par_iter(), vdb.metadata.value_range)
         }
     };
     Ok(Loaded {

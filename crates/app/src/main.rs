@@ -23,6 +23,7 @@ mod volume_report;
 use clap::{CommandFactory, FromArgMatches};
 
 fn main() -> std::process::ExitCode {
+    progress::process_start();
     quiet_vulkan_loader();
     // wgpu-hal logs its probing of backends that are not there (EGL without a
     // driver, say) as errors; cellmarch says itself which adapters it passed

@@ -13,6 +13,12 @@ pub struct TerminalProgress {
 
 const DELAY: Duration = Duration::from_secs(1);
 
+/// When the process started (the first call, which `main` makes first).
+pub(crate) fn process_start() -> Instant {
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    *START.get_or_init(Instant::now)
+}
+
 impl TerminalProgress {
     /// No phase yet.
     pub fn new() -> Self {

@@ -591,7 +591,7 @@ fn info_reports_each_isovalue_asked_as_the_search_of_the_shifted_field_finds_it(
     let json = |more: &[&str]| -> serde_json::Value { serde_json::from_str(&ok(&info(more))).unwrap() };
     let report = json(&["--isovalues", "0,-0.05,100", "--json"]);
     let levels = &report["levels"];
-    assert!(levels["indexed_cells"].as_u64().unwrap() > 0, "{levels}");
+    assert!(levels["indexed_bricks"].as_u64().unwrap() > 0, "{levels}");
     let cells = |n: usize| levels["levels"][n]["active_cells"].as_u64().unwrap();
     assert_eq!(levels["levels"][0]["isovalue"], 0.0);
     assert_eq!(cells(0), report["exact"]["active_cells"].as_u64().unwrap());

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use crate::bricks::BRICK_EDGE_COEFFICIENTS;
+use crate::bricks::{BRICK_EDGE_COEFFICIENTS, shifted_value};
 use crate::{BernsteinCell, Grid, Progress, Spline, morton_decode, morton_encode};
 
 /// How active cells are found.
@@ -118,71 +118,116 @@ impl ActiveCells {
 impl Spline {
     /// The active cells by `search`, over every cell whose 27 coefficients are stored.
     pub fn active_cells(&self, search: ActiveSearch, progress: &dyn Progress) -> ActiveCells {
-        let mut bricks = self.coefficients().brick_coords().to_vec();
-        bricks.sort_unstable_by_key(|&c| morton_encode(c));
-        progress.start(&format!("{} active-cell search", search.name()), bricks.len() as u64);
-        let sampler = match search {
-            ActiveSearch::Exact => None,
-            ActiveSearch::Sampled { samples } => Some(Sampler::new(samples)),
-        };
-        let ranges = self.coefficients().brick_ranges();
-        let chunks: Vec<Vec<(u64, BernsteinCell)>> = bricks
-            .par_iter()
-            .map(|&b| {
-                if progress.cancelled() {
-                    return Vec::new();
+        search_blocks(self, &block_ranges(self), 0.0, search, progress)
+    }
+}
+
+/// A brick of coefficients and the range of every coefficient that the cells
+/// of its block (the 8^3 cells whose first coefficient lies in it) read: its
+/// own and those of its next bricks along each axis. A cell with a missing
+/// coefficient is never active, so every active cell's values lie in it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BlockRange {
+    pub(crate) brick: [u32; 3],
+    lo: f32,
+    hi: f32,
+}
+
+impl BlockRange {
+    /// Whether a cell of the block may hold the level f = `iso`: the range of
+    /// its coefficients shifted by `iso` (as [`Spline::level_set`] shifts
+    /// them, so rounded alike) holds 0. False for a NaN `iso`.
+    /// The smallest and largest coefficient its cells read.
+    pub(crate) fn range(&self) -> (f32, f32) {
+        (self.lo, self.hi)
+    }
+
+    pub(crate) fn may_hold(&self, iso: f64) -> bool {
+        shifted_value(self.lo, iso) <= 0.0 && shifted_value(self.hi, iso) >= 0.0
+    }
+}
+
+/// Every stored brick's [`BlockRange`], in Morton order of the bricks: one
+/// pass over the coefficients (each brick's range) and eight lookups a brick.
+pub(crate) fn block_ranges(spline: &Spline) -> Vec<BlockRange> {
+    let coefficients = spline.coefficients();
+    let mut bricks = coefficients.brick_coords().to_vec();
+    bricks.par_sort_unstable_by_key(|&c| morton_encode(c));
+    let ranges = coefficients.brick_ranges();
+    bricks
+        .par_iter()
+        .map(|&b| {
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for corner in 0..8u32 {
+                let c = [b[0] + (corner >> 2 & 1), b[1] + (corner >> 1 & 1), b[2] + (corner & 1)];
+                if let Some(slot) = coefficients.slot(c) {
+                    lo = lo.min(ranges[slot].0);
+                    hi = hi.max(ranges[slot].1);
                 }
-                let found = match self.block_may_hold_zero(b, &ranges) {
-                    true => self.active_in_block(b, sampler.as_ref()),
-                    false => Vec::new(),
-                };
-                progress.advance(1);
-                found
-            })
-            .collect();
-        progress.finish();
-        ActiveCells::from_chunks(*self.grid(), chunks)
-    }
+            }
+            BlockRange { brick: b, lo, hi }
+        })
+        .collect()
+}
 
-    /// Whether a cell of brick `b` may hold the zero level, from the ranges of
-    /// the bricks its cells read (`b` and its next along each axis): a cell
-    /// with a missing coefficient is never active, so the other cells' values
-    /// all lie in those ranges.
-    fn block_may_hold_zero(&self, b: [u32; 3], ranges: &[(f32, f32)]) -> bool {
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        for corner in 0..8u32 {
-            let c = [b[0] + (corner >> 2 & 1), b[1] + (corner >> 1 & 1), b[2] + (corner & 1)];
-            if let Some(slot) = self.coefficients().slot(c) {
-                lo = lo.min(ranges[slot].0);
-                hi = hi.max(ranges[slot].1);
+/// The active cells by `search` of the level f = `iso`, from the blocks of
+/// `blocks` whose range holds it: the same cells and values, bit for bit, as
+/// `spline.level_set(iso).active_cells(search)` (each block's coefficients are
+/// shifted as the level set shifts them, then searched alike).
+pub(crate) fn search_blocks(
+    spline: &Spline,
+    blocks: &[BlockRange],
+    iso: f64,
+    search: ActiveSearch,
+    progress: &dyn Progress,
+) -> ActiveCells {
+    let selected: Vec<[u32; 3]> = blocks.iter().filter(|b| b.may_hold(iso)).map(|b| b.brick).collect();
+    progress.start(&format!("{} active-cell search", search.name()), selected.len() as u64);
+    let sampler = match search {
+        ActiveSearch::Exact => None,
+        ActiveSearch::Sampled { samples } => Some(Sampler::new(samples)),
+    };
+    let chunks: Vec<Vec<(u64, BernsteinCell)>> = selected
+        .par_iter()
+        .map(|&b| {
+            if progress.cancelled() {
+                return Vec::new();
             }
-        }
-        lo <= 0.0 && hi >= 0.0
-    }
+            let found = active_in_block(spline, b, iso, sampler.as_ref());
+            progress.advance(1);
+            found
+        })
+        .collect();
+    progress.finish();
+    ActiveCells::from_chunks(*spline.grid(), chunks)
+}
 
-    /// Active cells of the 8^3 block of cells whose first coefficients sit in brick `b`.
-    fn active_in_block(&self, b: [u32; 3], sampler: Option<&Sampler>) -> Vec<(u64, BernsteinCell)> {
-        let block = gather_block(self, b);
-        // The Bernstein values are averages of the B-spline coefficients: when those
-        // share one strict sign, so do the Bernstein values, and the cell is inactive.
-        // The block's 3x3x3 ranges find the other cells in three separable passes.
-        let ranges = CellRanges::of_block(&block);
-        let mut found = Vec::with_capacity(64);
-        for (cell, local) in block_cells(self.grid().dims, b) {
-            if !ranges.may_contain_zero(local) {
-                continue;
-            }
-            let Some(c) = gather_cell(&block, local) else {
-                continue;
-            };
-            let bern = BernsteinCell::from_bspline(&c);
-            let active = bern.may_contain_zero() && sampler.is_none_or(|s| s.sign_change(&bern));
-            if active {
-                found.push((morton_encode(cell), bern));
-            }
-        }
-        found
+/// Active cells of the level f = `iso` in the 8^3 block of cells whose first
+/// coefficients sit in brick `b`.
+fn active_in_block(spline: &Spline, b: [u32; 3], iso: f64, sampler: Option<&Sampler>) -> Vec<(u64, BernsteinCell)> {
+    let mut block = gather_block(spline, b);
+    if iso != 0.0 {
+        block.iter_mut().for_each(|v| *v = shifted_value(*v, iso));
     }
+    // The Bernstein values are averages of the B-spline coefficients: when those
+    // share one strict sign, so do the Bernstein values, and the cell is inactive.
+    // The block's 3x3x3 ranges find the other cells in three separable passes.
+    let ranges = CellRanges::of_block(&block);
+    let mut found = Vec::with_capacity(64);
+    for (cell, local) in block_cells(spline.grid().dims, b) {
+        if !ranges.may_contain_zero(local) {
+            continue;
+        }
+        let Some(c) = gather_cell(&block, local) else {
+            continue;
+        };
+        let bern = BernsteinCell::from_bspline(&c);
+        let active = bern.may_contain_zero() && sampler.is_none_or(|s| s.sign_change(&bern));
+        if active {
+            found.push((morton_encode(cell), bern));
+        }
+    }
+    found
 }
 
 /// Side of the block of coefficients that the cells of one brick read.

@@ -51,10 +51,14 @@ impl CoefficientBricks {
     /// The same store with `c` subtracted from every stored value (the
     /// coefficients of f - c: the basis sums to one), NaN left as it is.
     pub fn shifted(&self, c: f64) -> Self {
-        Self {
-            values: self.values.iter().map(|&v| (f64::from(v) - c) as f32).collect(),
-            ..self.clone()
-        }
+        let mut store = self.clone();
+        store.shift(c);
+        store
+    }
+
+    /// [`CoefficientBricks::shifted`] in place, in parallel.
+    pub fn shift(&mut self, c: f64) {
+        self.values.par_iter_mut().for_each(|v| *v = shifted_value(*v, c));
     }
 
     /// Every stored (not NaN) value.
@@ -208,40 +212,52 @@ impl CoefficientBricks {
 
     /// Builds bricks from a dense array of shape `extent` in C order.
     pub fn from_dense(extent: [u32; 3], dense: &[f32]) -> Self {
-        Self::from_dense_vec(extent, dense.to_vec())
-    }
-
-    /// [`CoefficientBricks::from_dense`] of an array it takes: every brick is
-    /// stored, in x-major order, in parallel, and the array is released slab
-    /// by slab as its bricks fill (from the last slab along x back), so that
-    /// the two are together only a slab of bricks larger than one.
-    pub fn from_dense_vec(extent: [u32; 3], mut dense: Vec<f32>) -> Self {
         let [ex, ey, ez] = extent.map(|n| n as usize);
         assert_eq!(dense.len(), ex * ey * ez, "dense array does not match the extent");
+        let [_, sy, sz] = extent.map(|n| brick_aligned(n as usize));
+        let mut aligned = vec![0.0f32; brick_aligned(ex) * sy * sz];
+        for (row, values) in dense.chunks_exact(ez).enumerate() {
+            let start = (row / ey * sy + row % ey) * sz;
+            aligned[start..start + ez].copy_from_slice(values);
+        }
+        Self::from_brick_aligned(extent, aligned)
+    }
+
+    /// Every brick of a dense array of `extent` whose rows, planes and
+    /// slabs are stored with their lengths rounded up to whole bricks (as
+    /// `PaddedVolume` stores them): the array becomes the bricks' values in
+    /// place, in x-major brick order, one slab of 8 planes at a time (a slab
+    /// of planes has the length of a slab of bricks), in parallel. Values
+    /// beyond the extent become NaN (not stored).
+    pub fn from_brick_aligned(extent: [u32; 3], mut values: Vec<f32>) -> Self {
+        let [ex, ey, ez] = extent.map(|n| n as usize);
+        let [sx, sy, sz] = [ex, ey, ez].map(brick_aligned);
+        assert_eq!(values.len(), sx * sy * sz, "array is not brick-aligned for the extent");
         let be = extent.map(|n| n.div_ceil(BRICK_EDGE_COEFFICIENTS as u32));
-        let slab_bricks = be[1] as usize * be[2] as usize;
         let coords: Vec<[u32; 3]> = (0..be[0])
             .flat_map(|bx| (0..be[1]).flat_map(move |by| (0..be[2]).map(move |bz| [bx, by, bz])))
             .collect();
         let slots = coords.iter().enumerate().map(|(n, &c)| (c, n as u32)).collect();
-        // Zeroed memory is mapped as it is first written, slab by slab.
-        let mut values = vec![0.0f32; coords.len() * BRICK_LEN];
-        let slab_len = slab_bricks * BRICK_LEN;
-        for bx in (0..be[0] as usize).rev() {
-            let first_plane = bx * BRICK_EDGE_COEFFICIENTS;
-            values[bx * slab_len..(bx + 1) * slab_len]
-                .par_chunks_mut(BRICK_LEN)
+        let slab_len = BRICK_EDGE_COEFFICIENTS * sy * sz;
+        // One run of whole slabs per thread, each with one copy of a slab's
+        // planes (a copy per slab would map fresh pages for every one).
+        let slabs_per_task = (be[0] as usize).div_ceil(rayon::current_num_threads().max(1));
+        if slab_len > 0 {
+            values
+                .par_chunks_mut(slab_len * slabs_per_task)
                 .enumerate()
-                .for_each(|(n, brick)| {
-                    let origin = [
-                        first_plane,
-                        n / be[2] as usize * BRICK_EDGE_COEFFICIENTS,
-                        n % be[2] as usize * BRICK_EDGE_COEFFICIENTS,
-                    ];
-                    fill_brick(brick, &dense, [ex, ey, ez], origin);
+                .for_each(|(task, slabs)| {
+                    let mut planes = vec![0.0f32; slab_len];
+                    for (n, slab) in slabs.chunks_exact_mut(slab_len).enumerate() {
+                        planes.copy_from_slice(slab);
+                        let first_plane = (task * slabs_per_task + n) * BRICK_EDGE_COEFFICIENTS;
+                        let in_extent = [ex.saturating_sub(first_plane).min(BRICK_EDGE_COEFFICIENTS), ey, ez];
+                        for (m, brick) in slab.chunks_exact_mut(BRICK_LEN).enumerate() {
+                            let origin = [m / be[2] as usize, m % be[2] as usize].map(|b| b * BRICK_EDGE_COEFFICIENTS);
+                            fill_brick(brick, &planes, [sy, sz], in_extent, origin);
+                        }
+                    }
                 });
-            dense.truncate(first_plane * ey * ez);
-            dense.shrink_to_fit();
         }
         Self {
             extent,
@@ -295,16 +311,29 @@ impl Hasher for BrickHasher {
     }
 }
 
-/// Copies the brick of coefficients starting at `origin` out of a dense array
-/// of shape `extent`, NaN beyond the extent.
-fn fill_brick(brick: &mut [f32], dense: &[f32], [ex, ey, ez]: [usize; 3], origin: [usize; 3]) {
+/// A coefficient of f less `c`, rounded to f32 as [`CoefficientBricks::shifted`]
+/// rounds it (NaN stays NaN): non-decreasing in `v`, so that the shifted range
+/// of a set of values is the shift of its range.
+pub(crate) fn shifted_value(v: f32, c: f64) -> f32 {
+    (f64::from(v) - c) as f32
+}
+
+/// `n` rounded up to a whole number of bricks.
+fn brick_aligned(n: usize) -> usize {
+    n.div_ceil(BRICK_EDGE_COEFFICIENTS) * BRICK_EDGE_COEFFICIENTS
+}
+
+/// Copies the brick whose first coefficient is row `origin` = (y, z) of a slab
+/// of 8 planes (rows `sz` apart, planes `sy` rows apart), NaN beyond the
+/// slab's `in_extent` (planes, rows and values that hold coefficients).
+fn fill_brick(brick: &mut [f32], planes: &[f32], [sy, sz]: [usize; 2], in_extent: [usize; 3], origin: [usize; 2]) {
     const E: usize = BRICK_EDGE_COEFFICIENTS;
-    let run = E.min(ez.saturating_sub(origin[2]));
+    let run = E.min(in_extent[2].saturating_sub(origin[1]));
     for (row, out) in brick.chunks_exact_mut(E).enumerate() {
-        let (a, b) = (origin[0] + row / E, origin[1] + row % E);
-        if a < ex && b < ey {
-            let start = (a * ey + b) * ez + origin[2];
-            out[..run].copy_from_slice(&dense[start..start + run]);
+        let (a, b) = (row / E, origin[0] + row % E);
+        if a < in_extent[0] && b < in_extent[1] {
+            let start = (a * sy + b) * sz + origin[1];
+            out[..run].copy_from_slice(&planes[start..start + run]);
             out[run..].fill(f32::NAN);
         } else {
             out.fill(f32::NAN);
@@ -373,6 +402,8 @@ mod tests {
         let dense = sample_dense(extent);
         let store = CoefficientBricks::from_dense(extent, &dense);
         assert_eq!(store.stored_coefficients(), dense.len() as u64);
+        // Every value past the extent (the brick-aligned padding) is NaN, not stored.
+        assert_eq!(store.stored_values().count(), dense.len());
         for a in 0..11i64 {
             for b in 0..9i64 {
                 for c in 0..18i64 {

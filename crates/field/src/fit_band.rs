@@ -302,14 +302,13 @@ fn solve_brick(band: &BandVolume, first: [i32; 3], coord: [u32; 3]) -> Vec<f32> 
     let window_first = [0, 1, 2].map(|d| i64::from(first[d]) + i64::from(coord[d]) * e - 1 - m);
     let samples = window_samples(band, window_first);
     let volume = PaddedVolume::from_counted_volume(&samples);
-    let dense = solve_in_place(volume);
-    let ext = WINDOW + 2;
+    let solved = solve_in_place(volume);
     let offset = WINDOW_MARGIN_VOXELS + 1;
     let mut out = Vec::with_capacity(BRICK_EDGE_COEFFICIENTS.pow(3));
     for x in 0..BRICK_EDGE_COEFFICIENTS {
         for y in 0..BRICK_EDGE_COEFFICIENTS {
-            let start = ((x + offset) * ext + y + offset) * ext + offset;
-            out.extend_from_slice(&dense[start..start + BRICK_EDGE_COEFFICIENTS]);
+            let row = solved.stored_row(x + offset, y + offset);
+            out.extend_from_slice(&row[offset..offset + BRICK_EDGE_COEFFICIENTS]);
         }
     }
     out

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use crate::{CoefficientBricks, FieldError, Grid, Spline};
+use crate::{BRICK_EDGE_COEFFICIENTS, CoefficientBricks, FieldError, Grid, Spline};
 
 /// Samples of f at the cell centres of a grid: `data[(i * ny + j) * nz + k]` is
 /// f at the centre of cell (i, j, k) (C order, shape (nx, ny, nz)).
@@ -53,20 +53,27 @@ impl Volume {
     }
 }
 
-/// Host bytes per coefficient while a volume is fitted: the padded samples,
-/// which become the coefficients in place, and the coefficient bricks they are
-/// moved into (the padded array is released slab by slab as the bricks fill).
-const FIT_BYTES_PER_COEFFICIENT: u64 = 4 + 4;
+/// Host bytes per coefficient while a volume is fitted: the padded samples
+/// become the coefficients and then the coefficient bricks, all in place.
+const FIT_BYTES_PER_COEFFICIENT: u64 = 4;
 
 /// A volume's samples inside a margin one coefficient wide on every side: an
-/// array of shape (nx + 2, ny + 2, nz + 2) in C order, sample (i, j, k) at
+/// array of extent (nx + 2, ny + 2, nz + 2) in C order, sample (i, j, k) at
 /// (i + 1, j + 1, k + 1), zero in the margin. [`fit_volume_in_place`] turns it
-/// into the spline's coefficients without a second array, and readers fill it
-/// row by row ([`PaddedVolume::row_mut`]), so that a volume is held once.
+/// into the spline's coefficients and then into coefficient bricks without a
+/// second array, and readers fill it row by row ([`PaddedVolume::row_mut`]),
+/// so that a volume is held once. Its rows, planes and slabs are stored with
+/// their lengths rounded up to whole bricks ([`BRICK_EDGE_COEFFICIENTS`]), so
+/// that each slab of 8 planes has the bytes of a slab of bricks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PaddedVolume {
     dims: [u32; 3],
     data: Vec<f32>,
+}
+
+/// `n` rounded up to a whole number of bricks.
+fn brick_aligned(n: usize) -> usize {
+    n.div_ceil(BRICK_EDGE_COEFFICIENTS) * BRICK_EDGE_COEFFICIENTS
 }
 
 impl PaddedVolume {
@@ -79,18 +86,20 @@ impl PaddedVolume {
                 format!("shape {dims:?} has an empty axis; expected 1 or more samples each"),
             ));
         }
-        let coefficients = dims.iter().try_fold(1u64, |n, &d| n.checked_mul(u64::from(d) + 2));
+        let stored = dims
+            .iter()
+            .try_fold(1u64, |n, &d| n.checked_mul(brick_aligned(d as usize + 2) as u64));
         let too_large = || FieldError::TooLarge {
             what: format!("fitting a {dims:?} volume"),
             needed: u64::MAX,
             limit: usize::MAX as u64,
         };
-        let coefficients = coefficients.ok_or_else(too_large)?;
+        let stored = stored.ok_or_else(too_large)?;
         crate::memory::check_available(
             || format!("fitting a {dims:?} volume on this machine's available memory"),
-            coefficients.saturating_mul(FIT_BYTES_PER_COEFFICIENT),
+            stored.saturating_mul(FIT_BYTES_PER_COEFFICIENT),
         )?;
-        let len = usize::try_from(coefficients).map_err(|_| too_large())?;
+        let len = usize::try_from(stored).map_err(|_| too_large())?;
         Ok(Self {
             dims,
             data: vec![0.0; len],
@@ -119,7 +128,7 @@ impl PaddedVolume {
     /// caller has already counted (a band fit's window): no check of the host's
     /// memory, which costs more than the copy.
     pub(crate) fn from_counted_volume(volume: &Volume) -> Self {
-        let len = volume.dims.iter().map(|&d| d as usize + 2).product();
+        let len = volume.dims.iter().map(|&d| brick_aligned(d as usize + 2)).product();
         let mut padded = Self {
             dims: volume.dims,
             data: vec![0.0; len],
@@ -166,10 +175,10 @@ impl PaddedVolume {
     /// The samples without the margin.
     pub fn to_volume(&self) -> Volume {
         let [nx, ny, nz] = self.dims.map(|d| d as usize);
-        let [_, ey, ez] = self.extent();
+        let [_, sy, sz] = self.strides();
         let mut data = Vec::with_capacity(nx * ny * nz);
-        for plane in self.data.chunks_exact(ey * ez).skip(1).take(nx) {
-            for row in plane.chunks_exact(ez).skip(1).take(ny) {
+        for plane in self.data.chunks_exact(sy * sz).skip(1).take(nx) {
+            for row in plane.chunks_exact(sz).skip(1).take(ny) {
                 data.extend_from_slice(&row[1..=nz]);
             }
         }
@@ -179,36 +188,74 @@ impl PaddedVolume {
     /// The planes i = 0..nx, in order, for filling in parallel.
     pub(crate) fn par_planes_mut(&mut self) -> impl IndexedParallelIterator<Item = PlaneMut<'_>> {
         let [nx, _, nz] = self.dims.map(|d| d as usize);
-        let [_, ey, ez] = self.extent();
+        let [_, sy, sz] = self.strides();
         self.data
-            .par_chunks_mut(ey * ez)
+            .par_chunks_mut(sy * sz)
             .skip(1)
             .take(nx)
-            .map(move |data| PlaneMut { data, ez, nz })
+            .map(move |data| PlaneMut { data, sz, nz })
     }
 
+    /// The planes i = 0..nx in runs of `planes` (the last may be shorter), in
+    /// order, for filling in parallel a few planes at a time.
+    pub(crate) fn par_plane_runs_mut(
+        &mut self,
+        planes: usize,
+    ) -> impl IndexedParallelIterator<Item = Vec<PlaneMut<'_>>> {
+        let [nx, _, nz] = self.dims.map(|d| d as usize);
+        let [_, sy, sz] = self.strides();
+        let plane = sy * sz;
+        self.data[plane..(nx + 1) * plane]
+            .par_chunks_mut(planes.max(1) * plane)
+            .map(move |run| run.chunks_mut(plane).map(|data| PlaneMut { data, sz, nz }).collect())
+    }
+
+    /// Values along x, y and z with the margin: (nx + 2, ny + 2, nz + 2).
     fn extent(&self) -> [usize; 3] {
         self.dims.map(|d| d as usize + 2)
     }
 
+    /// The stored lengths along x, y and z: the extent rounded up to whole bricks.
+    fn strides(&self) -> [usize; 3] {
+        self.extent().map(brick_aligned)
+    }
+
     fn index(&self, i: u32, j: u32, k: u32) -> usize {
-        let [_, ey, ez] = self.extent();
-        ((i as usize + 1) * ey + j as usize + 1) * ez + k as usize + 1
+        let [_, sy, sz] = self.strides();
+        ((i as usize + 1) * sy + j as usize + 1) * sz + k as usize + 1
+    }
+
+    /// The nz + 2 values of row (a, b), margin included (a and b count from
+    /// the margin): after [`solve_in_place`], the coefficients c_{a-1, b-1, -1..=nz}.
+    pub(crate) fn stored_row(&self, a: usize, b: usize) -> &[f32] {
+        let [_, sy, sz] = self.strides();
+        let start = (a * sy + b) * sz;
+        &self.data[start..start + self.extent()[2]]
     }
 }
 
 /// One plane of a [`PaddedVolume`], margin included.
 pub(crate) struct PlaneMut<'a> {
     data: &'a mut [f32],
-    ez: usize,
+    sz: usize,
     nz: usize,
 }
 
 impl PlaneMut<'_> {
     /// The nz samples of row j.
     pub(crate) fn row_mut(&mut self, j: usize) -> &mut [f32] {
-        let start = (j + 1) * self.ez + 1;
+        let start = (j + 1) * self.sz + 1;
         &mut self.data[start..start + self.nz]
+    }
+
+    /// The rows `rows` (each as [`PlaneMut::row_mut`] gives it), with their j, at once.
+    pub(crate) fn rows_mut(&mut self, rows: std::ops::Range<usize>) -> impl Iterator<Item = (usize, &mut [f32])> {
+        let (sz, nz) = (self.sz, self.nz);
+        let first = rows.start;
+        self.data[(first + 1) * sz..(rows.end + 1) * sz]
+            .chunks_mut(sz)
+            .enumerate()
+            .map(move |(n, row)| (first + n, &mut row[1..=nz]))
     }
 }
 
@@ -220,8 +267,8 @@ pub fn fit_volume(volume: &Volume, grid: Grid) -> Result<Spline, FieldError> {
 
 /// [`fit_volume`] of padded samples, solved in place in f32: one tridiagonal
 /// solve per grid line, along z and y plane by plane (a plane stays in cache
-/// for both), then along x over whole planes, in parallel; then moved into
-/// coefficient bricks.
+/// for both), then along x over whole planes, in parallel; then rearranged
+/// into coefficient bricks in the same array, a slab at a time.
 pub fn fit_volume_in_place(volume: PaddedVolume, grid: Grid) -> Result<Spline, FieldError> {
     if volume.dims != grid.dims {
         return Err(FieldError::bad_parameter(
@@ -230,24 +277,27 @@ pub fn fit_volume_in_place(volume: PaddedVolume, grid: Grid) -> Result<Spline, F
         ));
     }
     let extent = grid.dims.map(|n| n + 2);
-    Spline::new(grid, CoefficientBricks::from_dense_vec(extent, solve_in_place(volume)))
+    let solved = solve_in_place(volume);
+    Spline::new(grid, CoefficientBricks::from_brick_aligned(extent, solved.data))
 }
 
-/// The coefficients of the spline that interpolates `volume`'s samples, as a
-/// dense C-order array of shape (nx + 2, ny + 2, nz + 2), solved in the
-/// samples' own array.
-pub(crate) fn solve_in_place(volume: PaddedVolume) -> Vec<f32> {
-    let extent = volume.extent();
+/// The coefficients of the spline that interpolates `volume`'s samples, solved
+/// in the samples' own array: coefficient c_{i,j,k} ends where sample (i, j, k)
+/// was, the ghosts c_{-1} and c_{n} in the margin.
+pub(crate) fn solve_in_place(volume: PaddedVolume) -> PaddedVolume {
+    let [ex, ey, ez] = volume.extent();
+    let [_, sy, sz] = volume.strides();
     let [nx, ny, nz] = volume.dims.map(|d| d as usize);
+    let dims = volume.dims;
     let mut data = volume.data;
-    let plane = extent[1] * extent[2];
+    let plane = sy * sz;
     let (along_z, along_y) = (ThomasFactors::new(nz), ThomasFactors::new(ny));
     data.par_chunks_mut(plane)
         .skip(1)
         .take(nx)
-        .for_each(|plane| solve_plane(plane, [ny, nz], extent[2], &along_z, &along_y));
-    solve_along_x(&mut data, nx, plane, &ThomasFactors::new(nx));
-    data
+        .for_each(|plane| solve_plane(plane, [ny, nz], [ey, ez], sz, &along_z, &along_y));
+    solve_along_x(&mut data[..ex * plane], nx, plane, &ThomasFactors::new(nx));
+    PaddedVolume { dims, data }
 }
 
 /// Lines along z solved together: their values are transposed into rows of this
@@ -258,13 +308,20 @@ const LINES_PER_GROUP: usize = 16;
 /// every plane's values.
 const X_LANES: usize = 4096;
 
-/// Solves the lines along z of plane `plane` (rows 1..=ny of `ez` values), then
-/// its lines along y (every column, the ghosts along z included).
-fn solve_plane(plane: &mut [f32], [ny, nz]: [usize; 2], ez: usize, along_z: &ThomasFactors, along_y: &ThomasFactors) {
+/// Solves the lines along z of plane `plane` (rows 1..=ny of `ez` values, `sz`
+/// apart), then its lines along y (every column, the ghosts along z included).
+fn solve_plane(
+    plane: &mut [f32],
+    [ny, nz]: [usize; 2],
+    [ey, ez]: [usize; 2],
+    sz: usize,
+    along_z: &ThomasFactors,
+    along_y: &ThomasFactors,
+) {
     let mut block = vec![0.0f32; ez * LINES_PER_GROUP];
     for first in (1..=ny).step_by(LINES_PER_GROUP) {
         let lines = LINES_PER_GROUP.min(ny + 1 - first);
-        let line = |l: usize| (first + l) * ez..(first + l + 1) * ez;
+        let line = |l: usize| (first + l) * sz..(first + l) * sz + ez;
         for l in 0..lines {
             for (m, &v) in plane[line(l)].iter().enumerate() {
                 block[m * LINES_PER_GROUP + l] = v;
@@ -277,7 +334,7 @@ fn solve_plane(plane: &mut [f32], [ny, nz]: [usize; 2], ez: usize, along_z: &Tho
             }
         }
     }
-    let mut rows: Vec<&mut [f32]> = plane.chunks_mut(ez).collect();
+    let mut rows: Vec<&mut [f32]> = plane.chunks_mut(sz).take(ey).map(|row| &mut row[..ez]).collect();
     solve_rows(&mut rows, ny, along_y);
 }
 

@@ -36,10 +36,14 @@ impl Spline {
     /// field stores coefficients only near its zero level, so its other levels
     /// exist only within that band; a volume's are everywhere.
     pub fn level_set(&self, iso: f64) -> Spline {
-        Self {
-            grid: self.grid,
-            coefficients: self.coefficients.shifted(iso),
-        }
+        self.clone().into_level_set(iso)
+    }
+
+    /// [`Spline::level_set`] of a spline it takes, shifted in place: no second
+    /// copy of the coefficients.
+    pub fn into_level_set(mut self, iso: f64) -> Spline {
+        self.coefficients.shift(iso);
+        self
     }
 
     /// The grid.

@@ -11,6 +11,7 @@ use glam::DVec3;
 use ndarray::Array3;
 use nifti::writer::WriterOptions;
 use nifti::{DataElement, Endianness, NiftiHeader};
+use rayon::prelude::*;
 
 /// A shared volume file, or `None` (the test passes by skipping) where the
 /// shared folder is not beside the checkout and `CELLMARCH_REQUIRE_SHARED` is
@@ -172,7 +173,7 @@ fn the_mri_head_is_placed_by_its_affine() {
     // Stored 0..=255, scaled by 0.352459 and 6.678364.
     assert!((m.value_range[0] - 6.678_363_8).abs() < 1e-5, "{:?}", m.value_range);
     assert!((m.value_range[1] - (255.0 * 0.352_459_04 + 6.678_363_8)).abs() < 1e-3);
-    let level = io::default_level(file.samples.values.iter().copied(), m.value_range);
+    let level = io::default_level(file.samples.values.par_iter().copied(), m.value_range);
     let placed = io::place_samples(file.samples.clone(), &m.frame).unwrap();
     assert!(placed.note.is_none());
     let g = placed.grid;

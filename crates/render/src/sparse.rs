@@ -6,7 +6,9 @@
 //! far the nearest occupied one is; a record holds a 512-bit mask of its active
 //! cells and the position of its first cell in one array where the cells of a brick lie
 //! together, in mask order (so a cell's position is the record's plus the set
-//! bits below its own), each cell's surface box and coefficients in one record.
+//! bits below its own), each cell's surface box and coefficients in one record
+//! (the box clipped when a ray first reaches the cell: most active cells lie
+//! behind others, and clipping every one cost more than the frame).
 //! Only the pixels whose rays can meet the box around the active cells are
 //! traced. A ray is clipped to that box, then a 3D DDA in cell units steps from
 //! brick to brick and, inside an occupied one, from cell to cell (an empty cell
@@ -20,6 +22,8 @@
 //! pixels run in parallel (rayon, [`crate::cpu`]'s `render_pixels`).
 
 use cellmarch_field::{ActiveCells, BernsteinCell, Grid, SurfaceBox};
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -67,13 +71,73 @@ impl Brick {
 /// One active cell as the traversal reads it: its surface box and its
 /// polynomial in one record of two cache lines (aligned), so that the box's
 /// test and the solve that follows read adjacent lines.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug)]
 #[repr(C, align(64))]
 struct Cell {
+    /// The surface box, clipped the first time a ray reaches the cell (most
+    /// active cells lie behind others and are never reached): a [`LazyBox`] code.
+    surface: AtomicU64,
+    poly: BernsteinCell,
+}
+
+impl Clone for Cell {
+    fn clone(&self) -> Self {
+        Self {
+            surface: AtomicU64::new(self.surface.load(Ordering::Relaxed)),
+            poly: self.poly,
+        }
+    }
+}
+
+impl Cell {
+    fn new(poly: BernsteinCell) -> Self {
+        Self {
+            surface: AtomicU64::new(LazyBox::NOT_CLIPPED),
+            poly,
+        }
+    }
+
     /// The surface box, lo x, y, z then hi x, y, z, in 1/255 of the cell edge
     /// ([`SurfaceBox`]); `None` when clipping shows the cell holds no zero.
-    surface: Option<[u8; 6]>,
-    poly: BernsteinCell,
+    /// Clipped on the first call and kept: rays that race to a cell compute
+    /// the same box, and one word holds it, so relaxed ordering is enough.
+    #[inline(always)]
+    fn surface(&self) -> Option<[u8; 6]> {
+        let code = self.surface.load(Ordering::Relaxed);
+        if code != LazyBox::NOT_CLIPPED {
+            return LazyBox::decode(code);
+        }
+        let clipped = self.poly.surface_box().map(|b: SurfaceBox| {
+            let (lo, hi) = (b.lo, b.hi);
+            [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]]
+        });
+        self.surface.store(LazyBox::encode(clipped), Ordering::Relaxed);
+        clipped
+    }
+}
+
+/// The one-word code of a cell's surface box: 0 before clipping, else a flag
+/// bit with the six bytes below it, or the flag of a cell without a zero.
+struct LazyBox;
+
+impl LazyBox {
+    const NOT_CLIPPED: u64 = 0;
+    const BOX: u64 = 1 << 63;
+    const NO_ZERO: u64 = 1 << 62;
+
+    fn encode(surface: Option<[u8; 6]>) -> u64 {
+        match surface {
+            None => Self::NO_ZERO,
+            Some(b) => b
+                .iter()
+                .enumerate()
+                .fold(Self::BOX, |code, (n, &v)| code | u64::from(v) << (8 * n)),
+        }
+    }
+
+    fn decode(code: u64) -> Option<[u8; 6]> {
+        (code & Self::BOX != 0).then(|| std::array::from_fn(|n| (code >> (8 * n)) as u8))
+    }
 }
 
 /// `v / 255` for each byte, as [`SurfaceBox::lo`] computes it.
@@ -101,7 +165,8 @@ pub struct SparseCells {
 }
 
 impl SparseCells {
-    /// Sorts `active` into bricks and clips each cell's surface box.
+    /// Sorts `active` into bricks; each cell's surface box is clipped when a
+    /// ray first reaches it.
     pub fn new(active: &ActiveCells) -> Self {
         let grid = *active.grid();
         let brick_dims = grid.dims.map(|n| n.div_ceil(SPARSE_BRICK_EDGE_CELLS));
@@ -120,14 +185,7 @@ impl SparseCells {
         order.par_sort_unstable();
         let cells: Vec<Cell> = order
             .par_iter()
-            .map(|&(_, _, n)| {
-                let poly = active.cells()[n as usize];
-                let surface = poly.surface_box().map(|b: SurfaceBox| {
-                    let (lo, hi) = (b.lo, b.hi);
-                    [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]]
-                });
-                Cell { surface, poly }
-            })
+            .map(|&(_, _, n)| Cell::new(active.cells()[n as usize]))
             .collect();
         let mut table = vec![EMPTY; brick_dims.iter().map(|&n| n as usize).product()];
         let mut bricks: Vec<Brick> = Vec::new();
@@ -278,7 +336,7 @@ impl SparseCells {
                 march_cell(|t| poly.eval(local(t)), t0, t1, step, bisection, overlap)?
             }
             SegmentSolver::Exact { tolerance } => {
-                let b = self.cells[at].surface?;
+                let b = self.cells[at].surface()?;
                 let corner = |v: [u8; 3]| {
                     let step = |v: u8| STEPS_255[usize::from(v)];
                     lo + DVec3::new(step(v[0]), step(v[1]), step(v[2]))
@@ -548,6 +606,32 @@ mod tests {
             assert!(sparse.find(c).is_none(), "{c:?}");
         }
         assert!(sparse.occupied_bricks() > 0 && sparse.occupied_bricks() <= 27);
+    }
+
+    #[test]
+    fn each_cell_clips_its_surface_box_once_as_the_field_crate_does() {
+        let spline = fit_scene(Scene::Torus, 20, &NoProgress).unwrap();
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        let sparse = SparseCells::new(&active);
+        let mut with_box = 0;
+        for (n, cell) in sparse.cells.iter().enumerate() {
+            assert_eq!(cell.surface.load(Ordering::Relaxed), LazyBox::NOT_CLIPPED, "{n}");
+            let want = cell
+                .poly
+                .surface_box()
+                .map(|b| [b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]]);
+            assert_eq!(cell.surface(), want, "{n}");
+            // Kept: the second call reads the stored code, which decodes alike.
+            assert_ne!(cell.surface.load(Ordering::Relaxed), LazyBox::NOT_CLIPPED);
+            assert_eq!(cell.surface(), want, "{n}");
+            assert_eq!(cell.clone().surface(), want, "{n}");
+            with_box += usize::from(want.is_some());
+        }
+        assert!(with_box > 0);
+        for b in [[0u8; 6], [255; 6], [1, 2, 3, 250, 251, 252]] {
+            assert_eq!(LazyBox::decode(LazyBox::encode(Some(b))), Some(b));
+        }
+        assert_eq!(LazyBox::decode(LazyBox::encode(None)), None);
     }
 
     /// A random field on a grid of several partial bricks.

@@ -11,6 +11,7 @@ use cellmarch_field::{ActiveSearch, NoProgress, Spline, band_grid, fit_band, fit
 use cellmarch_render::{Camera, Method, RenderOutput, RenderSettings, SparseCells, render_sparse};
 use common::camera;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// A shared volume file, or `None` (the test passes by skipping) where the
 /// shared folder is not beside the checkout and `CELLMARCH_REQUIRE_SHARED` is unset.
@@ -162,7 +163,7 @@ fn the_nrrd_ball_at_half_renders_a_ball_of_the_phantoms_radius() {
     // is half-way between the two, which is where Otsu's threshold falls.
     let [lo, hi] = file.metadata.value_range;
     assert_eq!([lo, hi], [0.0, 257.0]);
-    let level = io::default_level(file.samples.values.iter().copied(), file.metadata.value_range);
+    let level = io::default_level(file.samples.values.par_iter().copied(), file.metadata.value_range);
     assert!(
         (level - 0.5 * (lo + hi)).abs() < 1e-9,
         "Otsu's level of a binary phantom is {level}"
@@ -197,7 +198,7 @@ fn the_mri_head_renders_at_its_default_level() {
         };
         io::read_nifti(&path, 0).unwrap()
     };
-    let level = io::default_level(file.samples.values.iter().copied(), file.metadata.value_range);
+    let level = io::default_level(file.samples.values.par_iter().copied(), file.metadata.value_range);
     let spline = fitted(file).level_set(level);
     let cam = camera(&spline, 64, 64);
     let out = render(&spline, &cam);

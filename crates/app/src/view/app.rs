@@ -27,6 +27,14 @@ pub struct Screenshot {
     pub failure: Arc<Mutex<Option<String>>>,
 }
 
+/// `args` with the holey sphere as the scene where neither a file nor a scene is given.
+pub fn with_default_scene(mut args: RenderArgs) -> RenderArgs {
+    if args.input.path.is_none() && args.input.scene.is_none() {
+        args.input.scene = Some(cellmarch_field::Scene::HoleySphere.name().into());
+    }
+    args
+}
+
 /// The viewer.
 pub struct Viewer {
     /// The settings of the view on screen, as `cellmarch render` takes them.
@@ -56,14 +64,25 @@ pub struct Viewer {
 impl Viewer {
     /// A viewer of `args`, rendering on eframe's wgpu device (`render_state`);
     /// the first scene starts loading at once.
+    #[cfg(test)]
     pub fn new(args: RenderArgs, render_state: Option<egui_wgpu::RenderState>, ctx: &egui::Context) -> Self {
-        let mut args = args;
-        if args.input.path.is_none() && args.input.scene.is_none() {
-            args.input.scene = Some(cellmarch_field::Scene::HoleySphere.name().into());
-        }
+        let args = with_default_scene(args);
         let repaint_ctx = ctx.clone();
+        let scene = SceneState::new(request_of(&args), move || repaint_ctx.request_repaint());
+        Self::with_scene(args, scene, render_state, ctx)
+    }
+
+    /// A viewer of `args` whose first scene is already loading in `scene`
+    /// (started before the window opened, so that the two overlap).
+    pub fn with_scene(
+        args: RenderArgs,
+        scene: SceneState,
+        render_state: Option<egui_wgpu::RenderState>,
+        ctx: &egui::Context,
+    ) -> Self {
+        let args = with_default_scene(args);
         Self {
-            scene: SceneState::new(request_of(&args), move || repaint_ctx.request_repaint()),
+            scene,
             look: Look::new(&args),
             renderer: ViewRenderer::new(render_state, ctx),
             args,
@@ -224,7 +243,7 @@ impl Viewer {
 }
 
 /// The scene request of the settings on screen.
-fn request_of(args: &RenderArgs) -> SceneRequest {
+pub(super) fn request_of(args: &RenderArgs) -> SceneRequest {
     SceneRequest {
         input: args.input.clone(),
         active: args.active,

@@ -43,11 +43,12 @@ pub const HISTOGRAM_BINS: usize = 64;
 pub const HISTOGRAM_SAMPLES: usize = 1 << 22;
 
 impl Histogram {
-    /// The histogram of `spline`'s stored coefficients, counted in parallel:
-    /// the range over all of them (by bricks, in vector lanes), the bins over
-    /// at most [`HISTOGRAM_SAMPLES`] of them, evenly strided.
-    pub fn of(spline: &Spline) -> Self {
-        let (lo, hi) = spline.coefficients().stored_range();
+    /// The histogram of `spline`'s stored coefficients, whose smallest and
+    /// largest are `range` (the isovalue index's [`IsoIndex::value_range`]),
+    /// counted in parallel over at most [`HISTOGRAM_SAMPLES`] of them, evenly
+    /// strided.
+    pub fn of(spline: &Spline, range: (f32, f32)) -> Self {
+        let (lo, hi) = range;
         let (lo, hi) = if lo <= hi {
             (f64::from(lo), f64::from(hi))
         } else {
@@ -303,8 +304,9 @@ fn at_zero(input: &InputArgs) -> InputArgs {
 }
 
 /// Fits or loads the field of `request` (unless `reuse` has it) and selects
-/// its active cells: from the isovalue index at an isovalue other than 0 (made
-/// the first time), so that moving the isovalue does not search every cell.
+/// its active cells through the field's isovalue index, made with the field
+/// (one pass over the coefficients, which also gives the histogram's range),
+/// so that moving the isovalue searches only the bricks that may hold it.
 fn make_scene(
     request: &SceneRequest,
     id: u64,
@@ -312,52 +314,59 @@ fn make_scene(
     indexes: &IndexCache,
     progress: &dyn Progress,
 ) -> Result<Made, String> {
-    let base = match reuse {
-        Some(fitted) => fitted,
+    let (base, index) = match reuse {
+        Some(fitted) => {
+            let index = index_of(&fitted, indexes, progress);
+            (fitted, index)
+        }
         None => {
             let loaded = crate::input::load_at_zero(&request.input, progress).map_err(|e| format!("{e:#}"))?;
             let default_level = loaded.level(&at_zero(&request.input));
             let spline = loaded.spline;
-            Fitted {
-                histogram: Arc::new(timed("histogram", || Histogram::of(&spline))),
+            let index = Arc::new(timed("isovalue index", || {
+                IsoIndex::new(&spline, &Uncancelled(progress))
+            }));
+            let histogram = timed("histogram", || Histogram::of(&spline, index.value_range()));
+            let fitted = Fitted {
+                histogram: Arc::new(histogram),
                 spline: Arc::new(spline),
                 id,
                 default_level,
-            }
+            };
+            *indexes.lock().unwrap_or_else(|e| e.into_inner()) = Some((id, Arc::clone(&index)));
+            (fitted, index)
         }
     };
     let iso = request.input.iso.unwrap_or(base.default_level);
     let search = search(request.active, request.samples);
-    if iso == 0.0 {
-        let active = timed("active cells", || base.spline.active_cells(search, progress));
-        return Ok(Made {
-            spline: Arc::clone(&base.spline),
-            level: iso,
-            base,
-            active: Arc::new(active),
-        });
-    }
-    let index = {
-        // A job that finds another building the index waits for it.
-        let mut cache = indexes.lock().unwrap_or_else(|e| e.into_inner());
-        match &*cache {
-            Some((of, index)) if *of == base.id => Arc::clone(index),
-            _ => {
-                let index = Arc::new(IsoIndex::new(&base.spline, &Uncancelled(progress)));
-                *cache = Some((base.id, Arc::clone(&index)));
-                index
-            }
-        }
+    let active = timed("active cells", || {
+        index.active_cells_with(&base.spline, iso, search, progress)
+    })
+    .map_err(|e| e.to_string())?;
+    let spline = match iso {
+        0.0 => Arc::clone(&base.spline),
+        _ => Arc::new(base.spline.level_set(iso)),
     };
-    let active = index
-        .active_cells(&base.spline, iso, search)
-        .map_err(|e| e.to_string())?;
     Ok(Made {
-        spline: Arc::new(base.spline.level_set(iso)),
+        spline,
         level: iso,
         base,
         active: Arc::new(active),
     })
+}
+
+/// The isovalue index of `base`, from the cache or made again (a job that
+/// finds another making it waits for it).
+fn index_of(base: &Fitted, indexes: &IndexCache, progress: &dyn Progress) -> Arc<IsoIndex> {
+    let mut cache = indexes.lock().unwrap_or_else(|e| e.into_inner());
+    match &*cache {
+        Some((of, index)) if *of == base.id => Arc::clone(index),
+        _ => {
+            let index = Arc::new(IsoIndex::new(&base.spline, &Uncancelled(progress)));
+            *cache = Some((base.id, Arc::clone(&index)));
+            index
+        }
+    }
 }
 
 #[cfg(test)]
@@ -393,7 +402,8 @@ mod tests {
         let values: Vec<f32> = spline.coefficients().par_stored_values().collect();
         let lo = values.iter().copied().fold(f32::INFINITY, f32::min);
         let hi = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        let histogram = Histogram::of(&spline);
+        let index = IsoIndex::new(&spline, &cellmarch_field::NoProgress);
+        let histogram = Histogram::of(&spline, index.value_range());
         assert_eq!(histogram.range, (f64::from(lo), f64::from(hi)));
         // Fewer values than HISTOGRAM_SAMPLES: every one is counted, in its bin.
         assert!(values.len() < HISTOGRAM_SAMPLES);

@@ -16,12 +16,13 @@ mod tests;
 mod viewport;
 
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use anyhow::{Context, Result};
 use cellmarch_render::GpuContext;
 
 pub use app::Viewer;
+use scene::SceneState;
 
 use crate::cli::ViewArgs;
 
@@ -41,11 +42,22 @@ pub fn run(mut args: ViewArgs) -> Result<()> {
     let screenshot = args.screenshot.clone();
     let failure = Arc::new(std::sync::Mutex::new(None));
     let failed = Arc::clone(&failure);
+    // The first scene loads while the window and its device are made; it
+    // wakes the window once there is one.
+    let render = app::with_default_scene(args.render);
+    let window: Arc<OnceLock<egui::Context>> = Arc::default();
+    let wake = Arc::clone(&window);
+    let scene = SceneState::new(app::request_of(&render), move || {
+        if let Some(ctx) = wake.get() {
+            ctx.request_repaint();
+        }
+    });
     eframe::run_native(
         "cellmarch",
         options,
         Box::new(move |cc| {
-            let mut viewer = Viewer::new(args.render, cc.wgpu_render_state.clone(), &cc.egui_ctx);
+            let _ = window.set(cc.egui_ctx.clone());
+            let mut viewer = Viewer::with_scene(render, scene, cc.wgpu_render_state.clone(), &cc.egui_ctx);
             viewer.screenshot.path = screenshot;
             viewer.screenshot.failure = failed;
             Ok(Box::new(viewer))
@@ -130,6 +142,10 @@ impl Viewer {
             return;
         }
         self.screenshot.asked = true;
+        log::info!(
+            "first frame on screen: {:.2} s after the start",
+            crate::progress::process_start().elapsed().as_secs_f64()
+        );
         let (done_ctx, failure) = (ctx.clone(), Arc::clone(&self.screenshot.failure));
         let callback = egui::ScreenshotCallback::new(move |image| {
             if let Err(e) = save_color_image(&image, &path) {

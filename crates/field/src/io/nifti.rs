@@ -8,7 +8,7 @@ use glam::DVec3;
 use nifti::{Endianness, NiftiHeader, NiftiType};
 
 use crate::FieldError;
-use crate::io::scalar::{ScalarType, decode_scalars};
+use crate::io::scalar::{ScalarType, decode_scalars, first_non_finite, sample_range};
 use crate::io::{DenseVolumeFile, FileSamples, VolumeKind, VolumeMetadata, VoxelFrame};
 
 /// Bytes of a NIfTI-1 header.
@@ -192,7 +192,7 @@ fn decode(bytes: &[u8], layout: &Layout) -> Result<DenseVolumeFile, String> {
     let mut values = vec![0.0f32; layout.voxels() as usize];
     let little = layout.header.endianness == Endianness::Little;
     decode_scalars(data, layout.sample, little, &mut values, |v| (v * slope + inter) as f32);
-    if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
+    if let Some(bad) = first_non_finite(&values) {
         let [nx, ny, _] = layout.dims.map(|d| d as usize);
         return Err(format!(
             "voxel [{}, {}, {}] is {} after scaling; expected finite values",
@@ -203,9 +203,7 @@ fn decode(bytes: &[u8], layout: &Layout) -> Result<DenseVolumeFile, String> {
         ));
     }
     let (frame, source) = frame(&layout.header)?;
-    let value_range = values.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| {
-        [lo.min(f64::from(v)), hi.max(f64::from(v))]
-    });
+    let value_range = sample_range(&values);
     let metadata = VolumeMetadata {
         format: "NIfTI-1",
         datatype: type_name(layout.datatype).to_string(),

@@ -17,10 +17,9 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
-use rayon::prelude::*;
 
 use crate::FieldError;
-use crate::io::scalar::{ScalarType as SampleType, decode_scalars};
+use crate::io::scalar::{ScalarType as SampleType, decode_scalars, first_non_finite, sample_range};
 use crate::io::{DenseVolumeFile, FileSamples, VolumeKind, VolumeMetadata, VoxelFrame};
 
 /// Reads a NRRD volume: a `.nrrd` (header and data in one file) or a `.nhdr`
@@ -1035,11 +1034,6 @@ fn parse_ascii_value(word: &[u8], sample: SampleType) -> Result<f32, String> {
     }
 }
 
-/// The index of the first sample that is NaN or infinite.
-fn first_non_finite(values: &[f32]) -> Option<usize> {
-    values.par_iter().position_first(|v| !v.is_finite())
-}
-
 /// Voxel (i, j, k) of the `index`-th sample (axis 0 fastest).
 fn voxel_of(index: usize, dims: [u32; 3]) -> [u64; 3] {
     let (nx, ny) = (u64::from(dims[0]), u64::from(dims[1]));
@@ -1047,24 +1041,9 @@ fn voxel_of(index: usize, dims: [u32; 3]) -> [u64; 3] {
     [n % nx, n / nx % ny, n / (nx * ny)]
 }
 
-/// The smallest and largest of finite, non-empty samples.
-fn value_range(values: &[f32]) -> [f64; 2] {
-    let (lo, hi) = values
-        .par_iter()
-        .fold(
-            || (f32::INFINITY, f32::NEG_INFINITY),
-            |(lo, hi), &v| (lo.min(v), hi.max(v)),
-        )
-        .reduce(
-            || (f32::INFINITY, f32::NEG_INFINITY),
-            |a, b| (a.0.min(b.0), a.1.max(b.1)),
-        );
-    [f64::from(lo), f64::from(hi)]
-}
-
 /// The volume file of checked samples.
 fn volume_file(values: Vec<f32>, header: Header, layout: Layout) -> DenseVolumeFile {
-    let value_range = value_range(&values);
+    let value_range = sample_range(&values);
     let datatype = header.required("type").map(shortened).unwrap_or_default();
     let details = details(&header, &layout);
     DenseVolumeFile {

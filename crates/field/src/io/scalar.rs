@@ -82,6 +82,32 @@ fn decode_chunks<const N: usize>(raw: &[u8], values: &mut [f32], convert: impl F
         });
 }
 
+/// The index of the first sample that is NaN or infinite, searched in
+/// parallel a chunk at a time (a parallel search per sample cost more than the decoding).
+pub(crate) fn first_non_finite(values: &[f32]) -> Option<usize> {
+    let chunk = values
+        .par_chunks(DECODE_CHUNK)
+        .position_first(|c| c.iter().any(|v| !v.is_finite()))?;
+    let start = chunk * DECODE_CHUNK;
+    values[start..].iter().position(|v| !v.is_finite()).map(|n| start + n)
+}
+
+/// The smallest and largest of finite, non-empty samples, in parallel a chunk at a time.
+pub(crate) fn sample_range(values: &[f32]) -> [f64; 2] {
+    let (lo, hi) = values
+        .par_chunks(DECODE_CHUNK)
+        .map(|c| {
+            c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            })
+        })
+        .reduce(
+            || (f32::INFINITY, f32::NEG_INFINITY),
+            |a, b| (a.0.min(b.0), a.1.max(b.1)),
+        );
+    [f64::from(lo), f64::from(hi)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -219,6 +219,9 @@ fn rotation_degrees(frame: &VoxelFrame) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Rows along x and along y that [`reorder`] fills together.
+const TILE: usize = 16;
+
 /// The samples in the grid's C order: grid (x, y, z) = index `source_axis`, reversed where flipped.
 fn reorder(samples: &FileSamples, order: &AxisOrder, grid_dims: [u32; 3]) -> Result<PaddedVolume, FieldError> {
     let dims = samples.dims.map(|d| d as usize);
@@ -237,15 +240,31 @@ fn reorder(samples: &FileSamples, order: &AxisOrder, grid_dims: [u32; 3]) -> Res
     let (y0, dy) = start_and_step(1, gy);
     let (z0, dz) = start_and_step(2, gz);
     let values = &samples.values;
-    volume.par_planes_mut().enumerate().for_each(|(x, mut plane)| {
-        for y in 0..gy {
-            let row = plane.row_mut(y);
-            let base = x0 + dx * x as isize + y0 + dy * y as isize + z0;
-            for (z, v) in row.iter_mut().enumerate().take(gz) {
-                *v = values[(base + dz * z as isize) as usize];
+    // Tiles of TILE x TILE rows (x, y) filled together along z: whichever
+    // grid axis the file's fastest axis feeds, the reads run along it in
+    // whole cache lines, and the tile's rows stay in cache as they fill.
+    volume
+        .par_plane_runs_mut(TILE)
+        .enumerate()
+        .for_each(|(run, mut planes)| {
+            let first_x = run * TILE;
+            for first_y in (0..gy).step_by(TILE) {
+                let ys = first_y..(first_y + TILE).min(gy);
+                let mut rows: Vec<(isize, &mut [f32])> = Vec::with_capacity(TILE * TILE);
+                for (p, plane) in planes.iter_mut().enumerate() {
+                    let x = first_x + p;
+                    for (y, row) in plane.rows_mut(ys.clone()) {
+                        rows.push((x0 + dx * x as isize + y0 + dy * y as isize + z0, row));
+                    }
+                }
+                for z in 0..gz {
+                    let step = dz * z as isize;
+                    for (base, row) in rows.iter_mut() {
+                        row[z] = values[(*base + step) as usize];
+                    }
+                }
             }
-        }
-    });
+        });
     Ok(volume)
 }
 
@@ -317,6 +336,40 @@ mod tests {
     }
 
     #[test]
+    fn every_signed_permutation_of_volumes_larger_than_a_tile_places_each_voxel() {
+        // Sizes that are not whole tiles, so that partial tiles and several
+        // runs of planes are filled, along every axis in either direction.
+        let dims = [11, 9, 19];
+        let units = [DVec3::X, DVec3::Y, DVec3::Z];
+        for perm in [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
+            for signs in 0..8 {
+                let axes: [DVec3; 3] = std::array::from_fn(|a| {
+                    let sign = if signs >> a & 1 == 1 { -1.0 } else { 1.0 };
+                    units[perm[a]] * sign * (1.0 + a as f64 * 0.5)
+                });
+                let frame = VoxelFrame {
+                    origin: DVec3::new(3.0, -2.0, 7.5),
+                    axes,
+                };
+                let placed = place_samples(samples(dims), &frame).unwrap();
+                let g = placed.grid;
+                for k in 0..dims[2] {
+                    for j in 0..dims[1] {
+                        for i in 0..dims[0] {
+                            let centre =
+                                frame.origin + axes[0] * f64::from(i) + axes[1] * f64::from(j) + axes[2] * f64::from(k);
+                            let cell = ((centre - g.min) / g.h - 0.5).round();
+                            let value = placed.volume.get(cell.x as u32, cell.y as u32, cell.z as u32);
+                            let want = (i + dims[0] * (j + dims[1] * k)) as f32;
+                            assert_eq!(value, want, "{perm:?} signs {signs} voxel {i},{j},{k}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_bounds_are_half_a_voxel_beyond_the_outer_centres() {
         let frame = VoxelFrame {
             origin: DVec3::new(-78.0, -91.0, -91.0),
@@ -364,19 +417,31 @@ pub const LEVEL_HISTOGRAM_BINS: usize = 256;
 /// threshold (the largest variance between the classes) over a histogram of
 /// [`LEVEL_HISTOGRAM_BINS`] bins across `range`; where several splits tie (a
 /// binary phantom) the middle of them. The middle of `range` when every sample
-/// is equal.
-pub fn default_level(values: impl Iterator<Item = f32>, range: [f64; 2]) -> f64 {
+/// is equal. The histogram is counted in parallel.
+pub fn default_level(values: impl ParallelIterator<Item = f32>, range: [f64; 2]) -> f64 {
     let [lo, hi] = range;
     let width = hi - lo;
     if !(width > 0.0 && width.is_finite()) {
         return 0.5 * (lo + hi);
     }
-    let mut counts = [0u64; LEVEL_HISTOGRAM_BINS];
     let scale = LEVEL_HISTOGRAM_BINS as f64 / width;
-    for v in values {
-        let bin = ((f64::from(v) - lo) * scale).clamp(0.0, (LEVEL_HISTOGRAM_BINS - 1) as f64) as usize;
-        counts[bin] += 1;
-    }
+    let counts = values
+        .fold(
+            // A Vec, not an array: the accumulator moves with every value.
+            || vec![0u64; LEVEL_HISTOGRAM_BINS],
+            |mut counts, v| {
+                let bin = ((f64::from(v) - lo) * scale).clamp(0.0, (LEVEL_HISTOGRAM_BINS - 1) as f64) as usize;
+                counts[bin] += 1;
+                counts
+            },
+        )
+        .reduce(
+            || vec![0u64; LEVEL_HISTOGRAM_BINS],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
+                a
+            },
+        );
     let total: f64 = counts.iter().map(|&c| c as f64).sum();
     let weighted: f64 = counts.iter().enumerate().map(|(b, &c)| b as f64 * c as f64).sum();
     let (mut below, mut below_weighted) = (0.0, 0.0);
@@ -408,13 +473,13 @@ mod level_tests {
 
     #[test]
     fn a_binary_volume_splits_halfway() {
-        let values = (0..1000).map(|i| if i % 3 == 0 { 1.0 } else { 0.0 });
+        let values = (0..1000).into_par_iter().map(|i| if i % 3 == 0 { 1.0 } else { 0.0 });
         assert!((default_level(values, [0.0, 1.0]) - 0.5).abs() < 1e-12);
     }
 
     #[test]
     fn two_clusters_split_between_them() {
-        let values = (0..2000).map(|i| {
+        let values = (0..2000).into_par_iter().map(|i| {
             if i % 2 == 0 {
                 10.0 + (i % 7) as f32
             } else {
@@ -427,6 +492,6 @@ mod level_tests {
 
     #[test]
     fn a_constant_volume_gives_the_middle_of_its_range() {
-        assert_eq!(default_level(std::iter::repeat_n(3.0, 10), [3.0, 3.0]), 3.0);
+        assert_eq!(default_level(rayon::iter::repeat_n(3.0, 10), [3.0, 3.0]), 3.0);
     }
 }
