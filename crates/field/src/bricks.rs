@@ -214,49 +214,41 @@ impl CoefficientBricks {
     pub fn from_dense(extent: [u32; 3], dense: &[f32]) -> Self {
         let [ex, ey, ez] = extent.map(|n| n as usize);
         assert_eq!(dense.len(), ex * ey * ez, "dense array does not match the extent");
-        let [_, sy, sz] = extent.map(|n| brick_aligned(n as usize));
-        let mut aligned = vec![0.0f32; brick_aligned(ex) * sy * sz];
+        let layout = BrickRows::new(extent);
+        let mut rows = vec![0.0f32; layout.len()];
         for (row, values) in dense.chunks_exact(ez).enumerate() {
-            let start = (row / ey * sy + row % ey) * sz;
-            aligned[start..start + ez].copy_from_slice(values);
+            let start = layout.row(row / ey, row % ey);
+            rows[start..start + ez].copy_from_slice(values);
         }
-        Self::from_brick_aligned(extent, aligned)
+        Self::from_brick_rows(extent, rows)
     }
 
-    /// Every brick of a dense array of `extent` whose rows, planes and
-    /// slabs are stored with their lengths rounded up to whole bricks (as
-    /// `PaddedVolume` stores them): the array becomes the bricks' values in
-    /// place, in x-major brick order, one slab of 8 planes at a time (a slab
-    /// of planes has the length of a slab of bricks), in parallel. Values
-    /// beyond the extent become NaN (not stored).
-    pub fn from_brick_aligned(extent: [u32; 3], mut values: Vec<f32>) -> Self {
-        let [ex, ey, ez] = extent.map(|n| n as usize);
-        let [sx, sy, sz] = [ex, ey, ez].map(brick_aligned);
-        assert_eq!(values.len(), sx * sy * sz, "array is not brick-aligned for the extent");
+    /// Every brick of an array of `extent` in the [`BrickRows`] layout (as
+    /// `PaddedVolume` stores its samples): the array becomes the bricks'
+    /// values in place, in x-major brick order, one unit of 8 x 8 rows at a
+    /// time (a unit holds the bricks of one row of bricks along z), in
+    /// parallel. Values beyond the extent become NaN (not stored).
+    pub fn from_brick_rows(extent: [u32; 3], mut values: Vec<f32>) -> Self {
+        let layout = BrickRows::new(extent);
+        assert_eq!(
+            values.len(),
+            layout.len(),
+            "array is not in the brick-row layout of the extent"
+        );
         let be = extent.map(|n| n.div_ceil(BRICK_EDGE_COEFFICIENTS as u32));
         let coords: Vec<[u32; 3]> = (0..be[0])
             .flat_map(|bx| (0..be[1]).flat_map(move |by| (0..be[2]).map(move |bz| [bx, by, bz])))
             .collect();
         let slots = coords.iter().enumerate().map(|(n, &c)| (c, n as u32)).collect();
-        let slab_len = BRICK_EDGE_COEFFICIENTS * sy * sz;
-        // One run of whole slabs per thread, each with one copy of a slab's
-        // planes (a copy per slab would map fresh pages for every one).
-        let slabs_per_task = (be[0] as usize).div_ceil(rayon::current_num_threads().max(1));
-        if slab_len > 0 {
+        let unit = layout.unit_len();
+        if unit > 0 {
             values
-                .par_chunks_mut(slab_len * slabs_per_task)
+                .par_chunks_mut(unit)
                 .enumerate()
-                .for_each(|(task, slabs)| {
-                    let mut planes = vec![0.0f32; slab_len];
-                    for (n, slab) in slabs.chunks_exact_mut(slab_len).enumerate() {
-                        planes.copy_from_slice(slab);
-                        let first_plane = (task * slabs_per_task + n) * BRICK_EDGE_COEFFICIENTS;
-                        let in_extent = [ex.saturating_sub(first_plane).min(BRICK_EDGE_COEFFICIENTS), ey, ez];
-                        for (m, brick) in slab.chunks_exact_mut(BRICK_LEN).enumerate() {
-                            let origin = [m / be[2] as usize, m % be[2] as usize].map(|b| b * BRICK_EDGE_COEFFICIENTS);
-                            fill_brick(brick, &planes, [sy, sz], in_extent, origin);
-                        }
-                    }
+                .for_each_init(Vec::new, |rows, (n, values)| {
+                    rows.clear();
+                    rows.extend_from_slice(values);
+                    layout.unit_to_bricks(n, rows, values);
                 });
         }
         Self {
@@ -323,20 +315,70 @@ fn brick_aligned(n: usize) -> usize {
     n.div_ceil(BRICK_EDGE_COEFFICIENTS) * BRICK_EDGE_COEFFICIENTS
 }
 
-/// Copies the brick whose first coefficient is row `origin` = (y, z) of a slab
-/// of 8 planes (rows `sz` apart, planes `sy` rows apart), NaN beyond the
-/// slab's `in_extent` (planes, rows and values that hold coefficients).
-fn fill_brick(brick: &mut [f32], planes: &[f32], [sy, sz]: [usize; 2], in_extent: [usize; 3], origin: [usize; 2]) {
-    const E: usize = BRICK_EDGE_COEFFICIENTS;
-    let run = E.min(in_extent[2].saturating_sub(origin[1]));
-    for (row, out) in brick.chunks_exact_mut(E).enumerate() {
-        let (a, b) = (row / E, origin[0] + row % E);
-        if a < in_extent[0] && b < in_extent[1] {
-            let start = (a * sy + b) * sz + origin[1];
-            out[..run].copy_from_slice(&planes[start..start + run]);
-            out[run..].fill(f32::NAN);
-        } else {
-            out.fill(f32::NAN);
+/// A dense array of coefficients (a, b, c) in rows along c, laid out so that
+/// it becomes coefficient bricks in place: the rows of 8 consecutive a and 8
+/// consecutive b (a "unit") lie together, (a % 8, b % 8) in C order, the units
+/// by a / 8 then b / 8; every length is rounded up to whole bricks (rows of
+/// `sz` values, `sy` rows a plane, `sx` planes), so that a unit has the values
+/// of one row of bricks along z. A unit becomes its bricks with a copy that
+/// stays in cache, where a plain C-order array needs a copy of 8 whole planes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct BrickRows {
+    /// Values along each axis, the extent rounded up to whole bricks.
+    pub(crate) strides: [usize; 3],
+    extent: [usize; 3],
+}
+
+impl BrickRows {
+    pub(crate) fn new(extent: [u32; 3]) -> Self {
+        let extent = extent.map(|n| n as usize);
+        Self {
+            strides: extent.map(brick_aligned),
+            extent,
+        }
+    }
+
+    /// Values in all.
+    pub(crate) fn len(&self) -> usize {
+        self.strides.iter().product()
+    }
+
+    /// Values of a unit: 8 x 8 rows.
+    pub(crate) fn unit_len(&self) -> usize {
+        BRICK_EDGE_COEFFICIENTS * BRICK_EDGE_COEFFICIENTS * self.strides[2]
+    }
+
+    /// Units along b (rows of bricks along y).
+    pub(crate) fn units_per_slab(&self) -> usize {
+        self.strides[1] / BRICK_EDGE_COEFFICIENTS
+    }
+
+    /// Where row (a, b) starts.
+    pub(crate) fn row(&self, a: usize, b: usize) -> usize {
+        const E: usize = BRICK_EDGE_COEFFICIENTS;
+        let unit = a / E * self.units_per_slab() + b / E;
+        unit * self.unit_len() + (a % E * E + b % E) * self.strides[2]
+    }
+
+    /// Writes into `bricks` the bricks of unit `n` from its rows `rows`: brick
+    /// z of the unit's row of bricks at `512 z`, NaN beyond the extent.
+    fn unit_to_bricks(&self, n: usize, rows: &[f32], bricks: &mut [f32]) {
+        const E: usize = BRICK_EDGE_COEFFICIENTS;
+        let sz = self.strides[2];
+        let (first_a, first_b) = (n / self.units_per_slab() * E, n % self.units_per_slab() * E);
+        for (bz, brick) in bricks.chunks_exact_mut(BRICK_LEN).enumerate() {
+            let first_c = bz * E;
+            let run = E.min(self.extent[2].saturating_sub(first_c));
+            for (row, out) in brick.chunks_exact_mut(E).enumerate() {
+                let (a, b) = (row / E, row % E);
+                if first_a + a < self.extent[0] && first_b + b < self.extent[1] {
+                    let start = row * sz + first_c;
+                    out[..run].copy_from_slice(&rows[start..start + run]);
+                    out[run..].fill(f32::NAN);
+                } else {
+                    out.fill(f32::NAN);
+                }
+            }
         }
     }
 }
@@ -422,6 +464,25 @@ mod tests {
                     assert!(got == want || (got.is_nan() && want.is_nan()), "{x} {y} {z}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn brick_rows_give_every_row_its_own_place() {
+        for extent in [[11, 19, 5], [8, 8, 8], [1, 2, 30]] {
+            let layout = BrickRows::new(extent);
+            let sz = layout.strides[2];
+            let mut starts: Vec<usize> = (0..layout.strides[0])
+                .flat_map(|a| (0..layout.strides[1]).map(move |b| layout.row(a, b)))
+                .collect();
+            assert!(
+                starts.iter().all(|&s| s % sz == 0 && s + sz <= layout.len()),
+                "{extent:?}"
+            );
+            starts.sort_unstable();
+            starts.dedup();
+            // Every row of the rounded-up extent has its own place, and together they fill the array.
+            assert_eq!(starts.len() * sz, layout.len(), "{extent:?}");
         }
     }
 

@@ -8,6 +8,7 @@
 
 use rayon::prelude::*;
 
+use crate::bricks::BrickRows;
 use crate::{BRICK_EDGE_COEFFICIENTS, CoefficientBricks, FieldError, Grid, Spline};
 
 /// Samples of f at the cell centres of a grid: `data[(i * ny + j) * nz + k]` is
@@ -58,22 +59,17 @@ impl Volume {
 const FIT_BYTES_PER_COEFFICIENT: u64 = 4;
 
 /// A volume's samples inside a margin one coefficient wide on every side: an
-/// array of extent (nx + 2, ny + 2, nz + 2) in C order, sample (i, j, k) at
-/// (i + 1, j + 1, k + 1), zero in the margin. [`fit_volume_in_place`] turns it
-/// into the spline's coefficients and then into coefficient bricks without a
-/// second array, and readers fill it row by row ([`PaddedVolume::row_mut`]),
-/// so that a volume is held once. Its rows, planes and slabs are stored with
-/// their lengths rounded up to whole bricks ([`BRICK_EDGE_COEFFICIENTS`]), so
-/// that each slab of 8 planes has the bytes of a slab of bricks.
+/// array of extent (nx + 2, ny + 2, nz + 2), sample (i, j, k) at (i + 1, j + 1,
+/// k + 1), zero in the margin, stored in rows along z in the layout that
+/// becomes coefficient bricks in place (`BrickRows`: the rows of 8 x 8
+/// planes and rows together, every length rounded up to whole bricks).
+/// [`fit_volume_in_place`] turns it into the spline's coefficients and then
+/// into coefficient bricks without a second array, and readers fill it row by
+/// row ([`PaddedVolume::row_mut`]), so that a volume is held once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PaddedVolume {
     dims: [u32; 3],
     data: Vec<f32>,
-}
-
-/// `n` rounded up to a whole number of bricks.
-fn brick_aligned(n: usize) -> usize {
-    n.div_ceil(BRICK_EDGE_COEFFICIENTS) * BRICK_EDGE_COEFFICIENTS
 }
 
 impl PaddedVolume {
@@ -86,9 +82,9 @@ impl PaddedVolume {
                 format!("shape {dims:?} has an empty axis; expected 1 or more samples each"),
             ));
         }
-        let stored = dims
-            .iter()
-            .try_fold(1u64, |n, &d| n.checked_mul(brick_aligned(d as usize + 2) as u64));
+        let stored = dims.iter().try_fold(1u64, |n, &d| {
+            n.checked_mul(u64::from(d + 2).div_ceil(BRICK_EDGE_COEFFICIENTS as u64) * BRICK_EDGE_COEFFICIENTS as u64)
+        });
         let too_large = || FieldError::TooLarge {
             what: format!("fitting a {dims:?} volume"),
             needed: u64::MAX,
@@ -99,11 +95,16 @@ impl PaddedVolume {
             || format!("fitting a {dims:?} volume on this machine's available memory"),
             stored.saturating_mul(FIT_BYTES_PER_COEFFICIENT),
         )?;
-        let len = usize::try_from(stored).map_err(|_| too_large())?;
-        Ok(Self {
+        usize::try_from(stored).map_err(|_| too_large())?;
+        Ok(Self::zeroed_counted(dims))
+    }
+
+    /// Zero samples whose memory the caller has counted.
+    fn zeroed_counted(dims: [u32; 3]) -> Self {
+        Self {
             dims,
-            data: vec![0.0; len],
-        })
+            data: vec![0.0; Self::layout_of(dims).len()],
+        }
     }
 
     /// The samples of `volume`, copied inside the margin.
@@ -128,11 +129,7 @@ impl PaddedVolume {
     /// caller has already counted (a band fit's window): no check of the host's
     /// memory, which costs more than the copy.
     pub(crate) fn from_counted_volume(volume: &Volume) -> Self {
-        let len = volume.dims.iter().map(|&d| brick_aligned(d as usize + 2)).product();
-        let mut padded = Self {
-            dims: volume.dims,
-            data: vec![0.0; len],
-        };
+        let mut padded = Self::zeroed_counted(volume.dims);
         padded.copy_rows(volume);
         padded
     }
@@ -175,11 +172,11 @@ impl PaddedVolume {
     /// The samples without the margin.
     pub fn to_volume(&self) -> Volume {
         let [nx, ny, nz] = self.dims.map(|d| d as usize);
-        let [_, sy, sz] = self.strides();
         let mut data = Vec::with_capacity(nx * ny * nz);
-        for plane in self.data.chunks_exact(sy * sz).skip(1).take(nx) {
-            for row in plane.chunks_exact(sz).skip(1).take(ny) {
-                data.extend_from_slice(&row[1..=nz]);
+        for i in 0..nx {
+            for j in 0..ny {
+                let start = self.index(i as u32, j as u32, 0);
+                data.extend_from_slice(&self.data[start..start + nz]);
             }
         }
         Volume { dims: self.dims, data }
@@ -187,13 +184,9 @@ impl PaddedVolume {
 
     /// The planes i = 0..nx, in order, for filling in parallel.
     pub(crate) fn par_planes_mut(&mut self) -> impl IndexedParallelIterator<Item = PlaneMut<'_>> {
-        let [nx, _, nz] = self.dims.map(|d| d as usize);
-        let [_, sy, sz] = self.strides();
-        self.data
-            .par_chunks_mut(sy * sz)
-            .skip(1)
-            .take(nx)
-            .map(move |data| PlaneMut { data, sz, nz })
+        let nx = self.dims[0] as usize;
+        let planes: Vec<PlaneMut<'_>> = self.planes_mut().into_iter().skip(1).take(nx).collect();
+        planes.into_par_iter()
     }
 
     /// The planes i = 0..nx in runs of `planes` (the last may be shorter), in
@@ -202,12 +195,36 @@ impl PaddedVolume {
         &mut self,
         planes: usize,
     ) -> impl IndexedParallelIterator<Item = Vec<PlaneMut<'_>>> {
-        let [nx, _, nz] = self.dims.map(|d| d as usize);
-        let [_, sy, sz] = self.strides();
-        let plane = sy * sz;
-        self.data[plane..(nx + 1) * plane]
-            .par_chunks_mut(planes.max(1) * plane)
-            .map(move |run| run.chunks_mut(plane).map(|data| PlaneMut { data, sz, nz }).collect())
+        let nx = self.dims[0] as usize;
+        let mut all = self.planes_mut().into_iter().skip(1).take(nx).peekable();
+        let mut runs = Vec::new();
+        while all.peek().is_some() {
+            runs.push(all.by_ref().take(planes.max(1)).collect::<Vec<_>>());
+        }
+        runs.into_par_iter()
+    }
+
+    /// Every stored plane (the margin's and the padding's too), each as its
+    /// pieces of 8 rows, in order.
+    fn planes_mut(&mut self) -> Vec<PlaneMut<'_>> {
+        let layout = self.layout();
+        let (sz, nz) = (layout.strides[2], self.dims[2] as usize);
+        let per_slab = layout.units_per_slab();
+        let mut planes: Vec<PlaneMut<'_>> = Vec::with_capacity(layout.strides[0]);
+        for slab in self.data.chunks_mut(per_slab * layout.unit_len()) {
+            let first = planes.len();
+            planes.extend((0..BRICK_EDGE_COEFFICIENTS).map(|_| PlaneMut {
+                pieces: Vec::with_capacity(per_slab),
+                sz,
+                nz,
+            }));
+            for unit in slab.chunks_mut(layout.unit_len()) {
+                for (a, piece) in unit.chunks_mut(BRICK_EDGE_COEFFICIENTS * sz).enumerate() {
+                    planes[first + a].pieces.push(piece);
+                }
+            }
+        }
+        planes
     }
 
     /// Values along x, y and z with the margin: (nx + 2, ny + 2, nz + 2).
@@ -215,28 +232,30 @@ impl PaddedVolume {
         self.dims.map(|d| d as usize + 2)
     }
 
-    /// The stored lengths along x, y and z: the extent rounded up to whole bricks.
-    fn strides(&self) -> [usize; 3] {
-        self.extent().map(brick_aligned)
+    fn layout(&self) -> BrickRows {
+        Self::layout_of(self.dims)
+    }
+
+    fn layout_of(dims: [u32; 3]) -> BrickRows {
+        BrickRows::new(dims.map(|d| d + 2))
     }
 
     fn index(&self, i: u32, j: u32, k: u32) -> usize {
-        let [_, sy, sz] = self.strides();
-        ((i as usize + 1) * sy + j as usize + 1) * sz + k as usize + 1
+        self.layout().row(i as usize + 1, j as usize + 1) + k as usize + 1
     }
 
     /// The nz + 2 values of row (a, b), margin included (a and b count from
     /// the margin): after [`solve_in_place`], the coefficients c_{a-1, b-1, -1..=nz}.
     pub(crate) fn stored_row(&self, a: usize, b: usize) -> &[f32] {
-        let [_, sy, sz] = self.strides();
-        let start = (a * sy + b) * sz;
+        let start = self.layout().row(a, b);
         &self.data[start..start + self.extent()[2]]
     }
 }
 
-/// One plane of a [`PaddedVolume`], margin included.
+/// One plane of a [`PaddedVolume`], margin and padding included: its rows in
+/// pieces of 8, each row `sz` values.
 pub(crate) struct PlaneMut<'a> {
-    data: &'a mut [f32],
+    pieces: Vec<&'a mut [f32]>,
     sz: usize,
     nz: usize,
 }
@@ -244,18 +263,25 @@ pub(crate) struct PlaneMut<'a> {
 impl PlaneMut<'_> {
     /// The nz samples of row j.
     pub(crate) fn row_mut(&mut self, j: usize) -> &mut [f32] {
-        let start = (j + 1) * self.sz + 1;
-        &mut self.data[start..start + self.nz]
+        let (b, e) = (j + 1, BRICK_EDGE_COEFFICIENTS);
+        let start = b % e * self.sz + 1;
+        &mut self.pieces[b / e][start..start + self.nz]
     }
 
     /// The rows `rows` (each as [`PlaneMut::row_mut`] gives it), with their j, at once.
     pub(crate) fn rows_mut(&mut self, rows: std::ops::Range<usize>) -> impl Iterator<Item = (usize, &mut [f32])> {
-        let (sz, nz) = (self.sz, self.nz);
-        let first = rows.start;
-        self.data[(first + 1) * sz..(rows.end + 1) * sz]
-            .chunks_mut(sz)
+        let nz = self.nz;
+        self.all_rows()
             .enumerate()
-            .map(move |(n, row)| (first + n, &mut row[1..=nz]))
+            .skip(rows.start + 1)
+            .take(rows.len())
+            .map(move |(b, row)| (b - 1, &mut row[1..=nz]))
+    }
+
+    /// Every stored row of the plane, margin and padding included, in order.
+    fn all_rows(&mut self) -> impl Iterator<Item = &mut [f32]> {
+        let sz = self.sz;
+        self.pieces.iter_mut().flat_map(move |piece| piece.chunks_mut(sz))
     }
 }
 
@@ -267,8 +293,8 @@ pub fn fit_volume(volume: &Volume, grid: Grid) -> Result<Spline, FieldError> {
 
 /// [`fit_volume`] of padded samples, solved in place in f32: one tridiagonal
 /// solve per grid line, along z and y plane by plane (a plane stays in cache
-/// for both), then along x over whole planes, in parallel; then rearranged
-/// into coefficient bricks in the same array, a slab at a time.
+/// for both), then along x, one task per row of bricks along y, in parallel;
+/// then rearranged into coefficient bricks in the same array, 8 x 8 rows at a time.
 pub fn fit_volume_in_place(volume: PaddedVolume, grid: Grid) -> Result<Spline, FieldError> {
     if volume.dims != grid.dims {
         return Err(FieldError::bad_parameter(
@@ -278,74 +304,63 @@ pub fn fit_volume_in_place(volume: PaddedVolume, grid: Grid) -> Result<Spline, F
     }
     let extent = grid.dims.map(|n| n + 2);
     let solved = solve_in_place(volume);
-    Spline::new(grid, CoefficientBricks::from_brick_aligned(extent, solved.data))
+    Spline::new(grid, CoefficientBricks::from_brick_rows(extent, solved.data))
 }
 
 /// The coefficients of the spline that interpolates `volume`'s samples, solved
 /// in the samples' own array: coefficient c_{i,j,k} ends where sample (i, j, k)
 /// was, the ghosts c_{-1} and c_{n} in the margin.
-pub(crate) fn solve_in_place(volume: PaddedVolume) -> PaddedVolume {
+pub(crate) fn solve_in_place(mut volume: PaddedVolume) -> PaddedVolume {
     let [ex, ey, ez] = volume.extent();
-    let [_, sy, sz] = volume.strides();
     let [nx, ny, nz] = volume.dims.map(|d| d as usize);
-    let dims = volume.dims;
-    let mut data = volume.data;
-    let plane = sy * sz;
     let (along_z, along_y) = (ThomasFactors::new(nz), ThomasFactors::new(ny));
-    data.par_chunks_mut(plane)
-        .skip(1)
-        .take(nx)
-        .for_each(|plane| solve_plane(plane, [ny, nz], [ey, ez], sz, &along_z, &along_y));
-    solve_along_x(&mut data[..ex * plane], nx, plane, &ThomasFactors::new(nx));
-    PaddedVolume { dims, data }
+    volume.par_planes_mut().for_each(|mut plane| {
+        let mut rows: Vec<&mut [f32]> = plane.all_rows().take(ey).map(|row| &mut row[..ez]).collect();
+        solve_plane(&mut rows, [ny, nz], &along_z, &along_y);
+    });
+    solve_along_x(&mut volume, ex, nx, &ThomasFactors::new(nx));
+    volume
 }
 
 /// Lines along z solved together: their values are transposed into rows of this
 /// many lanes, so that one solve runs across all of them.
 const LINES_PER_GROUP: usize = 16;
 
-/// Values per row of the solve along x: each parallel task takes this many of
-/// every plane's values.
-const X_LANES: usize = 4096;
-
-/// Solves the lines along z of plane `plane` (rows 1..=ny of `ez` values, `sz`
-/// apart), then its lines along y (every column, the ghosts along z included).
-fn solve_plane(
-    plane: &mut [f32],
-    [ny, nz]: [usize; 2],
-    [ey, ez]: [usize; 2],
-    sz: usize,
-    along_z: &ThomasFactors,
-    along_y: &ThomasFactors,
-) {
+/// Solves the lines along z of a plane's rows 1..=ny (`rows` holds its ny + 2
+/// rows of nz + 2 values), then its lines along y (every column, the ghosts
+/// along z included).
+fn solve_plane(rows: &mut [&mut [f32]], [ny, nz]: [usize; 2], along_z: &ThomasFactors, along_y: &ThomasFactors) {
+    let ez = nz + 2;
     let mut block = vec![0.0f32; ez * LINES_PER_GROUP];
     for first in (1..=ny).step_by(LINES_PER_GROUP) {
         let lines = LINES_PER_GROUP.min(ny + 1 - first);
-        let line = |l: usize| (first + l) * sz..(first + l) * sz + ez;
         for l in 0..lines {
-            for (m, &v) in plane[line(l)].iter().enumerate() {
+            for (m, &v) in rows[first + l].iter().enumerate() {
                 block[m * LINES_PER_GROUP + l] = v;
             }
         }
         solve_rows(&mut block.chunks_mut(LINES_PER_GROUP).collect::<Vec<_>>(), nz, along_z);
         for l in 0..lines {
-            for (m, v) in plane[line(l)].iter_mut().enumerate() {
+            for (m, v) in rows[first + l].iter_mut().enumerate() {
                 *v = block[m * LINES_PER_GROUP + l];
             }
         }
     }
-    let mut rows: Vec<&mut [f32]> = plane.chunks_mut(sz).take(ey).map(|row| &mut row[..ez]).collect();
-    solve_rows(&mut rows, ny, along_y);
+    solve_rows(rows, ny, along_y);
 }
 
-/// Solves the lines along x: the planes split into columns of [`X_LANES`]
-/// values, one parallel task per column.
-fn solve_along_x(data: &mut [f32], nx: usize, plane: usize, along_x: &ThomasFactors) {
-    let columns = plane.div_ceil(X_LANES);
-    let mut tasks: Vec<Vec<&mut [f32]>> = (0..columns).map(|_| Vec::with_capacity(nx + 2)).collect();
-    for plane in data.chunks_mut(plane) {
-        for (task, part) in tasks.iter_mut().zip(plane.chunks_mut(X_LANES)) {
-            task.push(part);
+/// Solves the lines along x: one parallel task per row of bricks along y,
+/// whose lanes are that row's 8 x `sz` values in each of the `ex` planes.
+fn solve_along_x(volume: &mut PaddedVolume, ex: usize, nx: usize, along_x: &ThomasFactors) {
+    let layout = volume.layout();
+    let per_slab = layout.units_per_slab();
+    let mut tasks: Vec<Vec<&mut [f32]>> = (0..per_slab).map(|_| Vec::with_capacity(ex)).collect();
+    for (n, unit) in volume.data.chunks_mut(layout.unit_len()).enumerate() {
+        let first_plane = n / per_slab * BRICK_EDGE_COEFFICIENTS;
+        for (a, piece) in unit.chunks_mut(layout.unit_len() / BRICK_EDGE_COEFFICIENTS).enumerate() {
+            if first_plane + a < ex {
+                tasks[n % per_slab].push(piece);
+            }
         }
     }
     tasks
@@ -465,6 +480,45 @@ mod tests {
         check_interpolates([3, 3, 40]);
         // Several groups of lines along z and several columns of the solve along x.
         check_interpolates([3, 37, 130]);
+    }
+
+    #[test]
+    fn padded_rows_planes_and_runs_read_back_every_sample() {
+        // Several units along x and y, one partial; rows shorter than a brick.
+        for dims in [[9, 17, 3], [1, 1, 1], [20, 6, 13]] {
+            let v = volume_of(dims, |i, j, k| (i * 1000 + j * 10 + k) as f32);
+            let mut padded = PaddedVolume::from_volume(&v).unwrap();
+            assert_eq!(padded.to_volume(), v);
+            for i in 0..dims[0] {
+                for j in 0..dims[1] {
+                    for k in 0..dims[2] {
+                        assert_eq!(padded.get(i, j, k), v.get(i, j, k));
+                    }
+                }
+            }
+            // Planes and runs of planes give the same rows as row_mut.
+            let rows: Vec<Vec<f32>> = padded
+                .par_planes_mut()
+                .flat_map_iter(|mut plane| {
+                    (0..dims[1] as usize)
+                        .map(move |j| plane.row_mut(j).to_vec())
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            let by_runs: Vec<Vec<f32>> = padded
+                .par_plane_runs_mut(3)
+                .flat_map_iter(|mut planes| {
+                    let mut out = Vec::new();
+                    for plane in &mut planes {
+                        out.extend(plane.rows_mut(0..dims[1] as usize).map(|(_, r)| r.to_vec()));
+                    }
+                    out
+                })
+                .collect();
+            let want: Vec<Vec<f32>> = v.data.chunks(dims[2] as usize).map(<[f32]>::to_vec).collect();
+            assert_eq!(rows, want, "{dims:?}");
+            assert_eq!(by_runs, want, "{dims:?}");
+        }
     }
 
     #[test]
