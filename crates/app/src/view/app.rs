@@ -53,6 +53,8 @@ pub struct Viewer {
     pub help_open: bool,
     /// The viewport changed since the last frame.
     pub dirty: bool,
+    /// The viewport had no pixels at the last frame (the panel takes the window).
+    pub viewport_empty: bool,
     /// A pointer button is down over the viewport (the camera is moving).
     pub dragging: bool,
     /// `--screenshot`.
@@ -90,6 +92,7 @@ impl Viewer {
             status: None,
             help_open: false,
             dirty: true,
+            viewport_empty: false,
             dragging: false,
             screenshot: Screenshot::default(),
             save_dir: PathBuf::from("."),
@@ -183,7 +186,8 @@ impl Viewer {
     /// Renders the view where something changed (the CPU's frame arrives
     /// later, on a worker) and takes a CPU frame that arrived; the texture to show.
     pub fn render(&mut self, size: (u32, u32)) -> Option<egui::TextureId> {
-        if size.0 == 0 || size.1 == 0 {
+        self.viewport_empty = size.0 == 0 || size.1 == 0;
+        if self.viewport_empty {
             return self.renderer.texture();
         }
         if self.args.size != size {

@@ -134,7 +134,10 @@ impl Viewer {
         };
         // Once a frame was drawn (or found not to fit) and nothing is loading
         // or being drawn on the CPU.
-        if self.screenshot.asked || self.current_scene().is_none() || self.dirty || !self.is_idle() {
+        // A viewport without pixels (a window narrower than the panel) draws no
+        // frame: the screenshot shows the window as it is instead of waiting.
+        let waiting_for_frame = self.dirty && !self.viewport_empty;
+        if self.screenshot.asked || self.current_scene().is_none() || waiting_for_frame || !self.is_idle() {
             // The loader and the CPU worker wake the UI when they finish; this
             // only covers a wake-up missed. A repaint at once, every frame, kept
             // the window drawing (on lavapipe, on the CPU) beside the job.
@@ -142,8 +145,12 @@ impl Viewer {
             return;
         }
         self.screenshot.asked = true;
+        let what = match self.viewport_empty {
+            true => "the window on screen without room for a frame",
+            false => "first frame on screen",
+        };
         log::info!(
-            "first frame on screen: {:.2} s after the start",
+            "{what}: {:.2} s after the start",
             crate::progress::process_start().elapsed().as_secs_f64()
         );
         let (done_ctx, failure) = (ctx.clone(), Arc::clone(&self.screenshot.failure));
