@@ -9,8 +9,11 @@
 # viewer on the .npy file, from its start to its first frame on screen (`view
 # --screenshot`, on Xvfb where there is no display: the log's "first frame on
 # screen", and the whole run until the screenshot is saved and the window
-# closed). With --docs, the table also goes into docs/benchmarks.md between its
-# volume-bench markers.
+# closed). Where scikit-image is importable (by the Python in CELLMARCH_PYTHON,
+# default python3), scikit-image's marching_cubes on the same .npy arrays (up
+# to 512^3) goes in the same run, as the issue that asked for this path
+# compared it: the mesh only, best of 3, and np.load apart. With --docs, the
+# table also goes into docs/benchmarks.md between its volume-bench markers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 docs=0
@@ -65,6 +68,27 @@ PY
         --cpu --size 512x512 -o "$work/blobs-$n-$format.png" >"$work/blobs-$n-$format.run$run.log" 2>&1
     done
   done
+  # What a user would otherwise run: marching cubes on the same array.
+  python="${CELLMARCH_PYTHON:-python3}"
+  if [ "$n" -le 512 ] && "$python" -c "import skimage" 2>/dev/null; then
+    "$python" - "$volume" >"$work/mc-$n.log" <<'PY'
+import sys, time
+import numpy as np
+from skimage.measure import marching_cubes
+best = None
+for run in range(3):
+    t0 = time.perf_counter()
+    volume = np.load(sys.argv[1])
+    t1 = time.perf_counter()
+    _, faces, _, _ = marching_cubes(volume, level=0.0)
+    t2 = time.perf_counter()
+    if best is None or t2 - t1 < best[1]:
+        best = (t1 - t0, t2 - t1, len(faces))
+print(f"load {best[0]:.3f} s, marching_cubes {best[1]:.3f} s, {best[2]} triangles")
+PY
+  else
+    rm -f "$work/mc-$n.log"
+  fi
   # The viewer: from its start to its first frame on screen (then it quits).
   RUST_LOG=info scripts/with-display.sh /usr/bin/time -v "$target/release/cellmarch" view "$volume" \
     --method exact --screenshot "$work/view-$n.png" 2>"$work/view-$n.log" >/dev/null
@@ -98,8 +122,13 @@ for n in sizes:
                 best = (wall, peak, phases, float(frame.group(1)) if frame else None)
         wall, peak, phases, frame = best
         cells = " | ".join(f"{phases[p]:.0f}" if p in phases else "-" for p in phase_names)
-        view = "-"
+        view, mc = "-", "-"
         if format == "npy":
+            try:
+                m = re.search(r"load ([\d.]+) s, marching_cubes ([\d.]+) s, (\d+) triangles", open(f"{work}/mc-{n}.log").read())
+                mc = f"{float(m.group(2)):.2f} s, {int(m.group(3)):,} triangles (np.load {float(m.group(1)):.2f} s)"
+            except (OSError, AttributeError):
+                pass
             log = open(f"{work}/view-{n}.log").read()
             shown = re.search(r"first frame on screen: ([\d.]+) s", log)
             whole = seconds(re.search(r"Elapsed \(wall clock\) time.*?: (\S+)", log).group(1))
@@ -107,15 +136,16 @@ for n in sizes:
             frame_text = f", its frame {frames[-1][1]} ms at {frames[-1][0]}" if frames else ""
             view = f"{float(shown.group(1)):.2f} s ({whole:.2f} s to the saved screenshot{frame_text})" if shown else "-"
         rows.append(f"| {n}^3 | .{format} | {samples / 1e6:.0f} MB | {wall:.2f} s | {peak / 1e6:.0f} MB ({peak / samples:.2f}x) "
-                    f"| {cells} | {frame:.1f} | {view} |")
+                    f"| {cells} | {frame:.1f} | {mc} | {view} |")
 header = (f"`scripts/volume-bench.sh {' '.join(sizes)}`, {date}, {cores} cores ({cpu}): the twelve-blob volume "
           "(`examples/blobs.rs`) as .npy and the same f32 samples as .nii and .nrrd, "
           "`render VOLUME --iso 0 --method exact --cpu --size 512x512` from file to PNG, "
-          "best wall time of 3 runs (`/usr/bin/time -v`), phases in ms from `RUST_LOG=info`.")
+          "best wall time of 3 runs (`/usr/bin/time -v`), phases in ms from `RUST_LOG=info`; marching cubes: "
+          "scikit-image's `marching_cubes(volume, level=0.0)` on the same array, best of 3, in the same run.")
 table = "\n".join([
     header, "",
-    "| volume | file | samples | file to PNG | peak memory (x samples) | read | place | fit | active cells | sparse cells | write | frame (ms) | viewer (.npy): start to first frame on screen |",
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    "| volume | file | samples | file to PNG | peak memory (x samples) | read | place | fit | active cells | sparse cells | write | frame (ms) | marching cubes, same run (mesh only) | viewer (.npy): start to first frame on screen |",
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
 ] + rows)
 print(table)
 if docs:
