@@ -228,7 +228,7 @@ impl CoefficientBricks {
     /// values in place, in x-major brick order, one unit of 8 x 8 rows at a
     /// time (a unit holds the bricks of one row of bricks along z), in
     /// parallel. Values beyond the extent become NaN (not stored).
-    pub fn from_brick_rows(extent: [u32; 3], mut values: Vec<f32>) -> Self {
+    pub(crate) fn from_brick_rows(extent: [u32; 3], mut values: Vec<f32>) -> Self {
         let layout = BrickRows::new(extent);
         assert_eq!(
             values.len(),
