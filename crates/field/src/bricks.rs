@@ -338,6 +338,15 @@ impl BrickRows {
         }
     }
 
+    /// [`BrickRows::len`] for an extent that may not fit in memory: `None`
+    /// where it overflows (checked before allocating).
+    pub(crate) fn checked_len(extent: [u64; 3]) -> Option<u64> {
+        extent.iter().try_fold(1u64, |n, &d| {
+            let aligned = brick_aligned(usize::try_from(d).ok()?);
+            n.checked_mul(aligned as u64)
+        })
+    }
+
     /// Values in all.
     pub(crate) fn len(&self) -> usize {
         self.strides.iter().product()
@@ -385,7 +394,7 @@ impl BrickRows {
 
 /// The smallest and largest value of `values`, NaN left out ((inf, -inf) when
 /// all are NaN), in lanes that the compiler turns into vector min and max.
-fn value_range(values: &[f32]) -> (f32, f32) {
+pub(crate) fn value_range(values: &[f32]) -> (f32, f32) {
     const LANES: usize = 16;
     // `v < lo` is false for a NaN v: NaN never replaces a bound.
     let (mut lo, mut hi) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);

@@ -82,9 +82,7 @@ impl PaddedVolume {
                 format!("shape {dims:?} has an empty axis; expected 1 or more samples each"),
             ));
         }
-        let stored = dims.iter().try_fold(1u64, |n, &d| {
-            n.checked_mul(u64::from(d + 2).div_ceil(BRICK_EDGE_COEFFICIENTS as u64) * BRICK_EDGE_COEFFICIENTS as u64)
-        });
+        let stored = BrickRows::checked_len(dims.map(|d| u64::from(d) + 2));
         let too_large = || FieldError::TooLarge {
             what: format!("fitting a {dims:?} volume"),
             needed: u64::MAX,

@@ -22,5 +22,5 @@ pub use scan::{read_obj, read_obj_bytes, read_ply, read_ply_bytes, read_scan};
 pub use vdb::{VdbGridSummary, VdbVolume, read_vdb, read_vdb_bytes, read_vdb_grids};
 pub use volume_file::{
     DenseVolumeFile, FileSamples, LEVEL_HISTOGRAM_BINS, PlacedVolume, VolumeKind, VolumeMetadata, VoxelFrame,
-    default_level, place_samples,
+    bin_counts, default_level, place_samples,
 };

@@ -7,7 +7,6 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 
 use cellmarch_field::{ActiveCells, IsoIndex, Progress, Spline};
-use rayon::prelude::*;
 
 use crate::cli::search;
 use crate::cli::{InputArgs, SearchKind};
@@ -54,26 +53,11 @@ impl Histogram {
         } else {
             (0.0, 0.0)
         };
-        let per_unit = HISTOGRAM_BINS as f64 / (hi - lo).max(f64::MIN_POSITIVE);
-        let counts = spline
-            .coefficients()
-            .par_sampled_values(HISTOGRAM_SAMPLES)
-            .fold(
-                // A Vec, not an array: the accumulator moves with every value.
-                || vec![0u64; HISTOGRAM_BINS],
-                |mut counts, v| {
-                    let bin = ((f64::from(v) - lo) * per_unit) as usize;
-                    counts[bin.min(HISTOGRAM_BINS - 1)] += 1;
-                    counts
-                },
-            )
-            .reduce(
-                || vec![0u64; HISTOGRAM_BINS],
-                |mut a, b| {
-                    a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
-                    a
-                },
-            );
+        let counts = cellmarch_field::io::bin_counts(
+            spline.coefficients().par_sampled_values(HISTOGRAM_SAMPLES),
+            [lo, hi],
+            HISTOGRAM_BINS,
+        );
         Self {
             range: (lo, hi),
             counts,
@@ -373,6 +357,7 @@ fn index_of(base: &Fitted, indexes: &IndexCache, progress: &dyn Progress) -> Arc
 mod tests {
     use super::*;
     use crate::command_line::default_render_args;
+    use rayon::prelude::*;
 
     fn request(scene: &str, res: u32) -> SceneRequest {
         let mut input = default_render_args().input;

@@ -92,19 +92,13 @@ pub(crate) fn first_non_finite(values: &[f32]) -> Option<usize> {
     values[start..].iter().position(|v| !v.is_finite()).map(|n| start + n)
 }
 
-/// The smallest and largest of finite, non-empty samples, in parallel a chunk at a time.
+/// The smallest and largest of finite, non-empty samples, in parallel a chunk
+/// at a time (each chunk in vector lanes, as the coefficient bricks' ranges).
 pub(crate) fn sample_range(values: &[f32]) -> [f64; 2] {
-    let (lo, hi) = values
-        .par_chunks(DECODE_CHUNK)
-        .map(|c| {
-            c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            })
-        })
-        .reduce(
-            || (f32::INFINITY, f32::NEG_INFINITY),
-            |a, b| (a.0.min(b.0), a.1.max(b.1)),
-        );
+    let (lo, hi) = values.par_chunks(DECODE_CHUNK).map(crate::bricks::value_range).reduce(
+        || (f32::INFINITY, f32::NEG_INFINITY),
+        |a, b| (a.0.min(b.0), a.1.max(b.1)),
+    );
     [f64::from(lo), f64::from(hi)]
 }
 

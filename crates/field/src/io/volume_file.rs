@@ -410,6 +410,31 @@ mod tests {
     }
 }
 
+/// How many of `values` fall in each of `bins` bins of equal width over
+/// `range` (values outside it in the end bins), counted in parallel.
+pub fn bin_counts(values: impl ParallelIterator<Item = f32>, range: [f64; 2], bins: usize) -> Vec<u64> {
+    let [lo, hi] = range;
+    let bins = bins.max(1);
+    let per_unit = bins as f64 / (hi - lo).max(f64::MIN_POSITIVE);
+    values
+        .fold(
+            // A Vec, not an array: the accumulator moves with every value.
+            || vec![0u64; bins],
+            |mut counts, v| {
+                let bin = ((f64::from(v) - lo) * per_unit).clamp(0.0, (bins - 1) as f64) as usize;
+                counts[bin] += 1;
+                counts
+            },
+        )
+        .reduce(
+            || vec![0u64; bins],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
+                a
+            },
+        )
+}
+
 /// Bins of the histogram that [`default_level`] splits.
 pub const LEVEL_HISTOGRAM_BINS: usize = 256;
 
@@ -425,23 +450,7 @@ pub fn default_level(values: impl ParallelIterator<Item = f32>, range: [f64; 2])
         return 0.5 * (lo + hi);
     }
     let scale = LEVEL_HISTOGRAM_BINS as f64 / width;
-    let counts = values
-        .fold(
-            // A Vec, not an array: the accumulator moves with every value.
-            || vec![0u64; LEVEL_HISTOGRAM_BINS],
-            |mut counts, v| {
-                let bin = ((f64::from(v) - lo) * scale).clamp(0.0, (LEVEL_HISTOGRAM_BINS - 1) as f64) as usize;
-                counts[bin] += 1;
-                counts
-            },
-        )
-        .reduce(
-            || vec![0u64; LEVEL_HISTOGRAM_BINS],
-            |mut a, b| {
-                a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
-                a
-            },
-        );
+    let counts = bin_counts(values, range, LEVEL_HISTOGRAM_BINS);
     let total: f64 = counts.iter().map(|&c| c as f64).sum();
     let weighted: f64 = counts.iter().enumerate().map(|(b, &c)| b as f64 * c as f64).sum();
     let (mut below, mut below_weighted) = (0.0, 0.0);
