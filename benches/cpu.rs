@@ -31,7 +31,7 @@ fn bench_cpu(c: &mut Criterion) {
     for res in list("CELLMARCH_CPU_RES", "32 128 512") {
         let spline = fit_scene(Scene::HoleySphere, res, &NoProgress).expect("the scene fits");
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
-        let sparse = SparseCells::new(&active);
+        let sparse = SparseCells::new(&active).expect("the sparse cells fit in memory");
         let g = spline.grid();
         println!(
             "{res}^3: {} active cells in {} bricks, {:.1} MB",

@@ -2,7 +2,7 @@
 //! `WGPU_BACKEND` / `WGPU_ADAPTER_NAME` pick (lavapipe here).
 //!
 //! The holey sphere at each of `CELLMARCH_BENCH_RES` cells (a comma-separated
-//! list, default `32,128`) and each image of `CELLMARCH_BENCH_SIZE` pixels
+//! list, default `32,128`; empty for none) and each image of `CELLMARCH_BENCH_SIZE` pixels
 //! square (default `256,512`); M = `CELLMARCH_BENCH_STEPS` (default 5000;
 //! `proposed` also at M / 10), 10 bisections, and `exact` (no M). Each method
 //! renders one warm-up frame, then `CELLMARCH_BENCH_FRAMES` frames (default 3);
@@ -10,11 +10,21 @@
 //! has them, the speed-up over the first row, and for `exact` the fragments
 //! that ran its shader per hit pixel (front to back and in index order) and the
 //! pixels `proposed` at M hits that it misses. The raster floors are the same
-//! draws with a fragment shader that only discards.
+//! draws with a fragment shader that only discards. The rows of the traversal
+//! (`GpuPath::Traversal`, the default GPU path) follow the raster rows.
+//!
+//! Then the traversal's table: the holey sphere at each of
+//! `CELLMARCH_BENCH_WALK_RES` cells (default `32,128`; the sweep is
+//! `32,128,512,1024,2048`), `CELLMARCH_BENCH_WALK_SIZE` pixels square (default
+//! 512), `exact`: the raster path's frame (where the device takes it), the
+//! traversal's with f32 and f16 coefficients, the CPU sparse traversal's in
+//! the same run (wall clock, the same algorithm in native code), the store's
+//! bytes per binding and per active cell.
 
 use cellmarch::field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_scene};
 use cellmarch::render::{
-    Camera, CellGeometry, DrawOrder, GpuContext, GpuRenderer, Layout, Method, RenderOutput, RenderSettings,
+    Camera, CellGeometry, DrawOrder, GpuContext, GpuPath, GpuRenderer, Layout, Method, Precision, RenderOutput,
+    RenderSettings, SparseCells, render_sparse,
 };
 
 fn var(name: &str, default: u32) -> u32 {
@@ -24,6 +34,7 @@ fn var(name: &str, default: u32) -> u32 {
 fn list(name: &str, default: &str) -> Vec<u32> {
     let text = std::env::var(name).unwrap_or_else(|_| default.to_string());
     text.split(',')
+        .filter(|v| !v.trim().is_empty())
         .map(|v| {
             v.trim().parse().unwrap_or_else(|_| {
                 eprintln!("bench render: {name}={text:?}: expected numbers separated by commas");
@@ -40,6 +51,7 @@ struct Run {
     layout: Layout,
     order: DrawOrder,
     steps: u32,
+    path: GpuPath,
 }
 
 fn main() {
@@ -62,6 +74,107 @@ fn main() {
             table(&ctx, &spline, &active, size, steps, frames);
         }
     }
+    let size = var("CELLMARCH_BENCH_WALK_SIZE", 512);
+    println!(
+        "\nthe traversal: holey sphere, exact, {size}x{size}, adapter {} ({:?}); CPU sparse: {} threads\n",
+        ctx.adapter.name,
+        ctx.adapter.backend,
+        std::thread::available_parallelism().map_or(1, usize::from)
+    );
+    println!(
+        "| grid | active cells | raster exact ms | traversal ms (f32) | traversal ms (f16) | raster / traversal (f32) | CPU sparse ms (wall clock) | store bytes per binding (f32) | bytes per active cell, f32 / f16 (compact 111, paper 1116) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for res in list("CELLMARCH_BENCH_WALK_RES", "32,128") {
+        walk_row(&ctx, res, size, frames);
+    }
+}
+
+/// Median frame time of `settings` (one warm-up frame first), or why the device refused it.
+fn frame_ms(
+    ctx: &GpuContext,
+    spline: &Spline,
+    active: &ActiveCells,
+    settings: RenderSettings,
+    camera: &Camera,
+    frames: u32,
+) -> Result<(f64, GpuRenderer), String> {
+    let mut renderer = GpuRenderer::new(ctx, spline, active, settings, camera).map_err(|e| e.to_string())?;
+    renderer.render(camera, 1).map_err(|e| e.to_string())?;
+    let (_, timing) = renderer.render(camera, frames).map_err(|e| e.to_string())?;
+    Ok((timing.median_ms, renderer))
+}
+
+/// "GPU timestamps" or "wall clock": where a renderer's frame times come from.
+fn source(r: &Result<(f64, GpuRenderer), String>) -> &'static str {
+    match r.as_ref().map(|(_, g)| g.timing_source()) {
+        Ok(cellmarch::render::TimingSource::GpuTimestamps) => "GPU timestamps",
+        Ok(cellmarch::render::TimingSource::WallClock) => "wall clock",
+        Err(_) => "-",
+    }
+}
+
+/// One grid's row of the traversal's table.
+fn walk_row(ctx: &GpuContext, res: u32, size: u32, frames: u32) {
+    let spline = fit_scene(Scene::HoleySphere, res, &NoProgress).expect("the scene fits");
+    let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+    let camera = Camera::framing(spline.grid().min, spline.grid().max(), size, size);
+    let exact = |path, precision| RenderSettings {
+        method: Method::Exact,
+        gpu_path: path,
+        precision,
+        ..Default::default()
+    };
+    let raster = frame_ms(
+        ctx,
+        &spline,
+        &active,
+        exact(GpuPath::Raster, Precision::F32),
+        &camera,
+        frames,
+    );
+    let walks = [Precision::F32, Precision::F16]
+        .map(|p| frame_ms(ctx, &spline, &active, exact(GpuPath::Traversal, p), &camera, frames));
+    let sparse = SparseCells::new(&active).expect("the sparse cells fit in memory");
+    let settings = exact(GpuPath::Traversal, Precision::F32);
+    render_sparse(&sparse, &camera, &settings);
+    let mut cpu: Vec<f64> = (0..frames.max(1))
+        .map(|_| {
+            let started = std::time::Instant::now();
+            render_sparse(&sparse, &camera, &settings);
+            started.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    cpu.sort_by(f64::total_cmp);
+    let ms = |r: &Result<(f64, GpuRenderer), String>| match r {
+        Ok((ms, _)) => format!("{ms:.1}"),
+        Err(e) => format!("refused: {e}"),
+    };
+    let ratio = match (&raster, &walks[0]) {
+        (Ok((r, _)), Ok((w, _))) => format!("{:.1}x", r / w),
+        _ => "-".to_string(),
+    };
+    let report = |r: &Result<(f64, GpuRenderer), String>| r.as_ref().ok().and_then(|(_, g)| g.store_report());
+    let bindings = report(&walks[0]).map_or("-".to_string(), |r| {
+        r.binding_bytes
+            .iter()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(" + ")
+    });
+    let per_cell = |r| report(r).map_or("-".to_string(), |r| format!("{:.1}", r.bytes_per_active_cell()));
+    println!(
+        "| {res}^3 | {} | {} ({}) | {} ({}) | {} | {ratio} | {:.1} | {bindings} | {} / {} |",
+        active.len(),
+        ms(&raster),
+        source(&raster),
+        ms(&walks[0]),
+        source(&walks[0]),
+        ms(&walks[1]),
+        cpu[cpu.len() / 2],
+        per_cell(&walks[0]),
+        per_cell(&walks[1]),
+    );
 }
 
 /// The table of one grid and image size.
@@ -86,6 +199,11 @@ fn table(ctx: &GpuContext, spline: &Spline, active: &ActiveCells, size: u32, ste
         layout,
         order,
         steps,
+        path: GpuPath::Raster,
+    };
+    let walk = |name, method, steps| Run {
+        path: GpuPath::Traversal,
+        ..run(name, method, Compact, FrontToBack, steps)
     };
     use {DrawOrder::*, Layout::*, Method::*};
     let runs = [
@@ -95,6 +213,9 @@ fn table(ctx: &GpuContext, spline: &Spline, active: &ActiveCells, size: u32, ste
         run("proposed, compact, index order", Proposed, Compact, Index, steps),
         run("proposed, compact layout", Proposed, Compact, FrontToBack, coarse),
         run("exact (no M)", Exact, Compact, FrontToBack, steps),
+        walk("proposed, traversal", Proposed, steps),
+        walk("proposed, traversal", Proposed, coarse),
+        walk("exact, traversal", Exact, steps),
     ];
     let mut baseline = None;
     let mut reference: Option<RenderOutput> = None;
@@ -105,6 +226,7 @@ fn table(ctx: &GpuContext, spline: &Spline, active: &ActiveCells, size: u32, ste
             order: r.order,
             steps: r.steps,
             bisection: 10,
+            gpu_path: r.path,
             ..Default::default()
         };
         let mut renderer = GpuRenderer::new(ctx, spline, active, settings, &camera).expect("upload");
@@ -118,7 +240,7 @@ fn table(ctx: &GpuContext, spline: &Spline, active: &ActiveCells, size: u32, ste
             .sum();
         let ms = timing.median_ms;
         let base = *baseline.get_or_insert(ms);
-        let (fragments, missed) = if r.method == Exact {
+        let (fragments, missed) = if r.method == Exact && r.path == GpuPath::Raster {
             (
                 exact_fragments(ctx, spline, active, &camera, &mut renderer),
                 missed(reference.as_ref(), &out),
@@ -140,10 +262,10 @@ fn table(ctx: &GpuContext, spline: &Spline, active: &ActiveCells, size: u32, ste
             bytes as f64 / active.len() as f64,
             out.hit_count()
         );
-        if (r.method, r.layout, r.order, r.steps) == (Proposed, Compact, FrontToBack, steps) {
+        if (r.method, r.layout, r.order, r.steps, r.path) == (Proposed, Compact, FrontToBack, steps, GpuPath::Raster) {
             reference = Some(out);
         }
-        if r.method == Exact {
+        if r.method == Exact && r.path == GpuPath::Raster {
             floors(&mut renderer, &camera, frames, base);
         }
     }

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use cellmarch::field::{ActiveSearch, NoProgress, Scene, fit_scene};
-use cellmarch::render::{Camera, DepthMode, GpuContext, GpuRenderer, HostDrawing, HostTarget, RenderSettings};
+use cellmarch::render::{Camera, DepthMode, GpuContext, GpuPath, GpuRenderer, HostDrawing, HostTarget, RenderSettings};
 use glam::{DMat4, DVec3, Mat4, Vec3};
 use support::{BoxPlacement, DEPTH_FORMAT, MeshBox, OFFSCREEN_FORMAT, Offscreen};
 use winit::application::ApplicationHandler;
@@ -117,6 +117,8 @@ impl Host {
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
         let settings = RenderSettings {
             depth: DepthMode::Hit,
+            // A host's pass takes the rasterized cells (the traversal draws into its own targets).
+            gpu_path: GpuPath::Raster,
             ..RenderSettings::default()
         };
         let (view, projection) = view_and_projection(config.width, config.height);

@@ -33,10 +33,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .render(&camera, 1)?
                 .0
         }
-        None => render_sparse(&SparseCells::new(&active), &camera, &settings),
+        None => render_sparse(&SparseCells::new(&active)?, &camera, &settings),
     };
     #[cfg(not(feature = "gpu"))]
-    let frame = render_sparse(&SparseCells::new(&active), &camera, &settings);
+    let frame = render_sparse(&SparseCells::new(&active)?, &camera, &settings);
     frame.write_png(&out.join("headless.png"))?;
     frame.write_depth_exr(&out.join("headless-depth.exr"))?;
     println!(

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # scripts/device-check.sh OUT_DIR: the checks for a machine with a real GPU, in
 # one run. Prints the adapter, runs the GPU tests (which must run on the GPU:
-# CELLMARCH_REQUIRE_GPU=1), then the paper bench at the paper's 1440x1440 on the
-# holey sphere, Venus and Armadillo (as much of its `full` profile as fits in
-# about 8 minutes on a desktop-class GPU), and writes the bench's report, CSV
-# and plots, the adapter and the test logs to OUT_DIR.
+# CELLMARCH_REQUIRE_GPU=1), then the traversal against the raster path at the
+# paper's 1440x1440 (`cargo bench --bench render`'s traversal table, the holey
+# sphere at 128^3 to 2048^3), then the paper bench at 1440x1440 on the holey
+# sphere, Venus and Armadillo (its rows include the traversal; as much of its
+# `full` profile as fits in about 8 minutes on a desktop-class GPU), and writes
+# the bench's report, CSV and plots, the adapter and the test logs to OUT_DIR.
 #
 # CELLMARCH_DEVICE_PROFILE=short runs a small bench instead (the holey sphere
 # at 16^3 and 32^3, 128x128): minutes on lavapipe, to try the script without a
@@ -49,6 +51,17 @@ stamp "GPU tests"
   cargo test -p cellmarch --test library --test compositing
   cargo test -p cellmarch-app
 } 2>&1 | tee "$out/gpu-tests.txt"
+
+stamp "traversal against raster ($profile)"
+if [ "$profile" = short ]; then
+  walk_res=32,64 walk_size=256
+else
+  walk_res=128,512,1024,2048 walk_size=1440
+fi
+CELLMARCH_BENCH_RES=32 CELLMARCH_BENCH_SIZE=256 CELLMARCH_BENCH_FRAMES="$frames" \
+  CELLMARCH_BENCH_WALK_RES="$walk_res" CELLMARCH_BENCH_WALK_SIZE="$walk_size" \
+  cargo bench --bench render 2>&1 | tee "$out/traversal-bench.txt"
+grep -q "^| ${walk_res##*,}^3 " "$out/traversal-bench.txt"
 
 stamp "paper bench ($profile)"
 export CELLMARCH_BENCH_OUT="$out/paper-bench"

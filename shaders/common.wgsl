@@ -45,6 +45,14 @@ struct Frame {
     ray_x_pad: f32,
     ray_y: vec3<f32>,
     ray_y_pad: f32,
+    // The eye in cells from the grid's min corner: the integer part (its cell)
+    // and the rest, so that positions relative to the eye's cell take a cell's
+    // offset in exact integers (cell-local precision at any grid size).
+    eye_cell: vec3<i32>,
+    // The image height in pixels.
+    image_height: u32,
+    eye_frac: vec3<f32>,
+    eye_frac_pad: f32,
 };
 
 // The direction of the ray through framebuffer position `pixel`: the same for

@@ -135,58 +135,24 @@ fn fs_discard(in: VsOut) -> Shaded {
     discard;
 }
 
-var<private> coef: array<f32, 27>;
-var<private> cell_lo: vec3<f32>;
-
-fn local_at(s: f32) -> vec3<f32> {
-    return (ray_start - cell_lo + ray_dir * s) / frame.h;
-}
-
-fn bernstein_lines(bz: vec3<f32>, by: vec3<f32>, bx: vec3<f32>) -> f32 {
-    let p0 = dot(vec3<f32>(
-        dot(vec3<f32>(coef[0], coef[1], coef[2]), bz),
-        dot(vec3<f32>(coef[3], coef[4], coef[5]), bz),
-        dot(vec3<f32>(coef[6], coef[7], coef[8]), bz)), by);
-    let p1 = dot(vec3<f32>(
-        dot(vec3<f32>(coef[9], coef[10], coef[11]), bz),
-        dot(vec3<f32>(coef[12], coef[13], coef[14]), bz),
-        dot(vec3<f32>(coef[15], coef[16], coef[17]), bz)), by);
-    let p2 = dot(vec3<f32>(
-        dot(vec3<f32>(coef[18], coef[19], coef[20]), bz),
-        dot(vec3<f32>(coef[21], coef[22], coef[23]), bz),
-        dot(vec3<f32>(coef[24], coef[25], coef[26]), bz)), by);
-    return dot(vec3<f32>(p0, p1, p2), bx);
-}
-
-fn tensor_at(s: f32) -> f32 {
-    let u = local_at(s);
-    return bernstein_lines(bern(u.z), bern(u.y), bern(u.x));
-}
-
-fn gradient_at(s: f32) -> vec3<f32> {
-    let u = local_at(s);
-    let g = vec3<f32>(
-        bernstein_lines(bern(u.z), bern(u.y), bern_d(u.x)),
-        bernstein_lines(bern(u.z), bern_d(u.y), bern(u.x)),
-        bernstein_lines(bern_d(u.z), bern(u.y), bern(u.x)),
-    );
-    return g / frame.h;
-}
-
-
 // Where the pixel's ray of fragment `in` enters (x) and leaves (y) the cell-local
 // box lo..hi of its cell, as distances from the eye; it misses where y <= x. The
 // ray comes from the pixel and the eye, not from the interpolated position (whose
 // rounding moves it by a thousandth of a cell far from the origin): every cell of
-// a pixel then marches the same ray, so that no crack opens between two. Sets
-// `cell_lo` and `ray_dir`.
+// a pixel then marches the same ray, so that no crack opens between two. Every
+// position is taken in cells relative to the eye's cell, the cell's offset from
+// it an exact integer: the face two cells share gives both the same distance,
+// and the same point, at any grid size. Sets `cell_rel`, `ray_dir` and
+// `ray_dir_cells`.
+var<private> cell_rel: vec3<f32>;
+
 fn pixel_span(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
-    cell_lo = vec3<f32>(in.cell_ijk) * frame.h;
+    cell_rel = vec3<f32>(vec3<i32>(in.cell_ijk) - frame.eye_cell);
     ray_dir = pixel_ray(in.clip.xy);
-    let eye = frame.eye - cell_lo;
+    ray_dir_cells = ray_dir / frame.h;
     return vec2<f32>(
-        entry_distance(eye, ray_dir, lo * frame.h, hi * frame.h),
-        exit_distance(eye, ray_dir, lo * frame.h, hi * frame.h),
+        entry_distance(frame.eye_frac, ray_dir_cells, cell_rel + lo, cell_rel + hi),
+        exit_distance(frame.eye_frac, ray_dir_cells, cell_rel + lo, cell_rel + hi),
     );
 }
 
@@ -203,5 +169,6 @@ fn begin_fragment(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
         coef[n] = bitcast<f32>(chunk_word(at.x, at.y * CELL_WORDS + n));
     }
     ray_start = frame.eye + ray_dir * span.x;
+    seg_local = (frame.eye_frac + ray_dir_cells * span.x) - cell_rel;
     return span.y - span.x;
 }

@@ -23,7 +23,7 @@
 //! let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
 //! let g = spline.grid();
 //! let camera = Camera::framing(g.min, g.max(), 64, 64);
-//! let frame = render_sparse(&SparseCells::new(&active), &camera, &RenderSettings::default());
+//! let frame = render_sparse(&SparseCells::new(&active).unwrap(), &camera, &RenderSettings::default());
 //! assert!(frame.hit_count() > 0);
 //! // frame.write_png(path), frame.write_depth_exr(path); frame.depth is view-axis Z.
 //! ```

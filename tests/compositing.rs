@@ -10,7 +10,7 @@ mod support;
 
 use cellmarch::field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_scene};
 use cellmarch::render::{
-    Camera, DepthMode, GpuContext, GpuRenderer, HostTarget, Method, RenderSettings, SparseCells, render_sparse,
+    Camera, DepthMode, GpuContext, GpuPath, GpuRenderer, HostTarget, Method, RenderSettings, SparseCells, render_sparse,
 };
 use cellmarch_testkit::gpu;
 use glam::{DMat4, DVec3, Mat4, Vec3};
@@ -43,7 +43,7 @@ fn expected(camera: &Camera, active: &ActiveCells, placement: &BoxPlacement, mar
         method: Method::Exact,
         ..RenderSettings::default()
     };
-    let surface = render_sparse(&SparseCells::new(active), camera, &exact);
+    let surface = render_sparse(&SparseCells::new(active).unwrap(), camera, &exact);
     let forward = camera.frame().forward;
     let (lo, hi) = (placement.lo.as_dvec3(), placement.hi.as_dvec3());
     let front: Vec<Front> = (0..SIZE * SIZE)
@@ -144,6 +144,8 @@ fn settings(method: Method, depth: DepthMode) -> RenderSettings {
         method,
         depth,
         steps: 1000,
+        // A host's pass takes the rasterized cells.
+        gpu_path: GpuPath::Raster,
         ..RenderSettings::default()
     }
 }

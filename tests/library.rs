@@ -19,7 +19,7 @@ fn the_headless_path_renders_and_writes_image_and_depth_on_gpu_and_cpu() {
     let grid = spline.grid();
     let camera = Camera::framing(grid.min, grid.max(), 96, 96);
     let settings = RenderSettings::default();
-    let cpu = render_sparse(&SparseCells::new(&active), &camera, &settings);
+    let cpu = render_sparse(&SparseCells::new(&active).unwrap(), &camera, &settings);
     assert!(cpu.hit_count() > 96 * 96 / 10, "{} pixels hit", cpu.hit_count());
     let dir = std::env::temp_dir().join(format!("cellmarch-library-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

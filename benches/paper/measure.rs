@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use cellmarch::field::{ActiveCells, ActiveSearch, NoProgress, ScanFitOptions, Spline, fit_scan, fit_scene, io};
 use cellmarch::render::{
-    Accuracy, Camera, GpuContext, GpuRenderer, Layout, MAX_STEPS, Method, RenderError, RenderOutput, RenderSettings,
-    SparseCells, TimingSource, render_sparse,
+    Accuracy, Camera, GpuContext, GpuPath, GpuRenderer, Layout, MAX_STEPS, Method, Precision, RenderError,
+    RenderOutput, RenderSettings, SparseCells, TimingSource, render_sparse,
 };
 
 use crate::config::{BISECTION, Config, SceneSource};
@@ -19,32 +19,66 @@ pub struct MethodSpec {
     pub key: &'static str,
     pub method: Method,
     pub layout: Layout,
+    pub path: GpuPath,
+    pub precision: Precision,
 }
 
-pub const METHODS: [MethodSpec; 4] = [
+pub const METHODS: [MethodSpec; 7] = [
     MethodSpec {
         label: "conventional",
         key: "conventional",
         method: Method::Conventional,
         layout: Layout::Compact,
+        path: GpuPath::Raster,
+        precision: Precision::F32,
     },
     MethodSpec {
         label: "proposed, paper layout",
         key: "proposed-paper",
         method: Method::Proposed,
         layout: Layout::Paper,
+        path: GpuPath::Raster,
+        precision: Precision::F32,
     },
     MethodSpec {
         label: "proposed, compact layout",
         key: "proposed-compact",
         method: Method::Proposed,
         layout: Layout::Compact,
+        path: GpuPath::Raster,
+        precision: Precision::F32,
     },
     MethodSpec {
         label: "exact (no M)",
         key: "exact",
         method: Method::Exact,
         layout: Layout::Compact,
+        path: GpuPath::Raster,
+        precision: Precision::F32,
+    },
+    MethodSpec {
+        label: "proposed, traversal",
+        key: "proposed-traversal",
+        method: Method::Proposed,
+        layout: Layout::Compact,
+        path: GpuPath::Traversal,
+        precision: Precision::F32,
+    },
+    MethodSpec {
+        label: "exact, traversal",
+        key: "exact-traversal",
+        method: Method::Exact,
+        layout: Layout::Compact,
+        path: GpuPath::Traversal,
+        precision: Precision::F32,
+    },
+    MethodSpec {
+        label: "exact, traversal, f16",
+        key: "exact-traversal-f16",
+        method: Method::Exact,
+        layout: Layout::Compact,
+        path: GpuPath::Traversal,
+        precision: Precision::F16,
     },
 ];
 
@@ -196,7 +230,7 @@ pub fn case(ctx: &GpuContext, config: &Config, source: &SceneSource, res: u32, s
 /// The CPU `exact` reference at [`REFERENCE_TOLERANCE`], checked against a
 /// CPU march of [`FINE_STEPS_PER_CELL`] steps per cell.
 fn reference(active: &ActiveCells, camera: &Camera, cell: f64) -> (RenderOutput, ReferenceCheck) {
-    let sparse = SparseCells::new(active);
+    let sparse = SparseCells::new(active).expect("the sparse cells fit in memory");
     let exact = RenderSettings {
         method: Method::Exact,
         tolerance: REFERENCE_TOLERANCE,
@@ -247,6 +281,8 @@ fn run_method(
     let settings = RenderSettings {
         method: method.method,
         layout: method.layout,
+        gpu_path: method.path,
+        precision: method.precision,
         steps: 10,
         bisection: BISECTION,
         ..Default::default()

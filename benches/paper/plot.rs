@@ -8,11 +8,14 @@ use crate::report::pareto_flags;
 
 /// Errors below this are drawn at it (the log axis has no 0).
 const ERROR_FLOOR: f64 = 1e-6;
-const COLOURS: [RGBColor; 4] = [
+const COLOURS: [RGBColor; 7] = [
     RGBColor(200, 60, 40),
     RGBColor(40, 110, 200),
     RGBColor(30, 160, 90),
     RGBColor(150, 60, 180),
+    RGBColor(230, 150, 20),
+    RGBColor(20, 20, 20),
+    RGBColor(120, 120, 120),
 ];
 
 fn xy(ms: f64, error: f64) -> (f64, f64) {

@@ -23,6 +23,8 @@ pub fn render_words(args: &RenderArgs, output: &Path) -> Vec<String> {
     input_words(&mut w, &args.input, &d.input);
     w.value_if("--method", &enum_name(args.method), args.method != d.method);
     w.value_if("--layout", &enum_name(args.layout), args.layout != d.layout);
+    w.value_if("--gpu-path", &enum_name(args.gpu_path), args.gpu_path != d.gpu_path);
+    w.value_if("--precision", &enum_name(args.precision), args.precision != d.precision);
     w.number_if("--steps", args.steps, args.steps != d.steps);
     w.number_if("--bisection", args.bisection, args.bisection != d.bisection);
     w.number_if("--tolerance", args.tolerance, args.tolerance != d.tolerance);

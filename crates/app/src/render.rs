@@ -7,14 +7,15 @@ use anyhow::{Context, Result, bail};
 use cellmarch_field::human_bytes;
 use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
 use cellmarch_render::{
-    BufferBytes, Camera, ColorBy, CpuScene, DepthMode, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuRenderer,
-    Layout, Method, RenderError, RenderOutput, RenderSettings, RendererChoice, RendererKind, Shading, SparseCells,
-    TimingSource, adapter_label, check_dense_memory, choose_renderer, dense_cells_checked, render_cpu, render_sparse,
+    BufferBytes, Camera, ColorBy, CpuScene, DepthMode, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuPath,
+    GpuRenderer, Layout, Method, Precision, RenderError, RenderOutput, RenderSettings, RendererChoice, RendererKind,
+    Shading, SparseCells, TimingSource, adapter_label, check_dense_memory, choose_renderer, dense_cells_checked,
+    render_cpu, render_sparse,
 };
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::cli::{ColorByArg, DepthArg, LayoutArg, MethodArg, OrderArg, RenderArgs, search};
+use crate::cli::{ColorByArg, DepthArg, GpuPathArg, LayoutArg, MethodArg, OrderArg, PrecisionArg, RenderArgs, search};
 use crate::input;
 use crate::progress::timed;
 
@@ -159,6 +160,14 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
             LayoutArg::Paper => Layout::Paper,
             LayoutArg::Compact => Layout::Compact,
         },
+        gpu_path: match args.gpu_path {
+            GpuPathArg::Traversal => GpuPath::Traversal,
+            GpuPathArg::Raster => GpuPath::Raster,
+        },
+        precision: match args.precision {
+            PrecisionArg::F32 => Precision::F32,
+            PrecisionArg::F16 => Precision::F16,
+        },
         steps: args.steps,
         bisection: args.bisection,
         tolerance: args.tolerance,
@@ -258,7 +267,7 @@ fn render_on_cpu(
     };
     let sparse = match settings.method {
         Method::Conventional => None,
-        _ => Some(timed("sparse cells", || SparseCells::new(active))),
+        _ => Some(timed("sparse cells", || SparseCells::new(active))?),
     };
     let scene = CpuScene::Dense {
         grid: *spline.grid(),

@@ -367,6 +367,40 @@ fn a_grid_over_the_host_memory_is_refused_up_front_with_the_estimate() {
 }
 
 #[test]
+fn a_small_file_declaring_a_huge_grid_is_refused_by_the_cpu_traversal_in_one_message() {
+    use cellmarch_field::{CoefficientBricks, Grid, Spline};
+    // One brick of a sphere in the corner of 2^20 cells per axis: a file of a
+    // few KB whose sparse traversal's brick table (a u32 per 8^3 cells) is 8 PiB.
+    let dims = [1u32 << 20; 3];
+    let grid = Grid::new(dims, glam::DVec3::ZERO, glam::DVec3::splat(f64::from(dims[0]))).unwrap();
+    let mut store = CoefficientBricks::new(dims.map(|n| n + 2));
+    let sphere: Vec<f32> = (0..512)
+        .map(|m| (glam::Vec3::new((m / 64) as f32, (m / 8 % 8) as f32, (m % 8) as f32) - 4.0).length() - 2.5)
+        .collect();
+    store.insert_brick([0; 3], &sphere);
+    let dir = tempfile::tempdir().unwrap();
+    let (field, png) = (dir.path().join("huge.cmf"), dir.path().join("never.png"));
+    cellmarch_field::io::save_cmf(&Spline::new(grid, store).unwrap(), &field).unwrap();
+    let err = fails(&[
+        "render",
+        field.to_str().unwrap(),
+        "--renderer",
+        "cpu",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error")).collect();
+    assert_eq!(errors.len(), 1, "one clear message: {err}");
+    assert!(errors[0].contains("1048576x1048576x1048576 grid"), "{err}");
+    assert!(
+        errors[0].contains("9007.2 TB of host memory"),
+        "the 2^51 bricks' u32 each: {err}"
+    );
+    assert!(errors[0].contains("are available"), "{err}");
+    assert!(!png.exists());
+}
+
+#[test]
 fn outputs_go_to_writable_places_and_replace_old_files_whole() {
     let dir = tempfile::tempdir().unwrap();
     let render = |out: &str| {
@@ -679,7 +713,8 @@ fn every_adapter_setup_gives_the_cpus_picture_and_says_which_renderer_ran() {
         if name == "no-such-adapter" {
             assert_eq!(which, "cpu", "{name}: {err}");
         }
-        if err.contains("llvmpipe") && err.contains("(Gl)") {
+        // (Under no-such-adapter the adapters are only listed, none is examined.)
+        if name != "no-such-adapter" && err.contains("llvmpipe") && err.contains("(Gl)") {
             // Mesa's GL adapter (scripts/test.sh installs its EGL) is found, and passed over.
             assert!(err.contains("(Gl) skipped: R32Float is not renderable"), "{err}");
         }

@@ -100,6 +100,15 @@ pub struct RenderArgs {
     /// The device layout of `proposed`.
     #[arg(long, value_enum, default_value_t = LayoutArg::Compact)]
     pub layout: LayoutArg,
+    /// How the GPU finds each pixel's cells for `proposed` (compact layout) and
+    /// `exact`: a compute pass walking the sparse cells along each ray
+    /// (a frame costs its pixels), or rasterizing every active cell (a frame
+    /// costs its cells).
+    #[arg(long, value_enum, default_value_t = GpuPathArg::Traversal)]
+    pub gpu_path: GpuPathArg,
+    /// The traversal's stored coefficients: f32, or f16 (half the memory).
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F32)]
+    pub precision: PrecisionArg,
     /// M: marching steps over the domain's diagonal (the step is diagonal / M).
     #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u32).range(1..=i64::from(cellmarch_render::MAX_STEPS)), allow_negative_numbers = true)]
     pub steps: u32,
@@ -261,6 +270,24 @@ pub enum LayoutArg {
     /// Cubes from the vertex shader ([`COMPACT_CELL_BYTES`] bytes per active cell).
     #[value(help = format!("Cubes from the vertex shader ({COMPACT_CELL_BYTES} bytes per active cell)"))]
     Compact,
+}
+
+/// How the GPU finds the active cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GpuPathArg {
+    /// Walk the sparse cells along each ray (a compute pass).
+    Traversal,
+    /// Rasterize each active cell.
+    Raster,
+}
+
+/// The traversal's coefficient precision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PrecisionArg {
+    /// 32-bit floats.
+    F32,
+    /// 16-bit floats.
+    F16,
 }
 
 /// Draw orders.

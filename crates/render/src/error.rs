@@ -23,6 +23,22 @@ pub enum RenderError {
         /// Bytes the device offers.
         available: u64,
     },
+    /// The data does not fit the host's memory (the CPU renderer's cells, or
+    /// what is built on the host before an upload): refused before anything
+    /// is allocated.
+    #[error(
+        "{what} needs {} of host memory, but {} are available",
+        cellmarch_field::human_bytes(*needed),
+        cellmarch_field::human_bytes(*available)
+    )]
+    HostMemory {
+        /// What was to be built.
+        what: String,
+        /// Bytes needed.
+        needed: u64,
+        /// Bytes available (`cellmarch_field::available_memory`).
+        available: u64,
+    },
     /// A camera parameter is wrong.
     #[error("{what}: {message}")]
     BadCamera {

@@ -34,9 +34,13 @@ pub use error::RenderError;
 #[cfg(feature = "gpu")]
 pub use gpu::{
     AdapterChoice, BufferBytes, CellGeometry, FragmentCount, FrameTiming, GpuContext, GpuRenderer, HostDrawing,
-    HostTarget, TimingSource, adapter_label, choose_display_adapter, is_software, missing_capabilities,
+    HostTarget, StoreLayout, StoreReport, TimingSource, adapter_label, choose_display_adapter, is_software,
+    missing_capabilities,
 };
 pub use march::march_segment;
 pub use output::RenderOutput;
-pub use settings::{ColorBy, DepthMode, DrawOrder, Layout, MAX_BISECTION, MAX_STEPS, Method, RenderSettings, Shading};
+pub use settings::{
+    ColorBy, DepthMode, DrawOrder, GpuPath, Layout, MAX_BISECTION, MAX_STEPS, Method, Precision, RenderSettings,
+    Shading,
+};
 pub use sparse::{SPARSE_BRICK_EDGE_CELLS, SparseCells, render_sparse};

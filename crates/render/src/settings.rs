@@ -31,6 +31,32 @@ pub enum Layout {
     Compact,
 }
 
+/// How the GPU finds a pixel's active cells for `proposed` and `exact`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GpuPath {
+    /// Rasterize each active cell's cube (or surface box): a frame costs what
+    /// its cells cost.
+    Raster,
+    /// A compute pass walks each pixel's ray through the bricks and cells of
+    /// the sparse grid to its first hit (`crate::SparseCells`' algorithm on the
+    /// device), the coefficients shared by neighbouring cells: a frame costs
+    /// what its pixels cost. Writes the hit's depth.
+    #[default]
+    Traversal,
+}
+
+/// The precision of the traversal's stored B-spline coefficients.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// 32-bit floats.
+    #[default]
+    F32,
+    /// 16-bit floats (half the store; values beyond +-65504 are clamped).
+    F16,
+}
+
 /// In which order the active cells are drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -121,8 +147,13 @@ pub struct RenderSettings {
     pub tolerance: f64,
     /// Shading.
     pub shading: Shading,
-    /// The depth written to the depth buffer.
+    /// The depth written to the depth buffer (the raster path's choice; the
+    /// traversal always writes the hit's).
     pub depth: DepthMode,
+    /// How the GPU finds the active cells of `proposed` and `exact`.
+    pub gpu_path: GpuPath,
+    /// The traversal's coefficient precision.
+    pub precision: Precision,
 }
 
 impl Default for RenderSettings {
@@ -136,6 +167,8 @@ impl Default for RenderSettings {
             tolerance: crate::exact::DEFAULT_TOLERANCE,
             shading: Shading::default(),
             depth: DepthMode::Face,
+            gpu_path: GpuPath::default(),
+            precision: Precision::default(),
         }
     }
 }
@@ -185,6 +218,12 @@ impl RenderSettings {
             });
         }
         Ok(())
+    }
+
+    /// Whether the GPU walks the sparse cells (`proposed`, compact layout, or
+    /// `exact`, with [`GpuPath::Traversal`]) rather than rasterizing them.
+    pub fn traverses(&self) -> bool {
+        self.gpu_path == GpuPath::Traversal && self.draws_compact_cells()
     }
 
     /// Whether the method draws the compact layout's cells (`proposed` with

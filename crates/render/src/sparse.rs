@@ -29,6 +29,7 @@ use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
 use crate::cpu::{PixelHit, SegmentSolver, exact_segment, outward, render_pixels};
+use crate::error::RenderError;
 use crate::march::march_cell;
 use crate::output::RenderOutput;
 use crate::settings::RenderSettings;
@@ -39,10 +40,68 @@ pub const SPARSE_BRICK_EDGE_CELLS: u32 = 8;
 /// Table entries from here up are empty bricks: `EMPTY + d` for one whose
 /// nearest occupied brick is d >= 1 bricks away (Chebyshev distance, counted up
 /// to [`MAX_SKIP`]); entries below are indices of brick records.
-const EMPTY: u32 = u32::MAX - MAX_SKIP;
+pub(crate) const EMPTY: u32 = u32::MAX - MAX_SKIP;
 
 /// The largest distance an empty brick's table entry holds.
-const MAX_SKIP: u32 = 255;
+pub(crate) const MAX_SKIP: u32 = 255;
+
+/// Bricks along each axis of a grid of `cell_dims` cells.
+pub(crate) fn brick_dims(cell_dims: [u32; 3]) -> [u32; 3] {
+    cell_dims.map(|n| n.div_ceil(SPARSE_BRICK_EDGE_CELLS))
+}
+
+/// The table entry of brick `b` of `brick_dims`, x fastest, in 64 bits: a grid
+/// of 2^20 cells per axis has 2^51 bricks.
+#[inline(always)]
+pub(crate) fn brick_index(brick_dims: [u32; 3], b: [u32; 3]) -> u64 {
+    crate::dense::linear_index(brick_dims, b)
+}
+
+/// The entries of the dense brick table of `brick_dims` bricks (one u32
+/// each), counted in 64 bits; refused with [`RenderError::HostMemory`] before
+/// anything is allocated where the table would not fit in the host's
+/// available memory (`cellmarch_field::available_memory`).
+pub(crate) fn brick_table_entries(brick_dims: [u32; 3]) -> Result<usize, RenderError> {
+    let entries = brick_dims.iter().try_fold(1u64, |n, &d| n.checked_mul(u64::from(d)));
+    let needed = entries
+        .and_then(|n| n.checked_mul(size_of::<u32>() as u64))
+        .unwrap_or(u64::MAX);
+    // Past the address space (a 32-bit host), nothing can be allocated.
+    let addressable = entries
+        .and_then(|n| usize::try_from(n).ok())
+        .filter(|n| n.checked_mul(size_of::<u32>()).is_some());
+    let available = cellmarch_field::available_memory();
+    match addressable {
+        Some(n) if needed <= available => Ok(n),
+        _ => {
+            let [x, y, z] = brick_dims;
+            Err(RenderError::HostMemory {
+                what: format!(
+                    "a brick table of {x}x{y}x{z} bricks ({SPARSE_BRICK_EDGE_CELLS}^3 cells each, a u32 per brick)"
+                ),
+                needed,
+                available,
+            })
+        }
+    }
+}
+
+/// Refuses `what` where `needed` bytes exceed the host's available memory.
+fn check_host_memory(needed: u64, what: impl FnOnce() -> String) -> Result<(), RenderError> {
+    let available = cellmarch_field::available_memory();
+    if needed > available {
+        return Err(RenderError::HostMemory {
+            what: what(),
+            needed,
+            available,
+        });
+    }
+    Ok(())
+}
+
+/// Host bytes [`SparseCells::new`] takes per active cell, at most: its sort
+/// key, its [`Cell`] and a brick record.
+const BYTES_PER_ACTIVE_CELL: u64 = (size_of::<(u64, u32, u32)>() + size_of::<Cell>() + size_of::<Brick>()) as u64;
 
 /// One brick with active cells.
 #[derive(Debug, Clone, Copy)]
@@ -167,15 +226,49 @@ pub struct SparseCells {
 impl SparseCells {
     /// Sorts `active` into bricks; each cell's surface box is clipped when a
     /// ray first reaches it.
-    pub fn new(active: &ActiveCells) -> Self {
+    ///
+    /// Refused with [`RenderError::HostMemory`], before anything is allocated,
+    /// where the dense brick table (a u32 per brick of the whole grid: a grid
+    /// of 2^20 cells per axis would need 8 PiB) and the cells would not fit in
+    /// the host's available memory; with [`RenderError::BadSetting`] where
+    /// there are more active cells than the records' u32 positions hold.
+    pub fn new(active: &ActiveCells) -> Result<Self, RenderError> {
         let grid = *active.grid();
-        let brick_dims = grid.dims.map(|n| n.div_ceil(SPARSE_BRICK_EDGE_CELLS));
+        let brick_dims = brick_dims(grid.dims);
+        if active.len() as u64 >= u64::from(EMPTY) {
+            return Err(RenderError::BadSetting {
+                what: "active cells",
+                message: format!(
+                    "{} for the sparse traversal, which holds fewer than {EMPTY} (a coarser grid has fewer)",
+                    active.len()
+                ),
+            });
+        }
+        let [x, y, z] = grid.dims;
+        let entries = brick_table_entries(brick_dims).map_err(|e| match e {
+            RenderError::HostMemory {
+                what,
+                needed,
+                available,
+            } => RenderError::HostMemory {
+                what: format!("the sparse traversal of the {x}x{y}x{z} grid: {what}"),
+                needed,
+                available,
+            },
+            e => e,
+        })?;
+        let needed = (entries * size_of::<u32>()) as u64 + active.len() as u64 * BYTES_PER_ACTIVE_CELL;
+        check_host_memory(needed, || {
+            format!(
+                "the sparse traversal of the {x}x{y}x{z} grid (its brick table and {} active cells)",
+                active.len()
+            )
+        })?;
         // (brick, bit, active index), in brick and mask order.
-        let mut order: Vec<(u32, u32, u32)> = (0..active.len())
+        let mut order: Vec<(u64, u32, u32)> = (0..active.len())
             .map(|n| {
                 let c = active.cell_index(n);
-                let b = c.map(|v| v / SPARSE_BRICK_EDGE_CELLS);
-                let brick = (b[2] * brick_dims[1] + b[1]) * brick_dims[0] + b[0];
+                let brick = brick_index(brick_dims, c.map(|v| v / SPARSE_BRICK_EDGE_CELLS));
                 let bit = c[0] % SPARSE_BRICK_EDGE_CELLS
                     + SPARSE_BRICK_EDGE_CELLS * (c[1] % SPARSE_BRICK_EDGE_CELLS)
                     + SPARSE_BRICK_EDGE_CELLS * SPARSE_BRICK_EDGE_CELLS * (c[2] % SPARSE_BRICK_EDGE_CELLS);
@@ -187,11 +280,12 @@ impl SparseCells {
             .par_iter()
             .map(|&(_, _, n)| Cell::new(active.cells()[n as usize]))
             .collect();
-        let mut table = vec![EMPTY; brick_dims.iter().map(|&n| n as usize).product()];
+        let mut table = vec![EMPTY; entries];
         let mut bricks: Vec<Brick> = Vec::new();
         for (position, &(brick, bit, _)) in order.iter().enumerate() {
-            if table[brick as usize] >= EMPTY {
-                table[brick as usize] = bricks.len() as u32;
+            let entry = &mut table[brick as usize];
+            if *entry >= EMPTY {
+                *entry = bricks.len() as u32;
                 bricks.push(Brick {
                     mask: [0; 8],
                     first: [position as u32; 8],
@@ -227,14 +321,14 @@ impl SparseCells {
                 || (DVec3::INFINITY, DVec3::NEG_INFINITY),
                 |a, b| (a.0.min(b.0), a.1.max(b.1)),
             );
-        Self {
+        Ok(Self {
             grid,
             brick_dims,
             table,
             bricks,
             cells,
             bounds: (lo, hi),
-        }
+        })
     }
 
     /// The grid.
@@ -257,8 +351,7 @@ impl SparseCells {
     /// The active cell `cell` (grid indices), if any.
     #[cfg(test)]
     fn find(&self, cell: [u32; 3]) -> Option<&BernsteinCell> {
-        let b = cell.map(|v| v / SPARSE_BRICK_EDGE_CELLS);
-        let slot = self.table[((b[2] * self.brick_dims[1] + b[1]) * self.brick_dims[0] + b[0]) as usize];
+        let slot = self.table[brick_index(self.brick_dims, cell.map(|v| v / SPARSE_BRICK_EDGE_CELLS)) as usize];
         let brick = self.bricks.get(slot as usize)?;
         let bit = cell[0] % SPARSE_BRICK_EDGE_CELLS
             + SPARSE_BRICK_EDGE_CELLS * (cell[1] % SPARSE_BRICK_EDGE_CELLS)
@@ -280,7 +373,9 @@ impl SparseCells {
         }
         let [nx, ny, nz] = self.brick_dims;
         let brick_dims = [nx as i32, ny as i32, nz as i32];
-        let strides = [1, brick_dims[0], brick_dims[0] * brick_dims[1]];
+        // In 64 bits: past 2^31 bricks (a grid beyond 10^4 cells per axis) an
+        // i32 index would wrap.
+        let strides = [1, i64::from(nx), i64::from(nx) * i64::from(ny)];
         let brick = f64::from(SPARSE_BRICK_EDGE_CELLS);
         let mut bricks = Dda::new(&ray, t0, t1, DVec3::ZERO, brick, brick_dims, strides);
         // A bound on the loop: the DDA visits at most nx + ny + nz bricks, and
@@ -311,7 +406,8 @@ impl SparseCells {
                 continue;
             }
             let n = SPARSE_BRICK_EDGE_CELLS as i32;
-            let mut cells = Dda::new(&ray, c0, c1, origin, 1.0, [n; 3], [1, n, n * n]);
+            let m = i64::from(n);
+            let mut cells = Dda::new(&ray, c0, c1, origin, 1.0, [n; 3], [1, m, m * m]);
             while let Some(c) = cells.next() {
                 let Some(at) = record.cell(c.index as u32) else {
                     continue;
@@ -361,11 +457,17 @@ impl SparseCells {
 /// Writes into each empty brick's entry of `table` its Chebyshev distance to
 /// the nearest occupied brick (capped at [`MAX_SKIP`]): a breadth-first search
 /// from the occupied bricks over the 26 neighbours, whose layers are exactly
-/// the distances.
-fn mark_distances(table: &mut [u32], dims: [u32; 3]) {
+/// the distances. An entry of `EMPTY + 0` (no distance) marks a brick not yet
+/// reached, so that no memory beside the table and the search's layers is taken.
+pub(crate) fn mark_distances(table: &mut [u32], dims: [u32; 3]) {
     let [nx, ny, nz] = dims.map(|n| n as usize);
-    let mut frontier: Vec<usize> = (0..table.len()).filter(|&i| table[i] < EMPTY).collect();
-    let mut reached: Vec<bool> = table.iter().map(|&e| e < EMPTY).collect();
+    let mut frontier = Vec::new();
+    for (i, entry) in table.iter_mut().enumerate() {
+        match *entry < EMPTY {
+            true => frontier.push(i),
+            false => *entry = EMPTY,
+        }
+    }
     for distance in 1..=MAX_SKIP {
         let mut next = Vec::new();
         for &i in &frontier {
@@ -374,8 +476,7 @@ fn mark_distances(table: &mut [u32], dims: [u32; 3]) {
                 for y2 in y.saturating_sub(1)..(y + 2).min(ny) {
                     for x2 in x.saturating_sub(1)..(x + 2).min(nx) {
                         let j = (z2 * ny + y2) * nx + x2;
-                        if !reached[j] {
-                            reached[j] = true;
+                        if table[j] == EMPTY {
                             table[j] = EMPTY + distance;
                             next.push(j);
                         }
@@ -390,10 +491,8 @@ fn mark_distances(table: &mut [u32], dims: [u32; 3]) {
     }
     // Beyond the cap (or with no occupied brick at all): the largest distance
     // counted, which still holds.
-    for (entry, &seen) in table.iter_mut().zip(&reached) {
-        if !seen {
-            *entry = EMPTY + MAX_SKIP;
-        }
+    for entry in table.iter_mut().filter(|e| **e == EMPTY) {
+        *entry = EMPTY + MAX_SKIP;
     }
 }
 
@@ -472,10 +571,10 @@ fn max(x: f64, y: f64) -> f64 {
 /// few dozen steps at most, so the sum does not drift).
 struct Dda {
     cell: [i32; 3],
-    index: i32,
+    index: i64,
     /// Per axis: the voxel step (+-1), the index step, the steps left.
     step: [i32; 3],
-    index_step: [i32; 3],
+    index_step: [i64; 3],
     left: [i32; 3],
     t_next: [f64; 3],
     t_delta: [f64; 3],
@@ -487,7 +586,7 @@ struct Dda {
 /// One voxel of a [`Dda`]: its coordinates, linear index and [enter, exit] range.
 struct Voxel {
     cell: [i32; 3],
-    index: i32,
+    index: i64,
     t0: f64,
     t1: f64,
 }
@@ -506,7 +605,7 @@ impl Voxel {
 
 impl Dda {
     #[inline(always)]
-    fn new(ray: &Ray, t_start: f64, t_end: f64, origin: DVec3, size: f64, dims: [i32; 3], strides: [i32; 3]) -> Self {
+    fn new(ray: &Ray, t_start: f64, t_end: f64, origin: DVec3, size: f64, dims: [i32; 3], strides: [i64; 3]) -> Self {
         // size is a power of two, so this is the division exactly.
         let p = (ray.o + ray.d * t_start - origin) * size.recip();
         let mut dda = Self {
@@ -525,9 +624,9 @@ impl Dda {
             // Truncation is the floor wherever the clamp does not decide.
             let cell = (p[a] as i32).clamp(0, dims[a] - 1);
             dda.cell[a] = cell;
-            dda.index += cell * strides[a];
+            dda.index += i64::from(cell) * strides[a];
             let up = ray.step[a] > 0;
-            dda.index_step[a] = ray.step[a] * strides[a];
+            dda.index_step[a] = i64::from(ray.step[a]) * strides[a];
             dda.left[a] = if up { dims[a] - 1 - cell } else { cell };
             if ray.d[a] != 0.0 {
                 let face = cell + i32::from(up);
@@ -593,7 +692,7 @@ mod tests {
     fn every_active_cell_is_found_in_its_brick() {
         let spline = fit_scene(Scene::Torus, 20, &NoProgress).unwrap();
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
-        let sparse = SparseCells::new(&active);
+        let sparse = SparseCells::new(&active).unwrap();
         for n in 0..active.len() {
             let poly = sparse.find(active.cell_index(n)).expect("active");
             assert_eq!(*poly, active.cells()[n]);
@@ -612,7 +711,7 @@ mod tests {
     fn each_cell_clips_its_surface_box_once_as_the_field_crate_does() {
         let spline = fit_scene(Scene::Torus, 20, &NoProgress).unwrap();
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
-        let sparse = SparseCells::new(&active);
+        let sparse = SparseCells::new(&active).unwrap();
         let mut with_box = 0;
         for (n, cell) in sparse.cells.iter().enumerate() {
             assert_eq!(cell.surface.load(Ordering::Relaxed), LazyBox::NOT_CLIPPED, "{n}");
@@ -654,7 +753,7 @@ mod tests {
         ) {
             let spline = random_spline(seed, offset);
             let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
-            let sparse = SparseCells::new(&active);
+            let sparse = SparseCells::new(&active).unwrap();
             let g = spline.grid();
             let mut d = DVec3::from_array(dir);
             for a in 0..3 {
@@ -736,7 +835,7 @@ mod tests {
             let balls = Balls(balls.iter().map(|&(c, r)| (DVec3::from_array(c) * size, r)).collect());
             let spline = cellmarch_field::fit_closure(&balls, grid, &NoProgress).unwrap();
             let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
-            let sparse = SparseCells::new(&active);
+            let sparse = SparseCells::new(&active).unwrap();
             let solver = SegmentSolver::Exact { tolerance: 1e-6 };
             for (from, towards) in rays {
                 // Aimed at a ball's box, so that most rays hit.
@@ -764,7 +863,7 @@ mod tests {
         let mut dda = Dda::new(&ray, 0.0, 20.0, DVec3::ZERO, 1.0, [8, 8, 8], [1, 8, 64]);
         let (mut last, mut t_last) = (None::<[i32; 3]>, 0.0);
         while let Some(Voxel { cell: c, index, t0, t1 }) = dda.next() {
-            assert_eq!(index, c[0] + 8 * c[1] + 64 * c[2]);
+            assert_eq!(index, i64::from(c[0] + 8 * c[1] + 64 * c[2]));
             assert!(t0 <= t1 && (t0 - t_last).abs() < 1e-12, "{t0} after {t_last}");
             if let Some(p) = last {
                 let moved: i32 = (0..3).map(|a| (c[a] - p[a]).abs()).sum();
@@ -775,5 +874,88 @@ mod tests {
             (last, t_last) = (Some(c), t1);
         }
         assert!(last.is_some());
+    }
+    /// A sphere of radius 2.5 coefficients in the first brick of coefficients
+    /// of a grid of `dims` cells (none stored elsewhere): a few active cells.
+    fn corner_sphere(dims: [u32; 3]) -> ActiveCells {
+        let grid = Grid::new(dims, DVec3::ZERO, dims.map(f64::from).into()).unwrap();
+        let mut store = cellmarch_field::CoefficientBricks::new(dims.map(|n| n + 2));
+        let values: Vec<f32> = (0..512)
+            .map(|m| {
+                let a = DVec3::new((m / 64) as f64, (m / 8 % 8) as f64, (m % 8) as f64);
+                ((a - 4.0).length() - 2.5) as f32
+            })
+            .collect();
+        store.insert_brick([0; 3], &values);
+        let spline = cellmarch_field::Spline::new(grid, store).unwrap();
+        spline.active_cells(ActiveSearch::Exact, &NoProgress)
+    }
+
+    #[test]
+    fn a_grid_whose_brick_table_would_not_fit_is_refused_before_it_is_allocated() {
+        let active = corner_sphere([1 << 20; 3]);
+        assert!(!active.is_empty());
+        // 2^51 bricks, a u32 each: 8 PiB, on any host.
+        match SparseCells::new(&active) {
+            Err(e @ RenderError::HostMemory { .. }) => {
+                let message = e.to_string();
+                let RenderError::HostMemory {
+                    what,
+                    needed,
+                    available,
+                } = e
+                else {
+                    unreachable!()
+                };
+                assert!(what.contains("1048576x1048576x1048576 grid"), "{message}");
+                assert!(needed >= 4 << 51 && needed > available, "{message}");
+                assert!(message.contains("PB") || message.contains("TB"), "{message}");
+            }
+            other => panic!("expected HostMemory, got {other:?}"),
+        }
+        // The same few cells on a grid whose table fits are drawn.
+        let small = SparseCells::new(&corner_sphere([64; 3])).unwrap();
+        assert_eq!(small.occupied_bricks(), 1);
+    }
+
+    #[test]
+    fn the_table_size_is_counted_in_64_bits_and_checked_against_memory() {
+        assert_eq!(brick_table_entries([100, 200, 300]).unwrap(), 6_000_000);
+        for dims in [[1 << 17; 3], [u32::MAX; 3]] {
+            match brick_table_entries(dims) {
+                Err(RenderError::HostMemory { what, needed, .. }) => {
+                    assert!(
+                        what.contains(&format!("{}x{}x{} bricks", dims[0], dims[1], dims[2])),
+                        "{what}"
+                    );
+                    // u32::MAX^3 * 4 overflows u64: the count saturates.
+                    assert!(needed >= 4 << 51, "{needed}");
+                }
+                other => panic!("{dims:?}: expected HostMemory, got {other:?}"),
+            }
+        }
+    }
+
+    /// Past 2^32 bricks (which only memory now limits), the brick index and
+    /// the DDA's index stay exact: an i32 or u32 index would wrap here.
+    #[test]
+    fn brick_indices_past_2_to_the_32_do_not_wrap() {
+        let n = 1u32 << 17;
+        let dims = [n; 3];
+        assert_eq!(brick_index(dims, [n - 1; 3]), (1u64 << 51) - 1);
+        assert_eq!(brick_index(dims, [5, 7, 1 << 16]), (1u64 << 50) + 7 * u64::from(n) + 5);
+        let d = DVec3::new(-0.3, -0.5, -0.81).normalize();
+        let o = DVec3::splat(f64::from(n) * 8.0 - 3.0);
+        let ray = Ray::new(o, d, DVec3::ONE);
+        let strides = [1, i64::from(n), i64::from(n) * i64::from(n)];
+        let mut dda = Dda::new(&ray, 0.0, 400.0, DVec3::ZERO, 8.0, [n as i32; 3], strides);
+        let mut visited = 0;
+        while let Some(v) = dda.next() {
+            let cell = v.cell.map(|c| c as u32);
+            assert_eq!(v.index as u64, brick_index(dims, cell), "{cell:?}");
+            assert!(v.index > 1 << 32);
+            visited += 1;
+        }
+        assert!(visited > 40, "{visited}");
     }
 }

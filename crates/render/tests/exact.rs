@@ -179,6 +179,8 @@ fn fragments_per_hit_pixel_are_counted_and_front_to_back_needs_fewer() {
         let s = RenderSettings {
             method: Method::Exact,
             order,
+            // Fragments are the raster path's.
+            gpu_path: cellmarch_render::GpuPath::Raster,
             ..Default::default()
         };
         let mut r = GpuRenderer::new(&ctx, &spline, &active, s, &cam).unwrap();
@@ -265,7 +267,7 @@ fn cells_smaller_than_a_pixel_leave_no_pixel_out() {
     ] {
         let (spline, active) = scene(which, 512);
         let cam = camera(&spline, size, size);
-        let sparse = SparseCells::new(&active);
+        let sparse = SparseCells::new(&active).unwrap();
         for method in [Method::Exact, Method::Proposed] {
             let s = settings(method, 20000);
             let (g, _) = GpuRenderer::new(&ctx, &spline, &active, s, &cam)

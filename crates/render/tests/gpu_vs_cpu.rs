@@ -4,7 +4,8 @@ mod common;
 
 use cellmarch_field::{ActiveSearch, NoProgress, Scene};
 use cellmarch_render::{
-    Camera, CpuScene, DrawOrder, GpuRenderer, Layout, Method, RenderError, RenderSettings, dense_cells, render_cpu,
+    Camera, CpuScene, DrawOrder, GpuPath, GpuRenderer, Layout, Method, RenderError, RenderSettings, dense_cells,
+    render_cpu,
 };
 use common::{camera, compare, gpu, gpu_with_binding_size, outline, scene};
 
@@ -14,6 +15,8 @@ fn settings(method: Method, layout: Layout, steps: u32) -> RenderSettings {
         layout,
         steps,
         bisection: 12,
+        // The raster passes; `tests/traversal.rs` checks the traversal.
+        gpu_path: GpuPath::Raster,
         ..Default::default()
     }
 }
@@ -61,7 +64,7 @@ fn proposed_sees_a_crossing_on_a_cell_face_as_the_cpu_does() {
         .unwrap()
         .render(&cam, 1)
         .unwrap();
-    let c = cellmarch_render::render_sparse(&cellmarch_render::SparseCells::new(&active), &cam, &s);
+    let c = cellmarch_render::render_sparse(&cellmarch_render::SparseCells::new(&active).unwrap(), &cam, &s);
     let d = compare(&c, &g);
     assert_eq!(d.interior + d.silhouette, 0, "{d:?}");
     assert!(d.max_depth < 1e-3, "a pixel's depth differs: {d:?}");

@@ -21,7 +21,7 @@ mod common;
 
 use cellmarch_field::{ActiveCells, ActiveSearch, Closure, CoefficientBricks, Grid, NoProgress, Spline, fit_closure};
 use cellmarch_render::{
-    Camera, CpuScene, GpuContext, GpuRenderer, MAX_PIXEL_SPAN, MAX_STEPS, Method, RenderError, RenderOutput,
+    Camera, CpuScene, GpuContext, GpuPath, GpuRenderer, MAX_PIXEL_SPAN, MAX_STEPS, Method, RenderError, RenderOutput,
     RenderSettings, SparseCells, dense_cells, render_cpu, render_sparse,
 };
 use common::{Shell, compare, gpu};
@@ -60,7 +60,10 @@ fn assert_no_nan(out: &RenderOutput, what: &str) {
     }
 }
 
-/// The GPU render of `settings`, or `None` without an adapter.
+/// The GPU render of `settings`, or `None` without an adapter. Where the
+/// method walks the sparse cells (the default path), the raster path renders
+/// it too and must agree (`exact`): the same hits away from silhouettes but
+/// for 1 % at most (double roots), no NaN, depths within 1e-3 cells.
 fn on_gpu(
     ctx: &Option<GpuContext>,
     spline: &Spline,
@@ -69,10 +72,28 @@ fn on_gpu(
     cam: &Camera,
 ) -> Option<RenderOutput> {
     let ctx = ctx.as_ref()?;
-    let (out, _) = GpuRenderer::new(ctx, spline, active, settings, cam)
-        .unwrap()
-        .render(cam, 1)
-        .unwrap();
+    let render = |s: RenderSettings| {
+        let (out, _) = GpuRenderer::new(ctx, spline, active, s, cam)
+            .unwrap()
+            .render(cam, 1)
+            .unwrap();
+        assert_no_nan(&out, &format!("{:?}", s.gpu_path));
+        out
+    };
+    let out = render(settings);
+    // `exact` only: a coarse march may miss different crossings on the two
+    // paths' slightly different segments (each test checks the march itself).
+    if settings.traverses() && settings.method == Method::Exact {
+        let raster = render(RenderSettings {
+            gpu_path: GpuPath::Raster,
+            ..settings
+        });
+        let d = compare(&raster, &out);
+        // A double root's sign may round either way in f32: at most 1 % of the pixels.
+        assert!(d.interior <= d.both / 100 + 1, "traversal against raster: {d:?}");
+        let h = spline.grid().h.min_element();
+        assert!(d.max_depth < 1e-3 * h, "traversal against raster: {d:?}, cells of {h}");
+    }
     Some(out)
 }
 
@@ -97,7 +118,7 @@ fn depth_errors_in_cell_units_do_not_depend_on_scale_or_offset() {
         let (spline, active) = fitted(&ball, grid);
         let cam = Camera::framing(grid.min, grid.max(), 64, 48);
         let cpu = render_cpu(&CpuScene::Active(&active), &cam, &exact());
-        let sparse = render_sparse(&SparseCells::new(&active), &cam, &exact());
+        let sparse = render_sparse(&SparseCells::new(&active).unwrap(), &cam, &exact());
         assert!(
             cpu.hit_count() > 150,
             "scale {scale}, offset {offset}: the ball is in view"
@@ -255,7 +276,7 @@ fn a_camera_on_a_cell_face_looking_along_an_axis_sees_the_same_everywhere() {
         host: None,
     };
     let cpu = render_cpu(&CpuScene::Active(&active), &cam, &exact());
-    let sparse = render_sparse(&SparseCells::new(&active), &cam, &exact());
+    let sparse = render_sparse(&SparseCells::new(&active).unwrap(), &cam, &exact());
     assert!(cpu.hit_count() > 500, "the ball fills the view");
     let d = compare(&cpu, &sparse);
     assert_eq!(d.interior + d.silhouette, 0, "{d:?}");
@@ -463,7 +484,7 @@ fn fields_of_view_near_0_and_180_degrees_and_one_pixel_images_render() {
         let spline = fit_closure(&ball, grid, &NoProgress).unwrap();
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
         let cpu = render_cpu(&CpuScene::Active(&active), &cam, &exact());
-        let sparse = render_sparse(&SparseCells::new(&active), &cam, &exact());
+        let sparse = render_sparse(&SparseCells::new(&active).unwrap(), &cam, &exact());
         let mut renders = vec![("cpu", cpu), ("sparse", sparse)];
         if cam.pixel_span() <= MAX_PIXEL_SPAN {
             renders.extend(on_gpu(&ctx, &spline, &active, exact(), &cam).map(|g| ("gpu", g)));
@@ -535,7 +556,7 @@ fn renders_alike(name: &str, spline: &Spline, active: &ActiveCells, s: RenderSet
     let cpu = render_cpu(&CpuScene::Active(active), cam, &s);
     assert_no_nan(&cpu, name);
     if s.method == Method::Exact {
-        let sparse = render_sparse(&SparseCells::new(active), cam, &s);
+        let sparse = render_sparse(&SparseCells::new(active).unwrap(), cam, &s);
         assert_no_nan(&sparse, name);
         let d = compare(&cpu, &sparse);
         assert_eq!(d.interior + d.silhouette, 0, "{name}: sparse against the oracle {d:?}");

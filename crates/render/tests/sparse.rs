@@ -5,7 +5,7 @@ mod common;
 
 use cellmarch_field::Scene;
 use cellmarch_render::{Camera, CpuScene, GpuRenderer, Method, RenderSettings, SparseCells, render_cpu, render_sparse};
-use common::{camera, compare, gpu, scene};
+use common::{camera, cameras, compare, gpu, scene};
 use glam::DVec3;
 
 const SCENES: [(Scene, u32); 4] = [
@@ -24,29 +24,11 @@ fn settings(method: Method) -> RenderSettings {
     }
 }
 
-/// Cameras: the default framing, one on an axis, and one inside the domain.
-fn cameras(spline: &cellmarch_field::Spline) -> Vec<Camera> {
-    let framing = camera(spline, 96, 80);
-    let g = spline.grid();
-    let centre = (g.min + g.max()) * 0.5;
-    let on_axis = Camera {
-        eye: centre + DVec3::new(0.0, 0.0, 3.0 * g.diagonal()),
-        up: DVec3::Y,
-        ..framing
-    };
-    let inside = Camera {
-        eye: g.min + (g.max() - g.min) * DVec3::new(0.93, 0.9, 0.95),
-        fov_degrees: 80.0,
-        ..framing
-    };
-    vec![framing, on_axis, inside]
-}
-
 #[test]
 fn sparse_traversal_matches_the_oracle_on_every_scene() {
     for (kind, res) in SCENES {
         let (spline, active) = scene(kind, res);
-        let sparse = SparseCells::new(&active);
+        let sparse = SparseCells::new(&active).unwrap();
         for method in [Method::Exact, Method::Proposed] {
             let s = settings(method);
             for (n, cam) in cameras(&spline).iter().enumerate() {
@@ -70,7 +52,7 @@ fn sparse_exact_matches_the_gpu_exact() {
     let Some(ctx) = gpu() else { return };
     for (kind, res) in SCENES {
         let (spline, active) = scene(kind, res);
-        let sparse = SparseCells::new(&active);
+        let sparse = SparseCells::new(&active).unwrap();
         let s = settings(Method::Exact);
         let cam = camera(&spline, 96, 80);
         let fast = render_sparse(&sparse, &cam, &s);
@@ -105,7 +87,7 @@ fn sparse_traversal_crosses_empty_groups_as_the_oracle_does() {
     let centre = DVec3::new(120.0, 50.0, 115.0);
     let spline = fit_closure(&Ball(centre, 9.5), grid, &NoProgress).unwrap();
     let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
-    let sparse = SparseCells::new(&active);
+    let sparse = SparseCells::new(&active).unwrap();
     let inside = Camera {
         eye: DVec3::new(4.5, 3.0, 6.0),
         target: centre,

@@ -25,7 +25,7 @@ fn render(spline: &Spline, cam: &Camera) -> RenderOutput {
         method: Method::Exact,
         ..Default::default()
     };
-    render_sparse(&SparseCells::new(&active), cam, &settings)
+    render_sparse(&SparseCells::new(&active).unwrap(), cam, &settings)
 }
 
 /// The worst depth error over pixels both hit whose rays meet the sphere at

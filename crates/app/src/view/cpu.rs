@@ -184,7 +184,9 @@ impl CpuCells {
             MethodArg::Conventional => {
                 CpuCellsKind::Dense(dense_cells_checked(&job.spline).map_err(|e| e.to_string())?)
             }
-            _ => CpuCellsKind::Sparse(timed("sparse cells", || SparseCells::new(&job.active))),
+            _ => CpuCellsKind::Sparse(
+                timed("sparse cells", || SparseCells::new(&job.active)).map_err(|e| e.to_string())?,
+            ),
         };
         Ok(Self {
             scene: job.scene,

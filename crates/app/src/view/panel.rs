@@ -7,7 +7,7 @@ use egui::Ui;
 
 use super::app::Viewer;
 use super::labels::method_label;
-use crate::cli::{LayoutArg, MethodArg, OrderArg, RenderArgs, RendererArg};
+use crate::cli::{GpuPathArg, LayoutArg, MethodArg, OrderArg, PrecisionArg, RenderArgs, RendererArg};
 use crate::command_line::{render_words, shell_line};
 
 /// The whole panel; a change of the settings on screen marks the view for drawing.
@@ -52,13 +52,17 @@ fn method_section(ui: &mut Ui, a: &mut RenderArgs, on_cpu: bool) {
         "auto: the GPU on a hardware adapter, the CPU on a software rasterizer. \
          CPU: the sparse traversal on all cores (conventional: the march of the whole domain)",
     );
-    // The layout and the draw order are the GPU's (the CPU traverses cells).
-    if a.method == MethodArg::Proposed && !on_cpu {
+    // The GPU path, the layout and the draw order are the GPU's (the CPU traverses cells).
+    let traverses = crate::render::settings(a).traverses();
+    if a.method == MethodArg::Proposed && !on_cpu && !traverses {
         ui.horizontal(|ui| {
             ui.label("layout");
             ui.radio_value(&mut a.layout, LayoutArg::Compact, "compact");
             ui.radio_value(&mut a.layout, LayoutArg::Paper, "paper");
         });
+    }
+    if a.method != MethodArg::Conventional && a.layout == LayoutArg::Compact && !on_cpu {
+        gpu_path_rows(ui, a);
     }
     if a.method == MethodArg::Exact {
         ui.add(
@@ -74,11 +78,32 @@ fn method_section(ui: &mut Ui, a: &mut RenderArgs, on_cpu: bool) {
         );
         ui.add(egui::Slider::new(&mut a.bisection, 0..=30).text("bisection"));
     }
-    if a.method != MethodArg::Conventional && !on_cpu {
+    if a.method != MethodArg::Conventional && !on_cpu && !traverses {
         ui.horizontal(|ui| {
             ui.label("draw order");
             ui.radio_value(&mut a.order, OrderArg::FrontToBack, "front to back");
             ui.radio_value(&mut a.order, OrderArg::Index, "index");
+        });
+    }
+}
+
+/// The GPU path (traversal or raster) and the traversal's coefficient precision.
+fn gpu_path_rows(ui: &mut Ui, a: &mut RenderArgs) {
+    ui.horizontal(|ui| {
+        ui.label("GPU path");
+        ui.radio_value(&mut a.gpu_path, GpuPathArg::Traversal, "traversal");
+        ui.radio_value(&mut a.gpu_path, GpuPathArg::Raster, "raster");
+    })
+    .response
+    .on_hover_text(
+        "traversal: a compute pass walks each pixel's ray through the sparse cells (a frame costs its pixels). \
+         raster: every active cell is drawn (a frame costs its cells)",
+    );
+    if a.gpu_path == GpuPathArg::Traversal {
+        ui.horizontal(|ui| {
+            ui.label("coefficients");
+            ui.radio_value(&mut a.precision, PrecisionArg::F32, "f32");
+            ui.radio_value(&mut a.precision, PrecisionArg::F16, "f16");
         });
     }
 }

@@ -4,15 +4,15 @@
 
 use cellmarch_field::human_bytes;
 use cellmarch_render::{
-    BufferBytes, Camera, GpuContext, GpuRenderer, RenderError, RenderOutput, RendererKind, TimingSource, adapter_label,
-    is_software, missing_capabilities,
+    BufferBytes, Camera, GpuContext, GpuRenderer, RenderError, RenderOutput, RendererKind, StoreReport, TimingSource,
+    adapter_label, is_software, missing_capabilities,
 };
 use egui::Ui;
 
 use super::cpu::{CpuFrame, CpuJob, CpuWorker};
 use super::labels::method_label;
 use super::loader::Scene;
-use crate::cli::{LayoutArg, MethodArg, OrderArg, RenderArgs};
+use crate::cli::{GpuPathArg, LayoutArg, MethodArg, OrderArg, PrecisionArg, RenderArgs};
 use crate::render::{camera, gpu_renderer, settings};
 
 /// What the uploaded renderer was made for: a change of any of these uploads again.
@@ -24,13 +24,15 @@ struct Upload {
     method: MethodArg,
     layout: LayoutArg,
     order: OrderArg,
+    gpu_path: GpuPathArg,
+    precision: PrecisionArg,
     outlines: bool,
     /// The eye the cells were sorted for (front-to-back order only).
     sorted_for: Option<[f64; 3]>,
 }
 
-/// What a refusal of the device is remembered by: the scene, method and layout.
-type RefusalKey = (u64, MethodArg, LayoutArg);
+/// What a refusal of the device is remembered by: the scene, method, layout and GPU path.
+type RefusalKey = (u64, MethodArg, LayoutArg, GpuPathArg);
 
 /// The last frame's figures.
 #[derive(Debug, Clone, Default)]
@@ -41,6 +43,8 @@ pub struct FrameFigures {
     pub source: Option<TimingSource>,
     /// Bytes per device buffer.
     pub buffers: Vec<BufferBytes>,
+    /// The traversal's store, binding by binding (the traversal only).
+    pub store: Option<StoreReport>,
     /// Pixels of the last frame.
     pub size: (u32, u32),
 }
@@ -302,6 +306,8 @@ impl ViewRenderer {
             method: args.method,
             layout: args.layout,
             order: args.order,
+            gpu_path: args.gpu_path,
+            precision: args.precision,
             outlines: args.outlines,
             sorted_for: sorted_for(args, camera),
         };
@@ -349,6 +355,7 @@ impl ViewRenderer {
             ms,
             source: Some(renderer.timing_source()),
             buffers: renderer.buffer_bytes(),
+            store: renderer.store_report(),
             size: (camera.width, camera.height),
         };
         if self.own_device {
@@ -403,6 +410,7 @@ impl ViewRenderer {
             ms,
             source: Some(TimingSource::WallClock),
             buffers: vec![bytes],
+            store: None,
             size: (frame.width, frame.height),
         };
         self.show_image(&frame);
@@ -507,6 +515,9 @@ impl ViewRenderer {
         for b in &f.buffers {
             ui.small(format!("{}: {}", human_bytes(b.bytes), b.name));
         }
+        if let Some(store) = &f.store {
+            store_ui(ui, store);
+        }
         if let Some(message) = &self.does_not_fit {
             ui.colored_label(ui.visuals().warn_fg_color, message);
         }
@@ -571,7 +582,19 @@ fn row(ui: &mut Ui, name: &str, value: String) {
 
 /// What a refusal of the device is remembered by, for `args` of `scene`.
 fn refusal_key(args: &RenderArgs, scene: Option<&Scene>) -> Option<RefusalKey> {
-    scene.map(|s| (s.id, args.method, args.layout))
+    scene.map(|s| (s.id, args.method, args.layout, args.gpu_path))
+}
+
+/// The traversal's store: bytes per active cell, then binding by binding.
+fn store_ui(ui: &mut Ui, store: &StoreReport) {
+    ui.small(format!(
+        "traversal store: {:.1} bytes per active cell ({:?}; compact layout 111, paper 1116)",
+        store.bytes_per_active_cell(),
+        store.layout.precision
+    ));
+    for (n, bytes) in store.binding_bytes.iter().enumerate() {
+        ui.small(format!("  binding {n}: {}", human_bytes(*bytes)));
+    }
 }
 
 /// The factor by which a moving view is rendered smaller: none where the last
@@ -586,5 +609,7 @@ pub fn preview_shrink(last_frame_ms: f64) -> u32 {
 
 /// The eye the front-to-back order is sorted for; `None` where the order does not depend on it.
 fn sorted_for(args: &RenderArgs, camera: &Camera) -> Option<[f64; 3]> {
-    (args.order == OrderArg::FrontToBack && args.method != MethodArg::Conventional).then_some(camera.eye.to_array())
+    // The traversal draws no cells, so their order is not uploaded.
+    (args.order == OrderArg::FrontToBack && args.method != MethodArg::Conventional && !settings(args).traverses())
+        .then_some(camera.eye.to_array())
 }

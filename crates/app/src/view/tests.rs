@@ -85,6 +85,47 @@ fn the_panel_controls_change_the_renderer_settings() {
 }
 
 #[test]
+fn the_gpu_path_and_precision_controls_rebuild_the_renderer_and_show_the_store() {
+    let mut exact = args(500);
+    exact.method = MethodArg::Exact;
+    let mut h = harness(exact);
+    settle(&mut h);
+    let (settings, _) = h.state().renderer.renderer_state().expect("a renderer");
+    assert_eq!(
+        settings.gpu_path,
+        cellmarch_render::GpuPath::Traversal,
+        "the default path"
+    );
+    let store = h.state().renderer.figures.store.clone().expect("the traversal's store");
+    // The figures show the store binding by binding.
+    let _ = h.get_by_label_contains("bytes per active cell");
+    let _ = h.get_by_label_contains("binding 0:");
+    let traversal = colors(&h);
+    h.get_by_label("f16").click();
+    settle(&mut h);
+    let half = h.state().renderer.figures.store.clone().expect("the traversal's store");
+    assert_eq!(half.layout.precision, cellmarch_render::Precision::F16);
+    assert!(half.coefficient_bytes * 2 <= store.coefficient_bytes + 4 * half.layout.sub_bricks);
+    h.get_by_label("raster").click();
+    settle(&mut h);
+    let (settings, _) = h.state().renderer.renderer_state().expect("a renderer");
+    assert_eq!(settings.gpu_path, cellmarch_render::GpuPath::Raster);
+    assert!(
+        h.state().renderer.figures.store.is_none(),
+        "no store on the raster path"
+    );
+    // The same surface either way: the pictures differ on a few edge pixels at most.
+    let raster = colors(&h);
+    let changed = traversal.iter().zip(&raster).filter(|(a, b)| a != b).count();
+    assert!(
+        changed * 100 < traversal.len(),
+        "{changed} of {} pixels",
+        traversal.len()
+    );
+    assert!(h.state().args.gpu_path == crate::cli::GpuPathArg::Raster);
+}
+
+#[test]
 fn toggling_the_method_changes_the_picture() {
     // At M = 20 a step spans several cells: the conventional march steps over
     // the thin shell where the proposed one, marching each cell, finds it.
@@ -269,6 +310,9 @@ fn the_copied_command_line_renders_the_same_pixels() {
     h.key_press(egui::Key::Minus);
     h.get_by_role_and_label(Role::Slider, "bisection")
         .set_value_accesskit(6.0);
+    // The raster path, whose draw order the panel then offers.
+    h.get_by_label("raster").click();
+    settle(&mut h);
     h.get_by_label("index").click();
     settle(&mut h);
     h.get_by_label("Copy command line").click_accesskit();
@@ -283,7 +327,10 @@ fn the_copied_command_line_renders_the_same_pixels() {
         });
     }
     let line = copied.expect("the button copies a command line");
-    assert!(line.contains("--eye") && line.contains("--order index"), "{line}");
+    assert!(
+        line.contains("--eye") && line.contains("--order index") && line.contains("--gpu-path raster"),
+        "{line}"
+    );
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("view.png");
     let words: Vec<String> = line

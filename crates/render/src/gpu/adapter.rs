@@ -54,6 +54,7 @@ pub fn missing_capabilities(adapter: &wgpu::Adapter) -> Vec<String> {
             "writable storage buffers in fragment shaders",
         ),
         (wgpu::DownlevelFlags::FULL_DRAW_INDEX_UINT32, "32-bit instance indices"),
+        (wgpu::DownlevelFlags::COMPUTE_SHADERS, "compute shaders (the traversal)"),
     ];
     missing.extend(
         needed

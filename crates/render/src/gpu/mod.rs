@@ -12,6 +12,9 @@ mod proposed_paper;
 mod shaders;
 mod targets;
 mod timing;
+mod traversal;
+mod traversal_resolve;
+mod traversal_store;
 #[cfg(test)]
 mod twins;
 mod uniforms;
@@ -32,6 +35,9 @@ use proposed_compact::{CellShader, ProposedCompact};
 use proposed_paper::ProposedPaper;
 use targets::Targets;
 use timing::Timestamps;
+pub use traversal::StoreReport;
+use traversal::Traversal;
+pub use traversal_store::StoreLayout;
 use uniforms::{FrameUniforms, PassParameters};
 
 use crate::{Camera, DrawOrder, Layout, Method, RenderError, RenderOutput, RenderSettings};
@@ -92,6 +98,7 @@ impl FrameTiming {
 }
 
 enum Pass {
+    Traversal(Box<Traversal>),
     Compact(ProposedCompact),
     Paper(ProposedPaper),
     Conventional(Conventional),
@@ -161,7 +168,13 @@ impl GpuRenderer {
             )),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
+        let traversal = |shader| -> Result<Pass, RenderError> {
+            let pass = Traversal::new(ctx, active, shader, settings.precision)?;
+            Ok(Pass::Traversal(Box::new(pass)))
+        };
         let pass = match settings.method {
+            Method::Exact if settings.traverses() => traversal(CellShader::Exact)?,
+            Method::Proposed if settings.traverses() => traversal(CellShader::Proposed)?,
             Method::Conventional => Pass::Conventional(Conventional::new(ctx, &uniforms, spline)?),
             Method::Exact => {
                 let order = draw_order(active, camera, settings.order);
@@ -209,12 +222,22 @@ impl GpuRenderer {
             bytes: size_of::<FrameUniforms>() as u64,
         }];
         match &self.pass {
+            Pass::Traversal(p) => out.extend(p.bytes()),
             Pass::Compact(p) => out.extend(p.bytes()),
             Pass::Paper(p) => out.extend_from_slice(p.bytes()),
             Pass::Conventional(p) => out.extend_from_slice(p.bytes()),
         }
         out.extend(self.outlines.as_ref().map(CellOutlines::bytes));
         out
+    }
+
+    /// The traversal's store, part by part and binding by binding; `None` for
+    /// the raster paths.
+    pub fn store_report(&self) -> Option<StoreReport> {
+        match &self.pass {
+            Pass::Traversal(p) => Some(p.report()),
+            _ => None,
+        }
     }
 
     /// Draws the outlines of `active`'s cells over every later frame (a debug
@@ -254,6 +277,7 @@ impl GpuRenderer {
         let order = draw_order(active, camera, self.settings.order);
         let scope = ErrorScope::push(&self.ctx.device);
         match &mut self.pass {
+            Pass::Traversal(p) => p.replace_cells(&self.ctx, active)?,
             Pass::Compact(p) => p.replace_cells(&self.ctx, &self.uniforms, (active, &order), self.settings.depth)?,
             Pass::Paper(p) => *p = ProposedPaper::new(&self.ctx, &self.uniforms, active, &order)?,
             Pass::Conventional(_) => {
@@ -279,12 +303,12 @@ impl GpuRenderer {
     pub fn set_settings(&mut self, settings: RenderSettings) -> Result<(), RenderError> {
         settings.validate()?;
         let current = &self.settings;
-        let fixed = |s: &RenderSettings| (s.method, s.layout, s.order, s.depth);
+        let fixed = |s: &RenderSettings| (s.method, s.layout, s.order, s.depth, s.gpu_path, s.precision);
         if fixed(&settings) != fixed(current) {
             return Err(RenderError::BadSetting {
                 what: "settings",
                 message: format!(
-                    "{:?} needs a new renderer (this one holds {:?}; method, layout, order, depth)",
+                    "{:?} needs a new renderer (this one holds {:?}; method, layout, order, depth, GPU path, precision)",
                     fixed(&settings),
                     fixed(current)
                 ),
@@ -328,7 +352,17 @@ impl GpuRenderer {
     /// The colour is then [`Self::color_texture`], for a host to show.
     pub fn draw(&mut self, camera: &Camera) -> Result<f64, RenderError> {
         self.prepare_frame(camera)?;
-        let ms = self.ctx.blame_loss(self.timed_pass(|pass| match &self.pass {
+        let trace = |pass: &mut wgpu::ComputePass<'_>| {
+            if let Pass::Traversal(p) = &self.pass {
+                p.trace(pass);
+            }
+        };
+        let compute: Option<&dyn Fn(&mut wgpu::ComputePass<'_>)> = match &self.pass {
+            Pass::Traversal(_) => Some(&trace),
+            _ => None,
+        };
+        let ms = self.ctx.blame_loss(self.timed_frame(compute, |pass| match &self.pass {
+            Pass::Traversal(p) => p.resolve(pass),
             Pass::Compact(p) => p.draw(pass),
             Pass::Paper(p) => p.draw(pass),
             Pass::Conventional(p) => p.draw(pass),
@@ -401,11 +435,20 @@ impl GpuRenderer {
 
     /// Where [`Self::draw`]'s times come from.
     pub fn timing_source(&self) -> TimingSource {
-        if self.timestamps.is_some() {
+        if self.timed_by_timestamps() {
             TimingSource::GpuTimestamps
         } else {
             TimingSource::WallClock
         }
+    }
+
+    /// Whether frames are timed by GPU timestamps: where the device has them,
+    /// but not for the traversal on a software adapter, whose timestamps do
+    /// not wait for the compute pass (lavapipe: 8 ms stamped for a frame that
+    /// took 290 ms of wall clock, 41 frames of the 512^3 holey sphere).
+    fn timed_by_timestamps(&self) -> bool {
+        let software_compute = matches!(self.pass, Pass::Traversal(_)) && is_software(&self.ctx.adapter);
+        self.timestamps.is_some() && !software_compute
     }
 
     /// Checks `camera`, writes its uniforms and sizes the targets to its image.
@@ -428,6 +471,7 @@ impl GpuRenderer {
             camera.validate_for_cells()?;
         }
         let pass = match &self.pass {
+            Pass::Traversal(_) => PassParameters::default(),
             Pass::Conventional(p) => PassParameters {
                 cells_per_chunk: p.chunk_cells(),
                 index_bits: 0,
@@ -443,6 +487,9 @@ impl GpuRenderer {
         };
         let u = FrameUniforms::new(&self.grid, camera, &self.settings, pass);
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        if let Pass::Traversal(p) = &mut self.pass {
+            p.prepare(&self.ctx, &self.uniforms, camera)?;
+        }
         Ok(())
     }
 
@@ -454,8 +501,8 @@ impl GpuRenderer {
             return Err(RenderError::BadSetting {
                 what: "host drawing",
                 message: format!(
-                    "{:?} with the {:?} layout draws into its own targets only; a host's pass takes proposed (compact layout) or exact",
-                    self.settings.method, self.settings.layout
+                    "{:?} with the {:?} layout and the {:?} GPU path draws into its own targets only; a host's pass takes proposed (compact layout) or exact on the raster path",
+                    self.settings.method, self.settings.layout, self.settings.gpu_path
                 ),
             });
         };
@@ -486,13 +533,33 @@ impl GpuRenderer {
     /// One render pass over the frame targets, recorded by `draw`, waited for;
     /// its time in milliseconds.
     fn timed_pass(&self, draw: impl FnOnce(&mut wgpu::RenderPass<'_>)) -> Result<f64, RenderError> {
+        self.timed_frame(None, draw)
+    }
+
+    /// [`Self::timed_pass`] after a compute pass recorded by `compute`, if
+    /// any; the time then spans both.
+    fn timed_frame(
+        &self,
+        compute: Option<&dyn Fn(&mut wgpu::ComputePass<'_>)>,
+        draw: impl FnOnce(&mut wgpu::RenderPass<'_>),
+    ) -> Result<f64, RenderError> {
         let device = &self.ctx.device;
         let scope = ErrorScope::push(device);
         let started = Instant::now();
         let mut encoder = device.create_command_encoder(&Default::default());
+        if let Some(compute) = compute {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("cellmarch traversal"),
+                timestamp_writes: self.timestamps.as_ref().map(Timestamps::compute_start),
+            });
+            compute(&mut pass);
+        }
         {
             let targets = self.targets.as_ref().expect("made before a frame");
-            let writes = self.timestamps.as_ref().map(Timestamps::writes);
+            let writes = self.timestamps.as_ref().map(|t| match compute {
+                Some(_) => t.render_end(),
+                None => t.writes(),
+            });
             let mut pass = targets.begin(&mut encoder, self.settings.shading.background, writes);
             draw(&mut pass);
         }
@@ -506,8 +573,8 @@ impl GpuRenderer {
         let wall = started.elapsed().as_secs_f64() * 1e3;
         scope.pop()?;
         match &self.timestamps {
-            Some(t) => t.read_ms(device, &self.ctx.queue),
-            None => Ok(wall),
+            Some(t) if self.timed_by_timestamps() => t.read_ms(device, &self.ctx.queue),
+            _ => Ok(wall),
         }
     }
 }
@@ -662,6 +729,10 @@ mod tests {
             ray_x_pad,
             ray_y,
             ray_y_pad,
+            eye_cell,
+            image_height,
+            eye_frac,
+            eye_frac_pad,
         })
     }
 
@@ -669,6 +740,27 @@ mod tests {
     fn frame_uniforms_match_the_wgsl_struct() {
         let source = shaders::compact(1, &[shaders::PROPOSED_COMPACT_PASS]);
         assert_buffer_layout(&source, "Frame", frame_uniforms());
+    }
+
+    #[test]
+    fn walk_uniforms_match_the_wgsl_struct() {
+        use traversal::WalkUniforms;
+        let source = shaders::traversal(1, 4, shaders::EXACT_SOLVER, true);
+        let rust = rust_layout!(WalkUniforms {
+            brick_dims,
+            chunk_shift,
+            bounds_lo,
+            records_base,
+            bounds_hi,
+            coef_base,
+            rect_min,
+            rect_size,
+            sub_words,
+            half_floats,
+            brick_budget,
+            active_cells,
+        });
+        assert_buffer_layout(&source, "Walk", rust);
     }
 
     #[test]

@@ -6,14 +6,35 @@ use std::fmt::Write as _;
 
 use super::CUBE;
 use super::proposed_compact::{BOX_WORDS, CELL_WORDS, INDEX_BITS_IJK, INDEX_BITS_PACKED, INDEX_BITS_WORD};
+use super::traversal_store::{
+    BRICK_EDGE, EMPTY_BRICK, RECORD_FIRST_SUB, RECORD_HI, RECORD_LO, RECORD_OCCUPANCY, RECORD_WORDS, SUB_EDGE_CELLS,
+    SUB_EDGE_COEFFICIENTS,
+};
 use crate::exact::{FACE_OVERLAP_CELLS, MAX_DEPTH, MAX_PIECES, MAX_REFINE};
 
 const COMMON: &str = include_str!("../../../../shaders/common.wgsl");
 const COMPACT_CELLS: &str = include_str!("../../../../shaders/compact_cells.wgsl");
-/// `proposed`'s fragment shader on the compact layout's cells.
-pub const PROPOSED_COMPACT_PASS: &str = include_str!("../../../../shaders/proposed_compact.wgsl");
+/// One cell's polynomial: its Bernstein values, evaluated along the ray.
+const CELL_POLY: &str = include_str!("../../../../shaders/cell_poly.wgsl");
+/// `proposed`'s march over one cell's segment (`segment_hit`).
+pub const PROPOSED_SOLVER: &str = include_str!("../../../../shaders/proposed_solver.wgsl");
+/// `exact`'s root isolation on one cell's segment (`segment_hit`).
+pub const EXACT_SOLVER: &str = include_str!("../../../../shaders/exact_solver.wgsl");
+/// `proposed`'s fragment shader on the compact layout's cells, with its solver.
+pub const PROPOSED_COMPACT_PASS: &str = concat!(
+    include_str!("../../../../shaders/proposed_solver.wgsl"),
+    include_str!("../../../../shaders/proposed_compact.wgsl")
+);
 /// `exact`'s surface boxes and root isolation on the compact layout's cells.
-pub const EXACT_PASS: &str = include_str!("../../../../shaders/exact.wgsl");
+pub const EXACT_PASS: &str = concat!(
+    include_str!("../../../../shaders/exact_solver.wgsl"),
+    include_str!("../../../../shaders/exact.wgsl")
+);
+/// The traversal's compute pass (after the store's chunks, the cell's
+/// polynomial and a solver).
+const TRAVERSAL: &str = include_str!("../../../../shaders/traversal.wgsl");
+/// The traversal's resolve pass: its hits into the frame's targets.
+const TRAVERSAL_RESOLVE: &str = include_str!("../../../../shaders/traversal_resolve.wgsl");
 /// The fragment-counting entry point `fs_count` (after [`EXACT_PASS`]).
 pub const EXACT_COUNT_PASS: &str = include_str!("../../../../shaders/exact_count.wgsl");
 
@@ -40,13 +61,74 @@ pub fn prelude() -> String {
         ("INDEX_BITS_IJK", INDEX_BITS_IJK),
         ("CELL_WORDS", CELL_WORDS),
         ("BOX_WORDS", BOX_WORDS),
+        ("EMPTY_BRICK", EMPTY_BRICK),
+        ("RECORD_WORDS", RECORD_WORDS),
+        ("RECORD_FIRST_SUB", RECORD_FIRST_SUB),
+        ("RECORD_OCCUPANCY", RECORD_OCCUPANCY),
+        ("RECORD_LO", RECORD_LO),
+        ("RECORD_HI", RECORD_HI),
+        ("SUB_EDGE_CELLS", SUB_EDGE_CELLS),
+        ("SUB_EDGE_COEFFICIENTS", SUB_EDGE_COEFFICIENTS),
     ];
     for (name, value) in u32s {
         let _ = writeln!(s, "const {name}: u32 = {value}u;");
     }
+    let _ = writeln!(s, "const BRICK_EDGE: i32 = {BRICK_EDGE};");
     let _ = writeln!(s, "const FACE_OVERLAP_CELLS: f32 = {:?};", FACE_OVERLAP_CELLS as f32);
+    s += &samples_to_bernstein_range();
     let cube: Vec<String> = CUBE.iter().map(|c| format!("{c}u")).collect();
     let _ = writeln!(s, "const CUBE: array<u32, 36> = array<u32, 36>({});\n", cube.join(", "));
+    s
+}
+
+/// The matrix that maps a degree-6 polynomial's values at t = 0, 1/6, ..., 1
+/// to its Bernstein coefficients on [0, 1] (the inverse of B_j(i / 6)), by
+/// Gauss-Jordan elimination in f64.
+pub fn samples_to_bernstein() -> [[f64; 7]; 7] {
+    let binomial = |j: usize| (1..=j).fold(1.0, |c, k| c * (7 - k) as f64 / k as f64);
+    let mut a: [[f64; 14]; 7] = std::array::from_fn(|i| {
+        let t = i as f64 / 6.0;
+        std::array::from_fn(|j| match j {
+            0..7 => binomial(j) * t.powi(j as i32) * (1.0 - t).powi(6 - j as i32),
+            _ => f64::from(u8::from(j - 7 == i)),
+        })
+    });
+    for col in 0..7 {
+        let pivot = (col..7)
+            .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+            .expect("rows");
+        a.swap(col, pivot);
+        let p = a[col][col];
+        a[col].iter_mut().for_each(|v| *v /= p);
+        for row in 0..7 {
+            if row != col {
+                let f = a[row][col];
+                let pivot_row = a[col];
+                a[row].iter_mut().zip(pivot_row).for_each(|(v, q)| *v -= f * q);
+            }
+        }
+    }
+    std::array::from_fn(|i| std::array::from_fn(|j| a[i][j + 7]))
+}
+
+/// WGSL `sampled_range(v0, ..., v6)`: the smallest and largest Bernstein
+/// coefficient of the degree-6 polynomial through seven equally spaced values,
+/// which bound it between the first node and the last ([`samples_to_bernstein`]).
+fn samples_to_bernstein_range() -> String {
+    let m = samples_to_bernstein();
+    let mut s = String::from(
+        "fn sampled_range(v0: f32, v1: f32, v2: f32, v3: f32, v4: f32, v5: f32, v6: f32) -> vec2<f32> {\n",
+    );
+    for (j, row) in m.iter().enumerate() {
+        let terms: Vec<String> = row
+            .iter()
+            .enumerate()
+            .map(|(i, c)| format!("{:?} * v{i}", *c as f32))
+            .collect();
+        let _ = writeln!(s, "    let b{j} = {};", terms.join(" + "));
+    }
+    s += "    return vec2<f32>(min(min(min(b0, b1), min(b2, b3)), min(min(b4, b5), b6)), \
+          max(max(max(b0, b1), max(b2, b3)), max(max(b4, b5), b6)));\n}\n";
     s
 }
 
@@ -67,7 +149,7 @@ pub fn compact(chunks: u32, passes: &[&str]) -> String {
 /// [`compact`] with the chunks at bindings `first_binding`, `first_binding + 1`, ...
 pub fn compact_from(chunks: u32, first_binding: u32, passes: &[&str]) -> String {
     let chunks = compact_chunks(chunks, first_binding);
-    let mut all = vec![chunks.as_str(), COMPACT_CELLS];
+    let mut all = vec![chunks.as_str(), COMPACT_CELLS, CELL_POLY];
     all.extend_from_slice(passes);
     with_common(&all)
 }
@@ -97,6 +179,25 @@ pub fn compact_chunks(chunks: u32, first_binding: u32) -> String {
     s
 }
 
+/// The traversal's compute pass over a store in `chunks` storage buffers from
+/// binding `first_binding`, solving each cell with `solver`
+/// ([`PROPOSED_SOLVER`] or [`EXACT_SOLVER`]).
+/// `head_in_first_chunk`: the brick table and the records lie in the first
+/// chunk, whose words `head_word` then reads directly.
+pub fn traversal(chunks: u32, first_binding: u32, solver: &str, head_in_first_chunk: bool) -> String {
+    let mut chunks = compact_chunks(chunks, first_binding);
+    chunks += match head_in_first_chunk {
+        true => "fn head_word(address: u32) -> u32 {\n    return chunk0[address];\n}\n\n",
+        false => "fn head_word(address: u32) -> u32 {\n    return store_word(address);\n}\n\n",
+    };
+    with_common(&[chunks.as_str(), CELL_POLY, solver, TRAVERSAL])
+}
+
+/// The traversal's resolve pass.
+pub fn traversal_resolve() -> String {
+    with_common(&[TRAVERSAL_RESOLVE])
+}
+
 /// `proposed`, the paper's layout.
 pub fn proposed_paper() -> String {
     with_common(&[include_str!("../../../../shaders/proposed_paper.wgsl")])
@@ -118,7 +219,8 @@ pub type Source = fn() -> String;
 
 /// Every shader of a fixed source, by name.
 #[cfg(test)]
-pub const ALL: [(&str, Source); 3] = [
+pub const ALL: [(&str, Source); 4] = [
+    ("traversal_resolve", traversal_resolve),
     ("cell_outlines", cell_outlines),
     ("proposed_paper", proposed_paper),
     ("conventional", conventional),
@@ -147,16 +249,36 @@ pub mod tests {
     }
 
     #[test]
+    fn the_samples_to_bernstein_map_inverts_the_basis_at_the_nodes() {
+        let m = samples_to_bernstein();
+        // A cubic sampled at the nodes: its Bernstein coefficients of degree 6
+        // evaluate back to it at arbitrary t.
+        let p = |t: f64| 0.3 - 2.0 * t + 1.5 * t * t * t;
+        let v: [f64; 7] = std::array::from_fn(|i| p(i as f64 / 6.0));
+        let b: [f64; 7] = std::array::from_fn(|j| (0..7).map(|i| m[j][i] * v[i]).sum());
+        let binomial = [1.0, 6.0, 15.0, 20.0, 15.0, 6.0, 1.0];
+        for t in [0.0f64, 0.1, 0.37, 0.5, 0.91, 1.0] {
+            let bern: f64 = (0..7)
+                .map(|j| b[j] * binomial[j] * t.powi(j as i32) * (1.0 - t).powi(6 - j as i32))
+                .sum();
+            assert!((bern - p(t)).abs() < 1e-12, "t {t}: {bern} against {}", p(t));
+        }
+        assert_eq!((b[0], b[6]), (v[0], v[6]), "the end coefficients are the end values");
+    }
+
+    #[test]
     fn every_shader_parses_and_validates() {
         for (name, source) in ALL {
             validated(name, &source());
         }
         /// A compact-layout shader's source for a number of chunks.
         type Source = fn(u32) -> String;
-        let compact_passes: [(&str, Source); 3] = [
+        let compact_passes: [(&str, Source); 5] = [
             ("proposed_compact", |c| compact(c, &[PROPOSED_COMPACT_PASS])),
             ("exact", |c| compact(c, &[EXACT_PASS])),
             ("exact_count", exact_count),
+            ("traversal, proposed", |c| traversal(c, 4, PROPOSED_SOLVER, true)),
+            ("traversal, exact", |c| traversal(c, 4, EXACT_SOLVER, c > 1)),
         ];
         for (name, source) in compact_passes {
             for chunks in [1, 2, 7, 31] {

@@ -19,6 +19,18 @@ pub fn color_targets() -> [Option<wgpu::ColorTargetState>; 3] {
     [COLOR_FORMAT, Z_FORMAT, NORMAL_FORMAT].map(|format| Some(format.into()))
 }
 
+/// Fails where an image of `width` x `height` exceeds the device's 2D texture limit.
+pub fn check_image_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), RenderError> {
+    let max = device.limits().max_texture_dimension_2d;
+    if width > max || height > max {
+        return Err(RenderError::BadSetting {
+            what: "--size",
+            message: format!("{width}x{height} exceeds the device's largest image side of {max} pixels"),
+        });
+    }
+    Ok(())
+}
+
 /// Textures of one frame size.
 pub struct Targets {
     width: u32,
@@ -56,13 +68,7 @@ fn texture(device: &wgpu::Device, w: u32, h: u32, format: wgpu::TextureFormat, n
 impl Targets {
     /// Targets of `width` x `height`, which must not exceed the device's 2D texture limit.
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, RenderError> {
-        let max = device.limits().max_texture_dimension_2d;
-        if width > max || height > max {
-            return Err(RenderError::BadSetting {
-                what: "--size",
-                message: format!("{width}x{height} exceeds the device's largest image side of {max} pixels"),
-            });
-        }
+        check_image_size(device, width, height)?;
         Ok(Self {
             width,
             height,

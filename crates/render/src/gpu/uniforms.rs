@@ -60,6 +60,14 @@ pub struct FrameUniforms {
     pub ray_y: [f32; 3],
     /// Padding.
     pub ray_y_pad: f32,
+    /// The eye's cell: floor of the eye in cells from the grid's min corner.
+    pub eye_cell: [i32; 3],
+    /// The image height in pixels.
+    pub image_height: u32,
+    /// The eye in cells from the min corner of its cell.
+    pub eye_frac: [f32; 3],
+    /// Padding.
+    pub eye_frac_pad: f32,
 }
 
 /// The uniforms whose values depend on the pass, not on the frame.
@@ -81,6 +89,7 @@ impl FrameUniforms {
         let rays = camera.pixel_rays().linear();
         let dd = grid.diagonal() / f64::from(settings.steps);
         let v3 = |v: DVec3| v.as_vec3().to_array();
+        let (eye_cell, eye_frac) = eye_in_cells(grid, camera.eye);
         Self {
             view_proj: vp,
             eye: v3(camera.eye - grid.min),
@@ -105,8 +114,25 @@ impl FrameUniforms {
             ray_x_pad: 0.0,
             ray_y: v3(rays.y),
             ray_y_pad: 0.0,
+            eye_cell,
+            image_height: camera.height,
+            eye_frac,
+            eye_frac_pad: 0.0,
         }
     }
+}
+
+/// Eyes farther than this many cells from the grid are clamped to it, so that
+/// every integer offset stays exact in f32 and i32.
+const EYE_CELLS_LIMIT: f64 = (1 << 23) as f64;
+
+/// The eye in cells from the grid's min corner, as its cell (floor) and the
+/// rest in [0, 1].
+pub fn eye_in_cells(grid: &Grid, eye: DVec3) -> ([i32; 3], [f32; 3]) {
+    let cells = ((eye - grid.min) / grid.h).clamp(DVec3::splat(-EYE_CELLS_LIMIT), DVec3::splat(EYE_CELLS_LIMIT));
+    let whole = cells.floor();
+    let frac = (cells - whole).as_vec3().to_array();
+    (whole.as_ivec3().to_array(), frac)
 }
 
 fn shade_word(by: ColorBy) -> u32 {

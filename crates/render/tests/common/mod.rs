@@ -35,6 +35,24 @@ pub fn camera(spline: &Spline, w: u32, h: u32) -> Camera {
     Camera::framing(spline.grid().min, spline.grid().max(), w, h)
 }
 
+/// Cameras of the sparse traversal tests: the default framing, one on an axis, and one inside the domain.
+pub fn cameras(spline: &Spline) -> Vec<Camera> {
+    let framing = camera(spline, 96, 80);
+    let g = spline.grid();
+    let centre = (g.min + g.max()) * 0.5;
+    let on_axis = Camera {
+        eye: centre + DVec3::new(0.0, 0.0, 3.0 * g.diagonal()),
+        up: DVec3::Y,
+        ..framing
+    };
+    let inside = Camera {
+        eye: g.min + (g.max() - g.min) * DVec3::new(0.93, 0.9, 0.95),
+        fov_degrees: 80.0,
+        ..framing
+    };
+    vec![framing, on_axis, inside]
+}
+
 /// How two renders differ.
 #[derive(Debug)]
 pub struct Difference {
