@@ -234,6 +234,9 @@ fn render_writes_every_output() {
         "2",
         "--renderer",
         renderer_under_test(),
+        // The compact layout's bytes, checked below, are the raster path's.
+        "--gpu-path",
+        "raster",
     ];
     let out = cellmarch_env(&args, &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -256,13 +259,13 @@ fn render_writes_every_output() {
         let device_bytes = s["device_bytes"].as_u64().unwrap();
         assert_eq!(
             device_bytes,
-            // Uniforms, coefficients, packed indices, the cube's 36 indices.
-            224 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
+            // Uniforms (256 bytes), coefficients, packed indices, the cube's 36 indices.
+            256 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
         );
         // The cells' bytes are what `--help` says per cell, up to the last word's padding.
         let help = cellmarch_cli::COMPACT_CELL_BYTES as u64 * active;
         assert!(
-            (device_bytes - 224 - 144).abs_diff(help) < 4,
+            (device_bytes - 256 - 144).abs_diff(help) < 4,
             "{device_bytes} bytes for {active} cells"
         );
     }
@@ -487,9 +490,10 @@ fn exact_renders_on_gpu_and_cpu_alike_and_checks_its_tolerance() {
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
     let mut hits = Vec::new();
+    // Fragments are counted on the raster path.
     for (name, extra) in [
-        ("g.json", ["--renderer", renderer_under_test()]),
-        ("c.json", ["--renderer", "cpu"]),
+        ("g.json", ["--renderer", renderer_under_test(), "--gpu-path", "raster"]),
+        ("c.json", ["--renderer", "cpu", "--gpu-path", "raster"]),
     ] {
         let stats = p(name);
         let mut args = vec![
