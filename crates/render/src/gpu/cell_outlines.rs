@@ -111,16 +111,7 @@ impl CellOutlines {
 /// The uniforms, the cells, and Z as an unfilterable texture.
 fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let mut entries = bind_group_layout_entries(1);
-    entries.push(wgpu::BindGroupLayoutEntry {
-        binding: 2,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    });
+    entries.push(super::pipeline::fragment_texture_entry(2));
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("cell outlines"),
         entries: &entries,

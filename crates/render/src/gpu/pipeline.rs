@@ -21,33 +21,47 @@ pub fn storage_entries(first: u32, count: u32, read_only: bool) -> Vec<wgpu::Bin
         wgpu::ShaderStages::FRAGMENT
     };
     (first..first + count)
-        .map(|binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        })
+        .map(|binding| buffer_entry(binding, visibility, wgpu::BufferBindingType::Storage { read_only }))
         .collect()
+}
+
+/// A buffer's entry at `binding`, seen by `visibility`.
+pub fn buffer_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// An unfilterable 2D float texture's entry at `binding`, read by the fragment shader.
+pub fn fragment_texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
 }
 
 /// The entries of the frame uniforms at binding 0, then `storage` read-only
 /// storage buffers at bindings 1, 2, ...
 pub fn bind_group_layout_entries(storage: u32) -> Vec<wgpu::BindGroupLayoutEntry> {
     let visibility = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-    let mut entries = vec![wgpu::BindGroupLayoutEntry {
-        binding: 0,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }];
+    let mut entries = vec![buffer_entry(0, visibility, wgpu::BufferBindingType::Uniform)];
     entries.extend(storage_entries(1, storage, true));
     entries
 }

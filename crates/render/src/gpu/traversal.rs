@@ -369,16 +369,7 @@ fn upload(ctx: &GpuContext, store: &TraversalStore, plan: ChunkPlan) -> Vec<wgpu
 
 /// Uniforms at 0 and 1, the hits at 2, the store's `chunks` from 3.
 fn compute_layout(device: &wgpu::Device, chunks: u32) -> wgpu::BindGroupLayout {
-    let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
+    let entry = |binding, ty| super::pipeline::buffer_entry(binding, wgpu::ShaderStages::COMPUTE, ty);
     let mut entries = vec![
         entry(0, wgpu::BufferBindingType::Uniform),
         entry(1, wgpu::BufferBindingType::Uniform),

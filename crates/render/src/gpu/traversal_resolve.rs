@@ -4,7 +4,7 @@
 //! normals, and the hit's depth in the depth buffer), so that every output
 //! (images, readback, the viewer, outlines) works unchanged.
 
-use super::pipeline::{Raster, render_pipeline};
+use super::pipeline::{Raster, bind_group_layout_entries, fragment_texture_entry, render_pipeline};
 use super::shaders;
 use crate::camera::PixelRect;
 
@@ -18,38 +18,11 @@ pub struct TraversalResolve {
 impl TraversalResolve {
     /// The pipeline; [`Self::bind`] gives it its buffers.
     pub fn new(device: &wgpu::Device) -> Self {
-        let entry =
-            |binding: u32, visibility: wgpu::ShaderStages, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility,
-                ty: wgpu::BindingType::Buffer {
-                    ty,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            };
-        let texture = |binding: u32| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
+        let mut entries = bind_group_layout_entries(0);
+        entries.extend([fragment_texture_entry(1), fragment_texture_entry(2)]);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("traversal resolve"),
-            entries: &[
-                entry(
-                    0,
-                    wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                    wgpu::BufferBindingType::Uniform,
-                ),
-                texture(1),
-                texture(2),
-            ],
+            entries: &entries,
         });
         let raster = Raster {
             cull: wgpu::Face::Back,
