@@ -3,7 +3,8 @@
 # one run. Prints the adapter, runs the GPU tests (which must run on the GPU:
 # CELLMARCH_REQUIRE_GPU=1), then the traversal against the raster path at the
 # paper's 1440x1440 (`cargo bench --bench render`'s traversal table, the holey
-# sphere at 128^3 to 2048^3), then the paper bench at 1440x1440 on the holey
+# sphere at 128^3 to 2048^3), `cargo bench --bench seeing` (what colouring and
+# anti-aliasing cost at the same size), then the paper bench at 1440x1440 on the holey
 # sphere, Venus and Armadillo (its rows include the traversal; as much of its
 # `full` profile as fits in about 8 minutes on a desktop-class GPU), and writes
 # the bench's report, CSV and plots, the adapter and the test logs to OUT_DIR.
@@ -62,6 +63,11 @@ CELLMARCH_BENCH_RES=32 CELLMARCH_BENCH_SIZE=256 CELLMARCH_BENCH_FRAMES="$frames"
   CELLMARCH_BENCH_WALK_RES="$walk_res" CELLMARCH_BENCH_WALK_SIZE="$walk_size" \
   cargo bench --bench render 2>&1 | tee "$out/traversal-bench.txt"
 grep -q "^| ${walk_res##*,}^3 " "$out/traversal-bench.txt"
+
+stamp "colouring and anti-aliasing ($profile)"
+CELLMARCH_BENCH_SEEING_SIZE="${walk_size}" CELLMARCH_BENCH_FRAMES="$frames" \
+  cargo bench --bench seeing 2>&1 | tee "$out/seeing-bench.txt"
+grep -q "^| GPU traversal" "$out/seeing-bench.txt"
 
 stamp "paper bench ($profile)"
 export CELLMARCH_BENCH_OUT="$out/paper-bench"

@@ -54,7 +54,14 @@ pub fn render_words(args: &RenderArgs, output: &Path) -> Vec<String> {
     }
     w.value_if("--color", &vec3(args.color), args.color != d.color);
     w.value_if("--background", &vec3(args.background), args.background != d.background);
-    w.value_if("--color-by", &enum_name(args.color_by), args.color_by != d.color_by);
+    w.value_if("--color-by", &args.color_by.word(), args.color_by != d.color_by);
+    if let Some(map) = args.color_map {
+        w.value_if("--color-map", map.name(), true);
+    }
+    if let Some([lo, hi]) = args.color_range {
+        w.value_if("--color-range", &format!("{lo},{hi}"), true);
+    }
+    w.number_if("--aa", args.aa, args.aa != d.aa);
     w.flag_if("--outlines", args.outlines);
     let renderer = if args.cpu {
         crate::cli::RendererArg::Cpu

@@ -8,9 +8,9 @@ use cellmarch_field::human_bytes;
 use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
 use cellmarch_render::{
     BufferBytes, Camera, ColorBy, CpuScene, DepthMode, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuPath,
-    GpuRenderer, Layout, Method, Precision, RenderError, RenderOutput, RenderSettings, RendererChoice, RendererKind,
-    Shading, SparseCells, TimingSource, adapter_label, check_dense_memory, choose_renderer, dense_cells_checked,
-    render_cpu, render_sparse,
+    GpuRenderer, HitFields, Layout, Legend, Method, Precision, RenderError, RenderOutput, RenderSettings,
+    RendererChoice, RendererKind, Shading, SparseCells, TimingSource, adapter_label, check_dense_memory,
+    choose_renderer, dense_cells_checked, render_antialiased, render_cpu, render_sparse,
 };
 use glam::DVec3;
 use serde::Serialize;
@@ -51,7 +51,14 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     let camera = camera(args, &spline);
     camera.validate()?;
     let active = spline.active_cells(search(args.active, args.samples), progress);
-    let frame = render_frame(choice, args, &spline, &active, &camera)?;
+    let values = color_field(args, &spline, progress)?;
+    let mut frame = render_frame(choice, args, &spline, values.as_ref(), &active, &camera)?;
+    if let Some(legend) = &frame.legend
+        && args.output.is_some()
+        && !legend.draw(&mut frame.output)
+    {
+        eprintln!("note: the image is too small for the colour legend (under 96x48 pixels)");
+    }
     timed("write outputs", || write_outputs(args, &frame.output))?;
     if let Some(peak) = cellmarch_field::peak_memory() {
         log::info!("peak memory: {}", human_bytes(peak));
@@ -59,6 +66,19 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     if let Some(path) = &args.stats {
         let stats = Stats::new(args, &spline, &active, &camera, &frame);
         write_json(path, &stats)?;
+    }
+    if settings.aa > 1 {
+        say!(
+            "anti-aliased: {} x {} rays per pixel, {:.2} ms for the picture ({} sub-pixel frames and the centre's)",
+            settings.aa,
+            settings.aa,
+            frame.picture_ms,
+            settings.aa * settings.aa
+        )?;
+    }
+    if let Some(legend) = &frame.legend {
+        let [lo, hi] = legend.labels();
+        say!("{} from {lo} to {hi} on {}", legend.title, legend.map.name())?;
     }
     say!(
         "{} {} on {}: {} of {} pixels hit, {:.2} ms per frame (median of {}, {})",
@@ -81,24 +101,54 @@ fn render_frame(
     choice: RendererChoice,
     args: &RenderArgs,
     spline: &Spline,
+    values: Option<&Spline>,
     active: &ActiveCells,
     camera: &Camera,
 ) -> Result<Rendered> {
     let settings = settings(args);
+    let fields = HitFields { shape: spline, values };
     let Some(ctx) = &choice.gpu else {
         eprintln!("note: renderer cpu: {}", choice.reason);
-        return render_on_cpu(spline, active, camera, &settings, args, choice.reason);
+        return render_on_cpu(fields, active, camera, &settings, args, choice.reason);
     };
     eprintln!("note: renderer gpu: {}", choice.reason);
     let fall_back = args.renderer_kind() == RendererKind::Auto && args.gpu_only_setting().is_none();
-    match render_on_gpu(ctx, spline, active, camera, args, choice.reason.clone()) {
+    match render_on_gpu(ctx, fields, active, camera, args, choice.reason.clone()) {
         Err(e) if fall_back && device_refusal(&e) => {
             let reason = format!("the device refused the field: {e:#}");
             eprintln!("note: renderer cpu instead: {reason}");
-            render_on_cpu(spline, active, camera, &settings, args, reason)
+            render_on_cpu(fields, active, camera, &settings, args, reason)
         }
         other => other,
     }
+}
+
+/// The second field of `--color-by field:FILE`, read as INPUT would be with
+/// the same flags, on the rendered field's grid; `None` for other colourings.
+fn color_field(args: &RenderArgs, spline: &Spline, progress: &dyn cellmarch_field::Progress) -> Result<Option<Spline>> {
+    let ColorByArg::Field(path) = &args.color_by else {
+        return Ok(None);
+    };
+    let what = || format!("--color-by field:{}", path.display());
+    let mut input = args.input.clone();
+    input.path = Some(path.clone());
+    input.scene = None;
+    let values = input::load_at_zero(&input, progress).with_context(what)?.spline;
+    let (a, b) = (values.grid(), spline.grid());
+    let close = |x: DVec3, y: DVec3| (x - y).abs().max_element() <= 1e-9 * (1.0 + y.abs().max_element());
+    if a.dims != b.dims || !close(a.min, b.min) || !close(a.max(), b.max()) {
+        bail!(
+            "{}: its grid is {:?} cells over {} to {}; the rendered field's is {:?} over {} to {} (expected the same grid)",
+            what(),
+            a.dims,
+            a.min,
+            a.max(),
+            b.dims,
+            b.min,
+            b.max()
+        );
+    }
+    Ok(Some(values))
 }
 
 /// Whether `e` is the device refusing what the CPU can draw: a field or image
@@ -139,7 +189,12 @@ fn check_frame_memory((width, height): (u32, u32)) -> Result<()> {
 /// One rendered frame and where it was made.
 pub struct Rendered {
     output: RenderOutput,
+    /// The pixel-centre frame's timing (`--frames` of it).
     timing: FrameTiming,
+    /// Milliseconds of the whole picture: every sample's frame and the colouring.
+    picture_ms: f64,
+    /// A mapped colouring's legend.
+    legend: Option<Legend>,
     adapter: String,
     renderer: &'static str,
     /// Why this renderer drew the frame.
@@ -168,6 +223,7 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
             PrecisionArg::F32 => Precision::F32,
             PrecisionArg::F16 => Precision::F16,
         },
+        aa: args.aa,
         steps: args.steps,
         bisection: args.bisection,
         tolerance: args.tolerance,
@@ -179,10 +235,9 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
             light: args.light.map(DVec3::from_array),
             color: args.color,
             background: args.background,
-            color_by: match args.color_by {
-                ColorByArg::Surface => ColorBy::Surface,
-                ColorByArg::Work => ColorBy::Work,
-            },
+            color_by: args.color_by.color_by(),
+            color_map: args.color_map,
+            color_range: args.color_range,
             ..Shading::default()
         },
         depth: match args.depth_mode {
@@ -225,14 +280,23 @@ pub fn gpu_renderer(
 
 fn render_on_gpu(
     ctx: &GpuContext,
-    spline: &Spline,
+    fields: HitFields<'_>,
     active: &ActiveCells,
     camera: &Camera,
     args: &RenderArgs,
     reason: String,
 ) -> Result<Rendered> {
-    let mut renderer = gpu_renderer(ctx, spline, active, camera, args)?;
-    let (output, timing) = renderer.render(camera, args.frames)?;
+    let mut renderer = gpu_renderer(ctx, fields.shape, active, camera, args)?;
+    let started = Instant::now();
+    let mut timing = None;
+    let (output, legend) = render_antialiased(camera, &settings(args), fields, |cam| {
+        // `--frames` of the pixel-centre frame, for its timing; one of each sample.
+        let (out, t) = renderer.render(cam, if timing.is_none() { args.frames } else { 1 })?;
+        timing.get_or_insert(t);
+        Ok::<_, anyhow::Error>(out)
+    })?;
+    let picture_ms = started.elapsed().as_secs_f64() * 1e3;
+    let timing = timing.context("at least one frame")?;
     // One more pass, after the frame was read back (it overwrites the targets).
     let fragments = if args.stats.is_some() {
         renderer.count_fragments(camera)?
@@ -242,6 +306,8 @@ fn render_on_gpu(
     Ok(Rendered {
         output,
         timing,
+        picture_ms,
+        legend,
         adapter: adapter_label(&ctx.adapter),
         renderer: "gpu",
         reason,
@@ -251,7 +317,7 @@ fn render_on_gpu(
 }
 
 fn render_on_cpu(
-    spline: &Spline,
+    fields: HitFields<'_>,
     active: &ActiveCells,
     camera: &Camera,
     settings: &RenderSettings,
@@ -262,7 +328,9 @@ fn render_on_cpu(
     // active-cell methods run on the fast sparse traversal (the same hits as
     // `render_cpu`'s per-cell oracle).
     let dense = match settings.method {
-        Method::Conventional => dense_cells_checked(spline).with_context(|| format!("--res {}", args.input.res))?,
+        Method::Conventional => {
+            dense_cells_checked(fields.shape).with_context(|| format!("--res {}", args.input.res))?
+        }
         _ => Vec::new(),
     };
     let sparse = match settings.method {
@@ -270,23 +338,35 @@ fn render_on_cpu(
         _ => Some(timed("sparse cells", || SparseCells::new(active))?),
     };
     let scene = CpuScene::Dense {
-        grid: *spline.grid(),
+        grid: *fields.shape.grid(),
         cells: &dense,
     };
+    let draw = |cam: &Camera| match &sparse {
+        Some(cells) => render_sparse(cells, cam, settings),
+        None => render_cpu(&scene, cam, settings),
+    };
+    let started = Instant::now();
     let mut times = Vec::new();
-    let mut output = None;
-    for _ in 0..args.frames {
-        let started = Instant::now();
-        output = Some(match &sparse {
-            Some(cells) => render_sparse(cells, camera, settings),
-            None => render_cpu(&scene, camera, settings),
-        });
-        times.push(started.elapsed().as_secs_f64() * 1e3);
-    }
+    let (output, legend) = render_antialiased(camera, settings, fields, |cam| {
+        // `--frames` of the pixel-centre frame, for its timing; one of each sample.
+        let repeats = if times.is_empty() { args.frames } else { 1 };
+        let mut out = None;
+        for _ in 0..repeats {
+            let frame_started = Instant::now();
+            out = Some(draw(cam));
+            if repeats > 1 || times.is_empty() {
+                times.push(frame_started.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        out.context("at least one frame")
+    })?;
+    let picture_ms = started.elapsed().as_secs_f64() * 1e3;
     let buffers = vec![cpu_cell_bytes(sparse.as_ref(), &dense)];
     Ok(Rendered {
-        output: output.context("at least one frame")?,
+        output,
         timing: FrameTiming::of(times, TimingSource::WallClock),
+        picture_ms,
+        legend,
         adapter: format!("CPU ({} threads)", rayon::current_num_threads()),
         renderer: "cpu",
         reason,
@@ -378,6 +458,16 @@ struct Stats<'a> {
     timing: TimingSource,
     /// `exact` on the GPU: fragments that ran the shader, per pixel hit.
     fragments_per_hit_pixel: Option<f64>,
+    /// Anti-aliasing's rays per pixel (`--aa` squared): the colour averages
+    /// them; depth, normals and `hit_pixels` are the pixel-centre ray's.
+    samples_per_pixel: u32,
+    /// Milliseconds of the whole picture: the centre frame's `frames` and
+    /// each sub-pixel sample's frame, and the colouring.
+    picture_ms: f64,
+    /// What the colour shows.
+    color_by: ColorBy,
+    /// A mapped colouring's title, map and range.
+    legend: Option<&'a Legend>,
 }
 
 impl<'a> Stats<'a> {
@@ -404,6 +494,10 @@ impl<'a> Stats<'a> {
             fragments_per_hit_pixel: f.fragments.map(|c| c.per_hit_pixel()),
             frames_ms: &f.timing.frames_ms,
             timing: f.timing.source,
+            samples_per_pixel: s.aa * s.aa,
+            picture_ms: f.picture_ms,
+            color_by: s.shading.color_by,
+            legend: f.legend.as_ref(),
         }
     }
 }
@@ -447,7 +541,7 @@ mod tests {
             reason: "a hardware adapter (the test's)".into(),
             skipped: Vec::new(),
         };
-        let frame = render_frame(choice(&ctx), &args, &spline, &active, &camera).expect("auto falls back");
+        let frame = render_frame(choice(&ctx), &args, &spline, None, &active, &camera).expect("auto falls back");
         assert_eq!(frame.renderer, "cpu");
         assert!(
             frame.reason.contains("the device refused the field"),
@@ -455,10 +549,14 @@ mod tests {
             frame.reason
         );
         assert!(frame.output.hit_count() > 50);
-        let on_cpu = render_on_cpu(&spline, &active, &camera, &settings(&args), &args, String::new()).unwrap();
+        let fields = HitFields {
+            shape: &spline,
+            values: None,
+        };
+        let on_cpu = render_on_cpu(fields, &active, &camera, &settings(&args), &args, String::new()).unwrap();
         assert_eq!(frame.output.color, on_cpu.output.color, "the CPU's picture");
         args.renderer = RendererArg::Gpu;
-        let err = render_frame(choice(&ctx), &args, &spline, &active, &camera)
+        let err = render_frame(choice(&ctx), &args, &spline, None, &active, &camera)
             .err()
             .expect("--renderer gpu keeps the error");
         assert!(

@@ -844,3 +844,103 @@ fn bad_volume_files_give_one_message_naming_the_file() {
     assert!(fails(&["info", head.to_str().unwrap(), "--volume", "2"]).contains("--volume 2"));
     assert!(fails(&["info", head.to_str().unwrap(), "--bounds", "0,0,0,1,1,1"]).contains("--bounds"));
 }
+
+#[test]
+fn colouring_by_a_second_field_curvature_and_anti_aliasing_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 24;
+    let (mut ball, mut height) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                let d = [i, j, k].map(|a| a as f32 + 0.5 - n as f32 / 2.0);
+                ball.push(8.0 - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
+                height.push(d[1]);
+            }
+        }
+    }
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    write_npy_f32(dir.path().join("ball.npy").as_path(), [n; 3], &ball);
+    write_npy_f32(dir.path().join("height.npy").as_path(), [n; 3], &height);
+    write_npy_f32(dir.path().join("small.npy").as_path(), [8; 3], &height[..512]);
+    let render = |extra: &[&str], out: &str| {
+        let ball = p("ball.npy");
+        let png = p(out);
+        let stats = p(&format!("{out}.json"));
+        let mut words = vec![
+            "render",
+            ball.as_str(),
+            "--size",
+            "128x128",
+            "-o",
+            png.as_str(),
+            "--stats",
+            stats.as_str(),
+        ];
+        words.extend_from_slice(extra);
+        let said = ok(&words);
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        (said, image::open(&png).unwrap().to_rgba8(), json)
+    };
+    let field = format!("field:{}", p("height.npy"));
+    let (said, coloured, json) = render(&["--color-by", &field, "--color-map", "magma"], "field.png");
+    assert!(said.contains("field from "), "{said}");
+    assert_eq!(json["legend"]["map"], "magma");
+    let range = json["legend"]["range"].as_array().unwrap();
+    assert!(
+        range[0].as_f64().unwrap() < -4.0 && range[1].as_f64().unwrap() > 4.0,
+        "{range:?}"
+    );
+    let (_, plain, json) = render(&[], "plain.png");
+    assert_eq!(json["legend"], serde_json::Value::Null);
+    assert_eq!(json["samples_per_pixel"], 1);
+    // The legend sits in the bottom-left corner; above it the ball is recoloured.
+    let corner = |img: &image::RgbaImage| (0..40).map(|x| img.get_pixel(x + 4, 120).0).collect::<Vec<_>>();
+    assert_ne!(corner(&coloured), corner(&plain), "the legend");
+    let (centre_a, centre_b) = (coloured.get_pixel(64, 50).0, plain.get_pixel(64, 50).0);
+    assert_ne!(centre_a, centre_b, "the ball is coloured by the field");
+    let (said, _, json) = render(
+        &["--color-by", "curvature:gaussian", "--color-range", "-0.5,0.5"],
+        "k.png",
+    );
+    assert!(
+        said.contains("Gaussian curvature from -0.5000 to 0.5000 on red-blue"),
+        "{said}"
+    );
+    assert_eq!(json["color_by"]["curvature"], "gaussian");
+    let (said, smooth, json) = render(&["--aa", "3"], "aa.png");
+    assert!(said.contains("anti-aliased: 3 x 3 rays per pixel"), "{said}");
+    assert_eq!(json["samples_per_pixel"], 9);
+    assert_eq!(json["hit_pixels"], serde_json::json!(plain_hits(&p("plain.png.json"))));
+    let changed = smooth.pixels().zip(plain.pixels()).filter(|(a, b)| a != b).count();
+    assert!(changed > 20 && changed < 2000, "{changed} edge pixels change");
+    // Bad values name their flag.
+    let ball = p("ball.npy");
+    let small = format!("field:{}", p("small.npy"));
+    let err = fails(&["render", &ball, "-o", &p("x.png"), "--color-by", &small]);
+    assert!(
+        err.contains("--color-by field:") && err.contains("expected the same grid"),
+        "{err}"
+    );
+    assert!(!dir.path().join("x.png").exists(), "no half-written output");
+    let missing = format!("field:{}", p("missing.npy"));
+    let err = fails(&["render", &ball, "-o", &p("x.png"), "--color-by", &missing]);
+    assert!(err.contains("missing.npy"), "{err}");
+    for (flag, value, says) in [
+        ("--aa", "9", "--aa"),
+        ("--aa", "0", "--aa"),
+        ("--color-by", "curvature:median", "curvature:gaussian"),
+        ("--color-by", "field:", "field:FILE"),
+        ("--color-map", "rainbow", "viridis"),
+        ("--color-range", "1,1", "LO < HI"),
+        ("--color-range", "0,nan", "LO,HI"),
+    ] {
+        let err = fails(&["render", &ball, "-o", &p("x.png"), flag, value]);
+        assert!(err.contains(flag) && err.contains(says), "{flag} {value}: {err}");
+    }
+}
+
+fn plain_hits(stats: &str) -> u64 {
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(stats).unwrap()).unwrap();
+    json["hit_pixels"].as_u64().unwrap()
+}

@@ -155,9 +155,26 @@ pub struct RenderArgs {
     /// Background colour, linear RGB from 0 to 1.
     #[arg(long, value_parser = parse_rgb, default_value = "0.02,0.02,0.03")]
     pub background: [f64; 3],
-    /// What the colour shows (`work`: the cost of each pixel, GPU only).
-    #[arg(long, value_enum, default_value_t = ColorByArg::Surface)]
+    /// What the colour shows: `surface`; `work` (the cost of each pixel, GPU
+    /// only); `curvature` or `curvature:mean|gaussian|max` (the surface's, in
+    /// world units, on a diverging map); `field:FILE` (a second volume or
+    /// `.cmf` field on the same grid, its value at the hit). Mapped colourings
+    /// draw a legend into the PNG.
+    #[arg(long, value_parser = parse_color_by, default_value = "surface", value_name = "WHAT")]
     pub color_by: ColorByArg,
+    /// The colour map of `--color-by curvature` or `field:FILE` (default:
+    /// red-blue for curvature, viridis for a field).
+    #[arg(long, value_parser = parse_color_map, value_name = "MAP")]
+    pub color_map: Option<cellmarch_render::ColorMap>,
+    /// The values at the colour map's ends, LO,HI (default: the frame's 2nd
+    /// and 98th percentiles, symmetric about 0 on a diverging map).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true, value_name = "LO,HI")]
+    pub color_range: Option<[f64; 2]>,
+    /// Anti-aliasing: N x N rays per pixel (a rotated sub-pixel lattice),
+    /// averaged in linear light; depth, normals and statistics keep the pixel
+    /// centre's ray.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(cellmarch_render::MAX_AA)), allow_negative_numbers = true, value_name = "N")]
+    pub aa: u32,
     /// Draw the active cells' outlines over the image (GPU only).
     #[arg(long)]
     pub outlines: bool,
@@ -212,7 +229,7 @@ impl RenderArgs {
     pub fn gpu_only_setting(&self) -> Option<&'static str> {
         if self.outlines {
             Some("--outlines")
-        } else if self.color_by == ColorByArg::Work {
+        } else if matches!(self.color_by, ColorByArg::Work) {
             Some("--color-by work")
         } else {
             None
@@ -232,12 +249,77 @@ pub enum RendererArg {
 }
 
 /// `--color-by`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ColorByArg {
     /// The lit surface.
     Surface,
     /// The work each pixel cost, log scale: dark blue (none) to white (2^16 steps).
     Work,
+    /// The surface's curvature.
+    Curvature(cellmarch_render::Curvature),
+    /// A second field's value at the hit, read from this file.
+    Field(PathBuf),
+}
+
+impl ColorByArg {
+    /// The value as `--color-by` takes it.
+    pub fn word(&self) -> String {
+        use cellmarch_render::Curvature;
+        match self {
+            Self::Surface => "surface".into(),
+            Self::Work => "work".into(),
+            Self::Curvature(Curvature::Mean) => "curvature".into(),
+            Self::Curvature(Curvature::Gaussian) => "curvature:gaussian".into(),
+            Self::Curvature(Curvature::Max) => "curvature:max".into(),
+            Self::Field(path) => format!("field:{}", path.display()),
+        }
+    }
+
+    /// The library's colouring (the field's file is the caller's to load).
+    pub fn color_by(&self) -> cellmarch_render::ColorBy {
+        use cellmarch_render::ColorBy;
+        match self {
+            Self::Surface => ColorBy::Surface,
+            Self::Work => ColorBy::Work,
+            Self::Curvature(kind) => ColorBy::Curvature(*kind),
+            Self::Field(_) => ColorBy::Field,
+        }
+    }
+}
+
+fn parse_color_by(s: &str) -> Result<ColorByArg, String> {
+    use cellmarch_render::Curvature;
+    let expected = "expected surface, work, curvature, curvature:mean, curvature:gaussian, curvature:max or field:FILE";
+    Ok(match s {
+        "surface" => ColorByArg::Surface,
+        "work" => ColorByArg::Work,
+        "curvature" | "curvature:mean" => ColorByArg::Curvature(Curvature::Mean),
+        "curvature:gaussian" => ColorByArg::Curvature(Curvature::Gaussian),
+        "curvature:max" => ColorByArg::Curvature(Curvature::Max),
+        _ => match s.strip_prefix("field:") {
+            Some("") => return Err(format!("'{s}': field: needs a file, field:FILE")),
+            Some(path) => ColorByArg::Field(PathBuf::from(path)),
+            None => return Err(format!("'{s}'; {expected}")),
+        },
+    })
+}
+
+fn parse_color_map(s: &str) -> Result<cellmarch_render::ColorMap, String> {
+    cellmarch_render::ColorMap::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = cellmarch_render::ColorMap::ALL.iter().map(|m| m.name()).collect();
+        format!("'{s}'; expected one of {}", names.join(", "))
+    })
+}
+
+fn parse_range(s: &str) -> Result<[f64; 2], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => Ok([lo, hi]),
+        _ => Err(format!("'{s}'; expected two finite numbers LO,HI with LO < HI")),
+    }
 }
 
 /// The rendering methods.

@@ -77,5 +77,5 @@ pub use scan::{
     surface_distances,
 };
 pub use scene::{Closure, Scene};
-pub use spline::Spline;
+pub use spline::{Derivatives, Spline};
 pub use surface_box::{SURFACE_BOX_SLACK, SURFACE_BOX_STEPS, SurfaceBox, clip_box};

@@ -1,6 +1,6 @@
 //! The tri-quadratic B-spline: a grid plus its coefficients.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 use crate::basis::{segment_weight_derivatives, segment_weights};
 use crate::{BernsteinCell, CoefficientBricks, FieldError, Grid};
@@ -91,20 +91,77 @@ impl Spline {
     /// The analytic gradient of f at x (world units).
     pub fn gradient(&self, x: DVec3) -> Option<DVec3> {
         let (cell, u) = self.grid.locate(x)?;
-        let c = self.cell_bspline(cell)?;
+        Some(self.local_derivatives(&self.cell_bspline(cell)?, u).gradient)
+    }
+
+    /// The analytic Hessian of f at x (world units), rows and columns x, y, z:
+    /// constant along each axis inside a cell, where the quadratic pieces have
+    /// constant second derivatives.
+    pub fn hessian(&self, x: DVec3) -> Option<DMat3> {
+        let (cell, u) = self.grid.locate(x)?;
+        Some(self.local_derivatives(&self.cell_bspline(cell)?, u).hessian)
+    }
+
+    /// f, its gradient and its Hessian (world units) at local point `u`
+    /// (0..1 on each axis) of the cell whose 27 B-spline coefficients are
+    /// `c` ([`Spline::cell_bspline`]): for callers that evaluate many points of
+    /// one cell with its coefficients fetched once.
+    pub fn local_derivatives(&self, c: &[f64; 27], u: DVec3) -> Derivatives {
         let w = [segment_weights(u.x), segment_weights(u.y), segment_weights(u.z)];
         let d = [
             segment_weight_derivatives(u.x),
             segment_weight_derivatives(u.y),
             segment_weight_derivatives(u.z),
         ];
-        let g = DVec3::new(
-            weighted_sum(&c, [d[0], w[1], w[2]]),
-            weighted_sum(&c, [w[0], d[1], w[2]]),
-            weighted_sum(&c, [w[0], w[1], d[2]]),
+        // Each weight's second derivative in u: (1, -2, 1).
+        let dd = [1.0, -2.0, 1.0];
+        // t[p][q][r]: the sum of c weighted by the p-th, q-th and r-th
+        // derivative's weights along x, y and z, one axis contracted at a time.
+        let kinds = |axis: usize| [w[axis], d[axis], dd];
+        let (kx, ky, kz) = (kinds(0), kinds(1), kinds(2));
+        let dot3 = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let along_z: [[[f64; 3]; 3]; 3] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| kz.map(|k| dot3([c[i * 9 + j * 3], c[i * 9 + j * 3 + 1], c[i * 9 + j * 3 + 2]], k)))
+        });
+        let along_y: [[[f64; 3]; 3]; 3] = std::array::from_fn(|i| {
+            std::array::from_fn(|q| {
+                std::array::from_fn(|r| dot3([along_z[i][0][r], along_z[i][1][r], along_z[i][2][r]], ky[q]))
+            })
+        });
+        let t = |p: usize, q: usize, r: usize| dot3([along_y[0][q][r], along_y[1][q][r], along_y[2][q][r]], kx[p]);
+        let h = self.grid.h;
+        let (xy, xz, yz) = (
+            t(1, 1, 0) / (h.x * h.y),
+            t(1, 0, 1) / (h.x * h.z),
+            t(0, 1, 1) / (h.y * h.z),
         );
-        Some(g / self.grid.h)
+        Derivatives {
+            value: t(0, 0, 0),
+            gradient: DVec3::new(t(1, 0, 0), t(0, 1, 0), t(0, 0, 1)) / h,
+            hessian: DMat3::from_cols_array(&[
+                t(2, 0, 0) / (h.x * h.x),
+                xy,
+                xz,
+                xy,
+                t(0, 2, 0) / (h.y * h.y),
+                yz,
+                xz,
+                yz,
+                t(0, 0, 2) / (h.z * h.z),
+            ]),
+        }
     }
+}
+
+/// f and its first and second derivatives at a point ([`Spline::local_derivatives`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Derivatives {
+    /// f.
+    pub value: f64,
+    /// Its gradient, world units.
+    pub gradient: DVec3,
+    /// Its Hessian, world units (symmetric).
+    pub hessian: DMat3,
 }
 
 fn weighted_sum(c: &[f64; 27], w: [[f64; 3]; 3]) -> f64 {
@@ -166,6 +223,28 @@ mod tests {
                 let fd = (by_definition(&s, p + d) - by_definition(&s, p - d)) / (2.0 * e);
                 prop_assert!((fd - g[axis]).abs() < 1e-4 * (1.0 + g[axis].abs()), "axis {} fd {} g {}", axis, fd, g[axis]);
             }
+        }
+
+        #[test]
+        fn hessian_matches_finite_differences_of_the_gradient(x in 0.05f64..0.95, y in 0.05f64..0.95, z in 0.05f64..0.95) {
+            let s = random_spline([6, 5, 4], 5);
+            let p = s.grid().min + DVec3::new(x, y, z) * (s.grid().max() - s.grid().min);
+            let (_, u) = s.grid().locate(p).unwrap();
+            // Central differences straddling a cell face would average two cells' pieces.
+            prop_assume!(u.min_element() > 1e-3 && u.max_element() < 1.0 - 1e-3);
+            let h = s.hessian(p).unwrap();
+            let (cell, u) = s.grid().locate(p).unwrap();
+            let all = s.local_derivatives(&s.cell_bspline(cell).unwrap(), u);
+            prop_assert!((all.value - by_definition(&s, p)).abs() < 1e-12);
+            let e = 1e-7;
+            for axis in 0..3 {
+                let mut d = DVec3::ZERO;
+                d[axis] = e;
+                let fd = (s.gradient(p + d).unwrap() - s.gradient(p - d).unwrap()) / (2.0 * e);
+                let column = h.col(axis);
+                prop_assert!((fd - column).abs().max_element() < 1e-5 * (1.0 + column.abs().max_element()), "axis {} fd {} h {}", axis, fd, column);
+            }
+            prop_assert!((h - h.transpose()).abs().to_cols_array().iter().all(|&v| v < 1e-9), "symmetric");
         }
     }
 

@@ -30,6 +30,10 @@ pub struct Camera {
     /// depth, so that a host's pass can share it. `None`: cellmarch's own
     /// perspective, its near and far planes fitted to the domain.
     pub host: Option<HostMatrices>,
+    /// A shift of every pixel's ray, in pixels right and down, from the
+    /// pixel's centre: 0 is the contract; anti-aliasing's sub-pixel samples
+    /// ([`crate::render_antialiased`]) shift it within -0.5..0.5.
+    pub pixel_offset: [f64; 2],
 }
 
 /// A host's view and projection matrices (world to view, view to wgpu's clip
@@ -60,6 +64,7 @@ pub struct PixelRays {
     tan: f64,
     width: f64,
     height: f64,
+    offset: [f64; 2],
 }
 
 impl PixelRays {
@@ -67,8 +72,9 @@ impl PixelRays {
     /// the module documentation defines it.
     pub fn ray(&self, px: u32, py: u32) -> DVec3 {
         let (w, h, t, f) = (self.width, self.height, self.tan, &self.frame);
-        let sx = (2.0 * (f64::from(px) + 0.5) / w - 1.0) * t * w / h;
-        let sy = (1.0 - 2.0 * (f64::from(py) + 0.5) / h) * t;
+        let [ox, oy] = self.offset;
+        let sx = (2.0 * (f64::from(px) + 0.5 + ox) / w - 1.0) * t * w / h;
+        let sy = (1.0 - 2.0 * (f64::from(py) + 0.5 + oy) / h) * t;
         (f.forward + f.right * sx + f.up * sy).normalize()
     }
 
@@ -77,10 +83,11 @@ impl PixelRays {
     /// normalize(base + x X + y Y), for shaders.
     pub fn linear(&self) -> LinearRays {
         let (w, h, t, f) = (self.width, self.height, self.tan, &self.frame);
+        let (x, y) = (f.right * (2.0 * t / h), -f.up * (2.0 * t / h));
         LinearRays {
-            base: f.forward - f.right * (t * w / h) + f.up * t,
-            x: f.right * (2.0 * t / h),
-            y: -f.up * (2.0 * t / h),
+            base: f.forward - f.right * (t * w / h) + f.up * t + x * self.offset[0] + y * self.offset[1],
+            x,
+            y,
         }
     }
 }
@@ -118,6 +125,7 @@ impl Camera {
             width,
             height,
             host: None,
+            pixel_offset: [0.0; 2],
         }
     }
 
@@ -183,6 +191,7 @@ impl Camera {
             width,
             height,
             host: Some(HostMatrices { view, projection }),
+            pixel_offset: [0.0; 2],
         };
         camera.validate()?;
         Ok(camera)
@@ -214,6 +223,12 @@ impl Camera {
             return bad(
                 "--size",
                 format!("{}x{}; expected at least 1x1", self.width, self.height),
+            );
+        }
+        if !self.pixel_offset.iter().all(|o| o.abs() <= 0.5) {
+            return bad(
+                "pixel_offset",
+                format!("{:?}; expected within -0.5..0.5 pixels", self.pixel_offset),
             );
         }
         Ok(())
@@ -267,6 +282,7 @@ impl Camera {
             tan: (self.fov_degrees.to_radians() * 0.5).tan(),
             width: f64::from(self.width),
             height: f64::from(self.height),
+            offset: self.pixel_offset,
         }
     }
 
@@ -274,8 +290,15 @@ impl Camera {
     /// `far`) for points given relative to `origin`; its rasterized pixel centres
     /// are exactly the rays of [`Camera::ray`].
     pub fn view_projection(&self, origin: DVec3, near: f64, far: f64) -> DMat4 {
+        // The pixel offset moves the image by (2 ox / W, -2 oy / H) in clip x, y.
+        let [ox, oy] = self.pixel_offset;
+        let shift = DMat4::from_translation(DVec3::new(
+            2.0 * ox / f64::from(self.width),
+            -2.0 * oy / f64::from(self.height),
+            0.0,
+        ));
         if let Some(host) = &self.host {
-            return host.projection * host.view * DMat4::from_translation(origin);
+            return shift * host.projection * host.view * DMat4::from_translation(origin);
         }
         let f = self.frame();
         let eye = self.eye - origin;
@@ -286,7 +309,7 @@ impl Camera {
             DVec4::new(-f.right.dot(eye), -f.up.dot(eye), f.forward.dot(eye), 1.0),
         );
         let aspect = f64::from(self.width) / f64::from(self.height);
-        DMat4::perspective_rh(self.fov_degrees.to_radians(), aspect, near, far) * view
+        shift * DMat4::perspective_rh(self.fov_degrees.to_radians(), aspect, near, far) * view
     }
 
     /// Near and far planes that enclose a box (points relative to anything), for
@@ -335,8 +358,8 @@ impl Camera {
                 return whole;
             }
             // The inverse of `PixelRays::ray`: pixel centres px + 0.5, py + 0.5.
-            let x = v.dot(f.right) / z * h / (2.0 * t) + 0.5 * w;
-            let y = (1.0 - v.dot(f.up) / z / t) * 0.5 * h;
+            let x = v.dot(f.right) / z * h / (2.0 * t) + 0.5 * w - self.pixel_offset[0];
+            let y = (1.0 - v.dot(f.up) / z / t) * 0.5 * h - self.pixel_offset[1];
             (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
         }
         if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
@@ -380,6 +403,7 @@ mod tests {
             width: 96,
             height: 64,
             host: None,
+            pixel_offset: [0.0; 2],
         }
     }
 

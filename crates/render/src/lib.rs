@@ -9,14 +9,17 @@
 //! description, so that each checks the other.
 
 mod accuracy;
+mod antialias;
 mod camera;
 mod choice;
+mod coloring;
 mod cpu;
 mod dense;
 mod error;
 pub mod exact;
 #[cfg(feature = "gpu")]
 mod gpu;
+mod legend;
 mod march;
 mod output;
 mod settings;
@@ -25,9 +28,11 @@ mod sparse;
 mod test_fields;
 
 pub use accuracy::{Accuracy, MISMATCH_CELLS};
+pub use antialias::{render_antialiased, sample_offsets};
 pub use camera::{Camera, Frame, HostMatrices, LinearRays, MAX_PIXEL_SPAN, PixelRays, PixelRect};
 pub use cellmarch_field as field;
 pub use choice::{RendererChoice, RendererKind, choose_renderer};
+pub use coloring::{ColorMap, HitFields, color_hits, curvature_of, frame_range, hit_values, surface_curvature};
 pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
 pub use dense::{check_dense_memory, dense_cell_bytes, dense_cells, dense_cells_checked, linear_index};
 pub use error::RenderError;
@@ -37,10 +42,11 @@ pub use gpu::{
     HostTarget, StoreLayout, StoreReport, TimingSource, adapter_label, choose_display_adapter, is_software,
     missing_capabilities,
 };
+pub use legend::Legend;
 pub use march::march_segment;
 pub use output::RenderOutput;
 pub use settings::{
-    ColorBy, DepthMode, DrawOrder, GpuPath, Layout, MAX_BISECTION, MAX_STEPS, Method, Precision, RenderSettings,
-    Shading,
+    ColorBy, Curvature, DepthMode, DrawOrder, GpuPath, Layout, MAX_AA, MAX_BISECTION, MAX_STEPS, Method, Precision,
+    RenderSettings, Shading,
 };
 pub use sparse::{SPARSE_BRICK_EDGE_CELLS, SparseCells, render_sparse};

@@ -107,6 +107,21 @@ pub fn to_srgb8(linear: f64) -> u8 {
     code
 }
 
+/// 8-bit sRGB to linear, the inverse of [`to_srgb8`]'s formula (looked up).
+pub fn from_srgb8(code: u8) -> f64 {
+    static TABLE: std::sync::OnceLock<[f64; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let c = k as f64 / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        })
+    })[usize::from(code)]
+}
+
 /// Buckets of the linear range in [`SrgbTable`]: the formula's slope is at
 /// most 12.92, so a bucket spans under one code and the lookup takes at most
 /// one step.
@@ -223,6 +238,9 @@ mod tests {
         assert_eq!(to_srgb8(f64::NAN), 0);
         assert_eq!(to_srgb8(-1.0), 0);
         assert_eq!(to_srgb8(7.0), 255);
+        for code in 0..=255u8 {
+            assert_eq!(to_srgb8(from_srgb8(code)), code);
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 use glam::DVec3;
 
 use crate::RenderError;
+use crate::coloring::ColorMap;
 
 /// Which rendering method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
@@ -82,6 +83,36 @@ pub enum ColorBy {
     /// nothing (its costly ones); the active-cell methods show the fragment
     /// that hit. GPU only: the CPU renderers shade.
     Work,
+    /// The surface's curvature at the hit, from the field's analytic gradient
+    /// and Hessian (world units), on [`Shading::color_map`] (a diverging map
+    /// unless given), lit: every renderer, computed on the host from the
+    /// frame's hits ([`crate::color_hits`]).
+    Curvature(Curvature),
+    /// A second field's value at the hit (the same spline machinery on the
+    /// same grid), on [`Shading::color_map`], lit: every renderer, as
+    /// [`ColorBy::Curvature`]. The field is given to [`crate::color_hits`].
+    Field,
+}
+
+/// Which curvature [`ColorBy::Curvature`] shows; convex is positive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Curvature {
+    /// The mean of the principal curvatures (1/r on a ball of radius r).
+    #[default]
+    Mean,
+    /// Their product (1/r^2 on a ball; negative at saddles).
+    Gaussian,
+    /// The larger of their absolute values.
+    Max,
+}
+
+impl ColorBy {
+    /// Whether the colour comes from a quantity at the hit, mapped through a
+    /// colour map on the host after the frame is drawn (with a legend).
+    pub fn is_mapped(self) -> bool {
+        matches!(self, Self::Curvature(_) | Self::Field)
+    }
 }
 
 /// Which depth the cells' fragments leave in the depth buffer.
@@ -116,6 +147,12 @@ pub struct Shading {
     pub background: [f64; 3],
     /// What the colour shows.
     pub color_by: ColorBy,
+    /// The colour map of a mapped colouring; `None`: red-blue (diverging) for
+    /// curvature, viridis for a field.
+    pub color_map: Option<ColorMap>,
+    /// The values at the ends of the colour map; `None`: from the frame's 2nd
+    /// and 98th percentiles (symmetric about 0 on a diverging map).
+    pub color_range: Option<[f64; 2]>,
 }
 
 impl Default for Shading {
@@ -126,6 +163,8 @@ impl Default for Shading {
             color: [0.8, 0.55, 0.3],
             background: [0.02, 0.02, 0.03],
             color_by: ColorBy::Surface,
+            color_map: None,
+            color_range: None,
         }
     }
 }
@@ -154,6 +193,9 @@ pub struct RenderSettings {
     pub gpu_path: GpuPath,
     /// The traversal's coefficient precision.
     pub precision: Precision,
+    /// Anti-aliasing: N x N rays per pixel, box-filtered; 1 is off
+    /// ([`crate::render_antialiased`]).
+    pub aa: u32,
 }
 
 impl Default for RenderSettings {
@@ -169,6 +211,7 @@ impl Default for RenderSettings {
             depth: DepthMode::Face,
             gpu_path: GpuPath::default(),
             precision: Precision::default(),
+            aa: 1,
         }
     }
 }
@@ -178,6 +221,8 @@ impl Default for RenderSettings {
 pub const MAX_STEPS: u32 = 1 << 24;
 /// Most bisection iterations.
 pub const MAX_BISECTION: u32 = 64;
+/// Most rays per pixel along each axis of [`RenderSettings::aa`].
+pub const MAX_AA: u32 = 8;
 
 impl RenderSettings {
     /// Checks the ranges, naming the flag that is wrong.
@@ -206,6 +251,20 @@ impl RenderSettings {
             return Err(RenderError::BadSetting {
                 what: "--light",
                 message: format!("{l} is not a direction"),
+            });
+        }
+        if self.aa == 0 || self.aa > MAX_AA {
+            return Err(RenderError::BadSetting {
+                what: "--aa",
+                message: format!("{}; expected 1 to {MAX_AA} (rays per pixel along each axis)", self.aa),
+            });
+        }
+        if let Some([lo, hi]) = self.shading.color_range
+            && !(lo.is_finite() && hi.is_finite() && lo < hi)
+        {
+            return Err(RenderError::BadSetting {
+                what: "--color-range",
+                message: format!("{lo},{hi}; expected two finite numbers, the first below the second"),
             });
         }
         if self.depth == DepthMode::Hit && !self.draws_compact_cells() {

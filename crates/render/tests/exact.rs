@@ -160,6 +160,7 @@ fn a_plane_on_cell_faces_has_no_cracks_even_for_grazing_rays() {
                 width: 64,
                 height: 64,
                 host: None,
+                pixel_offset: [0.0; 2],
             };
             plane_is_whole(&spline, x0, &cam);
         }

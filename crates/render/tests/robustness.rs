@@ -231,6 +231,7 @@ fn grids_of_one_two_and_flat_cells_render_alike_everywhere() {
             width: 48,
             height: 48,
             host: None,
+            pixel_offset: [0.0; 2],
         };
         for method in [Method::Exact, Method::Proposed, Method::Conventional] {
             let s = RenderSettings {
@@ -274,6 +275,7 @@ fn a_camera_on_a_cell_face_looking_along_an_axis_sees_the_same_everywhere() {
         width: 48,
         height: 48,
         host: None,
+        pixel_offset: [0.0; 2],
     };
     let cpu = render_cpu(&CpuScene::Active(&active), &cam, &exact());
     let sparse = render_sparse(&SparseCells::new(&active).unwrap(), &cam, &exact());
@@ -400,6 +402,7 @@ fn a_camera_inside_a_cavity_sees_its_walls_and_inside_the_solid_sees_nothing() {
         width: 40,
         height: 32,
         host: None,
+        pixel_offset: [0.0; 2],
     };
     let proposed = RenderSettings {
         steps: 4000,
@@ -692,6 +695,7 @@ fn planes_through_cell_edges_and_corners_leave_no_cracks() {
             width: 48,
             height: 48,
             host: None,
+            pixel_offset: [0.0; 2],
         },
     ];
     for (name, normal) in planes {
@@ -742,6 +746,7 @@ fn tangential_and_nearly_tangential_roots() {
         width: 40,
         height: 40,
         host: None,
+        pixel_offset: [0.0; 2],
     };
     let h2 = grid.h.x * grid.h.x;
     let mut found = Vec::new();

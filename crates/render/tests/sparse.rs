@@ -96,6 +96,7 @@ fn sparse_traversal_crosses_empty_groups_as_the_oracle_does() {
         width: 48,
         height: 40,
         host: None,
+        pixel_offset: [0.0; 2],
     };
     let outside = Camera {
         eye: DVec3::new(-60.0, -20.0, -50.0),

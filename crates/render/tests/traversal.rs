@@ -179,7 +179,8 @@ proptest::proptest! {
         }
         proptest::prop_assume!((eye - target).length() > 1.0);
         let up = if axis == 1 { DVec3::Z } else { DVec3::Y };
-        let cam = Camera { eye, target, up, fov_degrees: 50.0, width: 40, height: 32, host: None };
+        let cam = Camera { eye, target, up, fov_degrees: 50.0, width: 40, height: 32, host: None,
+            pixel_offset: [0.0; 2] };
         let s = settings(method, Precision::F32);
         let cpu = render_sparse(&SparseCells::new(&active).unwrap(), &cam, &s);
         let gpu = traverse(&ctx, &spline, &active, s, &cam);
@@ -219,6 +220,7 @@ fn no_cracks_open_2048_cells_from_the_grids_corner() {
         width: 64,
         height: 64,
         host: None,
+        pixel_offset: [0.0; 2],
     };
     for gpu_path in [GpuPath::Traversal, GpuPath::Raster] {
         for method in [Method::Exact, Method::Proposed] {

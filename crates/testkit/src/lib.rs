@@ -110,6 +110,7 @@ pub fn contract() -> Option<Contract> {
         width: c["size"][0].as_u64().unwrap() as u32,
         height: c["size"][1].as_u64().unwrap() as u32,
         host: None,
+        pixel_offset: [0.0; 2],
     };
     Some(Contract {
         dir,

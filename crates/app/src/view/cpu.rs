@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
 use cellmarch_render::{
-    BufferBytes, Camera, CpuScene, RenderOutput, RenderSettings, SparseCells, dense_cells_checked, render_cpu,
-    render_sparse,
+    BufferBytes, Camera, CpuScene, HitFields, Legend, RenderError, RenderOutput, RenderSettings, SparseCells,
+    dense_cells_checked, render_antialiased, render_cpu, render_sparse,
 };
 
 use crate::cli::MethodArg;
@@ -38,8 +38,14 @@ pub struct CpuJob {
 pub struct CpuFrame {
     /// The frame.
     pub frame: RenderOutput,
-    /// Milliseconds it took to draw (wall clock).
+    /// Milliseconds the pixel-centre frame took to draw (wall clock).
     pub ms: f64,
+    /// Milliseconds of the whole picture, anti-aliasing's samples and colouring included.
+    pub picture_ms: f64,
+    /// Rays per pixel (anti-aliasing's N x N).
+    pub samples: u32,
+    /// A mapped colouring's legend.
+    pub legend: Option<Legend>,
     /// The host bytes of the cells it was drawn from.
     pub bytes: BufferBytes,
 }
@@ -155,11 +161,27 @@ fn draw(cells: &mut Option<CpuCells>, job: &CpuJob) -> Result<CpuFrame, String> 
     let cells = cells.as_ref().expect("made above");
     // A panic in the renderer is a bug, but it must not leave the viewer waiting.
     let started = Instant::now();
-    let frame = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| cells.render(job)))
-        .map_err(|_| "the CPU renderer failed (a bug, please report it)".to_string())?;
+    let mut centre_ms = None;
+    let fields = HitFields {
+        shape: &job.spline,
+        values: None,
+    };
+    let picture = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        render_antialiased::<RenderError>(&job.camera, &job.settings, fields, |camera| {
+            let frame_started = Instant::now();
+            let frame = cells.render(job, camera);
+            centre_ms.get_or_insert(frame_started.elapsed().as_secs_f64() * 1e3);
+            Ok(frame)
+        })
+    }))
+    .map_err(|_| "the CPU renderer failed (a bug, please report it)".to_string())?;
+    let (frame, legend) = picture.map_err(|e| e.to_string())?;
     Ok(CpuFrame {
         frame,
-        ms: started.elapsed().as_secs_f64() * 1e3,
+        ms: centre_ms.unwrap_or_default(),
+        picture_ms: started.elapsed().as_secs_f64() * 1e3,
+        samples: job.settings.aa * job.settings.aa,
+        legend,
         bytes: cells.bytes(),
     })
 }
@@ -200,15 +222,15 @@ impl CpuCells {
         self.scene == job.scene && dense == (job.method == MethodArg::Conventional)
     }
 
-    fn render(&self, job: &CpuJob) -> RenderOutput {
+    fn render(&self, job: &CpuJob, camera: &Camera) -> RenderOutput {
         match &self.cells {
-            CpuCellsKind::Sparse(cells) => render_sparse(cells, &job.camera, &job.settings),
+            CpuCellsKind::Sparse(cells) => render_sparse(cells, camera, &job.settings),
             CpuCellsKind::Dense(cells) => {
                 let dense = CpuScene::Dense {
                     grid: *job.spline.grid(),
                     cells,
                 };
-                render_cpu(&dense, &job.camera, &job.settings)
+                render_cpu(&dense, camera, &job.settings)
             }
         }
     }

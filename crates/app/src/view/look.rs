@@ -4,6 +4,8 @@
 use egui::Ui;
 
 use super::labels::{angles_of, direction_of};
+use cellmarch_render::{ColorMap, Curvature, MAX_AA};
+
 use crate::cli::{ColorByArg, RenderArgs};
 
 /// What the look keeps beside the settings: the light's angles while it is set by hand.
@@ -32,10 +34,28 @@ impl Look {
             ui.label("colour by");
             ui.radio_value(&mut args.color_by, ColorByArg::Surface, "surface");
             ui.radio_value(&mut args.color_by, ColorByArg::Work, "work (steps)");
+            let curvature = matches!(args.color_by, ColorByArg::Curvature(_));
+            if ui.radio(curvature, "curvature").clicked() && !curvature {
+                args.color_by = ColorByArg::Curvature(Curvature::Mean);
+            }
         });
+        if let ColorByArg::Curvature(kind) = &mut args.color_by {
+            ui.horizontal(|ui| {
+                ui.radio_value(kind, Curvature::Mean, "mean");
+                ui.radio_value(kind, Curvature::Gaussian, "Gaussian");
+                ui.radio_value(kind, Curvature::Max, "max |principal|");
+            });
+        }
+        if matches!(args.color_by, ColorByArg::Field(_)) {
+            ui.small("a second field's colours are drawn by `cellmarch render`; the viewer shows the surface");
+        }
+        if args.color_by.color_by().is_mapped() {
+            color_map_row(ui, args);
+        }
         if on_cpu && (args.outlines || args.color_by == ColorByArg::Work) {
             ui.small("outlines and work colours are drawn on the GPU only");
         }
+        ui.add(egui::Slider::new(&mut args.aa, 1..=MAX_AA).text("anti-aliasing (N x N rays, at rest)"));
     }
 
     fn light_rows(&mut self, ui: &mut Ui, args: &mut RenderArgs) {
@@ -51,6 +71,44 @@ impl Look {
         if args.light.is_none() || (az, el) != self.light_angles {
             self.light_angles = (az, el);
             args.light = Some(direction_of(az, el));
+        }
+    }
+}
+
+/// The colour map and whether its range is the frame's or set by hand.
+fn color_map_row(ui: &mut Ui, args: &mut RenderArgs) {
+    let default = match args.color_by {
+        ColorByArg::Field(_) => ColorMap::Viridis,
+        _ => ColorMap::RedBlue,
+    };
+    let mut map = args.color_map.unwrap_or(default);
+    egui::ComboBox::from_label("colour map")
+        .selected_text(map.name())
+        .show_ui(ui, |ui| {
+            for m in ColorMap::ALL {
+                ui.selectable_value(&mut map, m, m.name());
+            }
+        });
+    if map != default || args.color_map.is_some() {
+        args.color_map = Some(map);
+    }
+    let mut by_hand = args.color_range.is_some();
+    ui.checkbox(
+        &mut by_hand,
+        "range set by hand (else the frame's 2nd to 98th percentile)",
+    );
+    match (by_hand, args.color_range) {
+        (false, _) => args.color_range = None,
+        (true, None) => args.color_range = Some([-1.0, 1.0]),
+        (true, Some(_)) => {}
+    }
+    if let Some([lo, hi]) = &mut args.color_range {
+        ui.horizontal(|ui| {
+            ui.add(egui::DragValue::new(lo).speed(0.01).prefix("low "));
+            ui.add(egui::DragValue::new(hi).speed(0.01).prefix("high "));
+        });
+        if *hi <= *lo {
+            *hi = *lo + 1e-3;
         }
     }
 }

@@ -4,8 +4,9 @@
 
 use cellmarch_field::human_bytes;
 use cellmarch_render::{
-    BufferBytes, Camera, GpuContext, GpuRenderer, RenderError, RenderOutput, RendererKind, StoreReport, TimingSource,
-    adapter_label, is_software, missing_capabilities,
+    BufferBytes, Camera, ColorBy, GpuContext, GpuRenderer, HitFields, Legend, RenderError, RenderOutput,
+    RenderSettings, RendererKind, StoreReport, TimingSource, adapter_label, is_software, missing_capabilities,
+    render_antialiased,
 };
 use egui::Ui;
 
@@ -47,6 +48,11 @@ pub struct FrameFigures {
     pub store: Option<StoreReport>,
     /// Pixels of the last frame.
     pub size: (u32, u32),
+    /// Milliseconds of the whole picture and its rays per pixel, where it
+    /// took more than one frame (anti-aliasing) or a colouring on the host.
+    pub picture: Option<(f64, u32)>,
+    /// A mapped colouring's legend.
+    pub legend: Option<Legend>,
 }
 
 /// Why the viewer draws on the CPU.
@@ -120,6 +126,9 @@ pub struct ViewRenderer {
     cpu: CpuWorker,
     /// The last frame drawn on the CPU (none while the GPU draws).
     cpu_frame: Option<RenderOutput>,
+    /// The last picture finished on the host from the device's frames
+    /// (anti-aliased or colour-mapped), shown instead of its texture.
+    host_frame: Option<RenderOutput>,
     /// The scene, method and layout the device refused as too large: drawn on
     /// the CPU instead until one of them changes.
     refused: Option<RefusalKey>,
@@ -165,6 +174,7 @@ impl ViewRenderer {
             frame_image: None,
             cpu: CpuWorker::new(move || repaint_ctx.request_repaint()),
             cpu_frame: None,
+            host_frame: None,
             refused: None,
             figures: FrameFigures::default(),
             full_frame_ms: 0.0,
@@ -273,6 +283,7 @@ impl ViewRenderer {
     }
 
     fn draw(&mut self, args: &RenderArgs, scene: &Scene, dragging: bool) -> Result<(), RenderError> {
+        let look = view_settings(args, dragging);
         let mut camera = camera(args, &scene.spline);
         if dragging {
             // A coarser preview while the camera moves, so that a slow device
@@ -282,12 +293,12 @@ impl ViewRenderer {
             camera.height = camera.height.div_ceil(shrink);
         }
         if self.cpu_reason(args, Some(scene)).is_some() {
-            self.draw_on_cpu(args, scene, camera);
+            self.draw_on_cpu(args, scene, camera, look);
             return Ok(());
         }
         self.cpu_frame = None;
         self.cpu.cancel();
-        self.draw_on_device(args, scene, &camera, dragging)
+        self.draw_on_device(args, scene, &camera, dragging, look)
     }
 
     fn draw_on_device(
@@ -296,6 +307,7 @@ impl ViewRenderer {
         scene: &Scene,
         camera: &Camera,
         dragging: bool,
+        look: RenderSettings,
     ) -> Result<(), RenderError> {
         let Some(gpu) = &self.gpu else {
             return Ok(());
@@ -346,8 +358,25 @@ impl ViewRenderer {
             self.device_renderer = Some((renderer, wanted));
         }
         let (renderer, _) = self.device_renderer.as_mut().expect("made above");
-        renderer.set_settings(settings(args))?;
-        let ms = renderer.draw(camera)?;
+        renderer.set_settings(look)?;
+        // Anti-aliasing and mapped colours are finished on the host, from frames read back.
+        let on_host = look.aa > 1 || look.shading.color_by.is_mapped();
+        let started = std::time::Instant::now();
+        let mut centre_ms = None;
+        let picture = if on_host {
+            let fields = HitFields {
+                shape: &scene.spline,
+                values: None,
+            };
+            Some(render_antialiased::<RenderError>(camera, &look, fields, |c| {
+                centre_ms.get_or_insert(renderer.draw(c)?);
+                renderer.read_frame()
+            })?)
+        } else {
+            centre_ms = Some(renderer.draw(camera)?);
+            None
+        };
+        let ms = centre_ms.unwrap_or_default();
         if camera.width == args.size.0 {
             self.full_frame_ms = ms;
         }
@@ -357,12 +386,20 @@ impl ViewRenderer {
             buffers: renderer.buffer_bytes(),
             store: renderer.store_report(),
             size: (camera.width, camera.height),
+            picture: on_host.then(|| (started.elapsed().as_secs_f64() * 1e3, look.aa * look.aa)),
+            legend: picture.as_ref().and_then(|(_, legend)| legend.clone()),
         };
-        if self.own_device {
-            let frame = renderer.read_frame()?;
-            self.show_image(&frame);
-        } else {
-            self.show_native();
+        self.host_frame = None;
+        match picture {
+            Some((frame, _)) => {
+                self.show_image(&frame);
+                self.host_frame = Some(frame);
+            }
+            None if self.own_device => {
+                let frame = renderer.read_frame()?;
+                self.show_image(&frame);
+            }
+            None => self.show_native(),
         }
         Ok(())
     }
@@ -388,7 +425,7 @@ impl ViewRenderer {
     /// domain's march for `conventional`); the last frame stays on screen
     /// until it arrives. Outlines and work colours are the GPU's only; the CPU
     /// draws the shaded surface.
-    fn draw_on_cpu(&mut self, args: &RenderArgs, scene: &Scene, camera: Camera) {
+    fn draw_on_cpu(&mut self, args: &RenderArgs, scene: &Scene, camera: Camera, look: RenderSettings) {
         self.device_renderer = None;
         self.cpu.request(CpuJob {
             scene: scene.id,
@@ -396,12 +433,19 @@ impl ViewRenderer {
             active: std::sync::Arc::clone(&scene.active),
             method: args.method,
             camera,
-            settings: settings(args),
+            settings: look,
         });
     }
 
     fn show_cpu_frame(&mut self, drawn: CpuFrame, full_width: u32) {
-        let CpuFrame { frame, ms, bytes } = drawn;
+        let CpuFrame {
+            frame,
+            ms,
+            picture_ms,
+            samples,
+            legend,
+            bytes,
+        } = drawn;
         log::info!("cpu frame {}x{}: {ms:.1} ms", frame.width, frame.height);
         if frame.width == full_width {
             self.full_frame_ms = ms;
@@ -412,6 +456,8 @@ impl ViewRenderer {
             buffers: vec![bytes],
             store: None,
             size: (frame.width, frame.height),
+            picture: (samples > 1 || legend.is_some()).then_some((picture_ms, samples)),
+            legend,
         };
         self.show_image(&frame);
         self.cpu_frame = Some(frame);
@@ -466,7 +512,7 @@ impl ViewRenderer {
 
     /// The last frame read back (colour, depth, normals), or the CPU's.
     pub fn read_frame(&self) -> Result<RenderOutput, RenderError> {
-        if let Some(frame) = &self.cpu_frame {
+        if let Some(frame) = self.cpu_frame.as_ref().or(self.host_frame.as_ref()) {
             return Ok(frame.clone());
         }
         match &self.device_renderer {
@@ -497,6 +543,9 @@ impl ViewRenderer {
                     row(ui, "FPS", format!("{:.1}", 1000.0 / f.ms.max(1e-6)));
                     row(ui, "image", format!("{} x {}", f.size.0, f.size.1));
                 }
+                if let Some((ms, samples)) = f.picture {
+                    row(ui, "picture", format!("{ms:.1} ms, {samples} rays per pixel"));
+                }
                 if let Some(scene) = scene {
                     scene_rows(ui, scene);
                 }
@@ -517,6 +566,9 @@ impl ViewRenderer {
         }
         if let Some(store) = &f.store {
             store_ui(ui, store);
+        }
+        if let Some(legend) = &f.legend {
+            legend_ui(ui, legend);
         }
         if let Some(message) = &self.does_not_fit {
             ui.colored_label(ui.visuals().warn_fg_color, message);
@@ -585,6 +637,26 @@ fn refusal_key(args: &RenderArgs, scene: Option<&Scene>) -> Option<RefusalKey> {
     scene.map(|s| (s.id, args.method, args.layout, args.gpu_path))
 }
 
+/// A mapped colouring's legend: its title, the colour bar and its ends' values.
+fn legend_ui(ui: &mut Ui, legend: &Legend) {
+    ui.label(&legend.title);
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width().min(240.0), 14.0), egui::Sense::hover());
+    let steps = 64;
+    for k in 0..steps {
+        let t = f64::from(k) / f64::from(steps - 1);
+        let [r, g, b] = legend.map.srgb8(t);
+        let x0 = rect.left() + rect.width() * k as f32 / steps as f32;
+        let x1 = rect.left() + rect.width() * (k + 1) as f32 / steps as f32;
+        let piece = egui::Rect::from_x_y_ranges(x0..=x1, rect.y_range());
+        ui.painter().rect_filled(piece, 0.0, egui::Color32::from_rgb(r, g, b));
+    }
+    let [lo, hi] = legend.labels();
+    ui.horizontal(|ui| {
+        ui.small(lo);
+        ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| ui.small(hi));
+    });
+}
+
 /// The traversal's store: bytes per active cell, then binding by binding.
 fn store_ui(ui: &mut Ui, store: &StoreReport) {
     ui.small(format!(
@@ -605,6 +677,20 @@ pub fn preview_shrink(last_frame_ms: f64) -> u32 {
         ms if ms < 160.0 => 2,
         _ => 4,
     }
+}
+
+/// The settings a view is drawn with: `args`' (a second field's colouring is
+/// `cellmarch render`'s only, so the surface's here), anti-aliased only while
+/// the camera rests.
+pub fn view_settings(args: &RenderArgs, dragging: bool) -> RenderSettings {
+    let mut look = settings(args);
+    if look.shading.color_by == ColorBy::Field {
+        look.shading.color_by = ColorBy::Surface;
+    }
+    if dragging {
+        look.aa = 1;
+    }
+    look
 }
 
 /// The eye the front-to-back order is sorted for; `None` where the order does not depend on it.

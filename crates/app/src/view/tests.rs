@@ -30,10 +30,16 @@ fn args(steps: u32) -> RenderArgs {
 }
 
 fn harness(args: RenderArgs) -> Harness<'static, Viewer> {
+    harness_of_size(args, WINDOW)
+}
+
+/// A harness whose window is `size` (a tall one shows the whole panel, so
+/// that its lower controls can be clicked).
+fn harness_of_size(args: RenderArgs, size: egui::Vec2) -> Harness<'static, Viewer> {
     Harness::builder()
         // Frames 1/60 s apart, as on screen (two clicks a frame apart make a double-click).
         .with_step_dt(1.0 / 60.0)
-        .with_size(WINDOW)
+        .with_size(size)
         .wgpu_setup(super::wgpu_setup())
         .build_eframe(move |cc| Viewer::new(args, cc.wgpu_render_state.clone(), &cc.egui_ctx))
 }
@@ -278,6 +284,86 @@ fn a_bad_file_shows_its_error_and_keeps_the_scene() {
     assert_eq!(h.state().args.input.scene.as_deref(), Some("holey-sphere"));
     assert_eq!(h.state().scene.wanted.input.scene.as_deref(), Some("holey-sphere"));
     assert_eq!(colors(&h), before, "the picture stays");
+}
+
+#[test]
+fn curvature_colouring_and_anti_aliasing_change_the_picture() {
+    let mut h = harness_of_size(args(500), egui::vec2(760.0, 1400.0));
+    settle(&mut h);
+    let plain = h.state().read_frame().expect("a frame");
+    h.get_by_label("curvature").click();
+    settle(&mut h);
+    assert_eq!(
+        h.state().args.color_by,
+        crate::cli::ColorByArg::Curvature(cellmarch_render::Curvature::Mean)
+    );
+    let legend = h.state().renderer.figures.legend.clone().expect("a legend");
+    assert_eq!(legend.title, "mean curvature");
+    assert!(legend.range[1] > 0.0);
+    let _ = h.get_by_label("mean curvature");
+    let mean = colors(&h);
+    let hits: Vec<usize> = (0..plain.color.len()).filter(|&n| plain.is_hit(n)).collect();
+    let recoloured = hits.iter().filter(|&&n| mean[n] != plain.color[n]).count();
+    assert!(
+        recoloured * 10 > hits.len() * 9,
+        "{recoloured} of {} hit pixels",
+        hits.len()
+    );
+    assert!(
+        (0..plain.color.len())
+            .filter(|&n| !plain.is_hit(n))
+            .all(|n| mean[n] == plain.color[n]),
+        "background"
+    );
+    h.get_by_label("Gaussian").click();
+    settle(&mut h);
+    let legend = h.state().renderer.figures.legend.clone().expect("a legend");
+    assert_eq!(legend.title, "Gaussian curvature");
+    assert_ne!(colors(&h), mean);
+    h.get_by_label("surface").click();
+    settle(&mut h);
+    assert_eq!(colors(&h), plain.color, "the surface again");
+    assert!(h.state().renderer.figures.legend.is_none());
+    h.get_by_role_and_label(Role::Slider, "anti-aliasing (N x N rays, at rest)")
+        .set_value_accesskit(3.0);
+    settle(&mut h);
+    assert_eq!(h.state().args.aa, 3);
+    let smooth = h.state().read_frame().expect("a frame");
+    assert_eq!(smooth.depth, plain.depth, "depth stays the pixel centre's");
+    let changed = (0..plain.color.len())
+        .filter(|&n| smooth.color[n] != plain.color[n])
+        .count();
+    // Only the silhouettes and the holes' rims change, and they do.
+    assert!(
+        changed > 50 && changed * 10 < hits.len(),
+        "{changed} pixels changed of {} hit",
+        hits.len()
+    );
+    let distinct = |c: &[[u8; 4]]| c.iter().collect::<std::collections::HashSet<_>>().len();
+    assert!(
+        distinct(&smooth.color) > distinct(&plain.color),
+        "edge pixels take mixed colours"
+    );
+    let (_, samples) = h.state().renderer.figures.picture.expect("the picture's figures");
+    assert_eq!(samples, 9);
+    // The panel with the new controls, the anti-aliased frame coloured by curvature.
+    h.get_by_label("curvature").click();
+    settle(&mut h);
+    let _ = h.get_by_label("mean curvature");
+    // The measured times (frame, FPS, the picture's) are masked out.
+    let time = h.get_by_label("frame time").rect();
+    let picture = h.get_by_label("picture").rect();
+    h.mask(egui::Rect::from_min_max(
+        time.min,
+        egui::pos2(time.min.x + 300.0, picture.max.y),
+    ));
+    h.snapshot_options(
+        "viewer-seeing",
+        &egui_kittest::SnapshotOptions::new()
+            .output_path("tests/snapshots")
+            .threshold(1.0)
+            .max_failed_pixels(200),
+    );
 }
 
 #[test]

@@ -137,7 +137,8 @@ pub fn eye_in_cells(grid: &Grid, eye: DVec3) -> ([i32; 3], [f32; 3]) {
 
 fn shade_word(by: ColorBy) -> u32 {
     match by {
-        ColorBy::Surface => 1,
+        // A mapped colouring recolours the lit surface's hits on the host.
+        ColorBy::Surface | ColorBy::Curvature(_) | ColorBy::Field => 1,
         ColorBy::Work => 0,
     }
 }

@@ -1,0 +1,358 @@
+//! Colouring a frame's hits by a quantity at the hit: the surface's curvature
+//! from the field's analytic gradient and Hessian, or a second field's value,
+//! through a colour map of the `colorous` crate, lit as the surface is.
+//!
+//! It runs on the host after any renderer has drawn the frame, from the
+//! frame's depth (the hit on each pixel's ray), so every renderer colours
+//! alike; the range and map come back as a [`Legend`].
+
+use cellmarch_field::{Derivatives, Spline};
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+use crate::RenderError;
+use crate::camera::Camera;
+use crate::legend::Legend;
+use crate::march::{from_srgb8, shade, to_srgb8};
+use crate::output::RenderOutput;
+use crate::settings::{ColorBy, Curvature, RenderSettings};
+
+/// A colour map of the `colorous` crate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ColorMap {
+    /// Perceptually uniform, dark blue to yellow.
+    Viridis,
+    /// Perceptually uniform, black to light yellow through magenta.
+    Magma,
+    /// Perceptually uniform, black to pale yellow through red.
+    Inferno,
+    /// Perceptually uniform, blue to yellow through magenta.
+    Plasma,
+    /// Viridis for colour-vision deficiency.
+    Cividis,
+    /// Rainbow-like, perceptually improved.
+    Turbo,
+    /// Diverging: red (low) through white to blue (high).
+    RedBlue,
+    /// Diverging: purple through white to orange.
+    PurpleOrange,
+    /// Diverging: red through yellow to blue.
+    Spectral,
+}
+
+impl ColorMap {
+    /// Every map, as the command line names them.
+    pub const ALL: [ColorMap; 9] = [
+        Self::Viridis,
+        Self::Magma,
+        Self::Inferno,
+        Self::Plasma,
+        Self::Cividis,
+        Self::Turbo,
+        Self::RedBlue,
+        Self::PurpleOrange,
+        Self::Spectral,
+    ];
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Viridis => "viridis",
+            Self::Magma => "magma",
+            Self::Inferno => "inferno",
+            Self::Plasma => "plasma",
+            Self::Cividis => "cividis",
+            Self::Turbo => "turbo",
+            Self::RedBlue => "red-blue",
+            Self::PurpleOrange => "purple-orange",
+            Self::Spectral => "spectral",
+        }
+    }
+
+    /// The map called `name`, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Whether the map diverges from a neutral middle (ranges taken from a
+    /// frame are then symmetric about 0).
+    pub fn is_diverging(self) -> bool {
+        matches!(self, Self::RedBlue | Self::PurpleOrange | Self::Spectral)
+    }
+
+    fn gradient(self) -> colorous::Gradient {
+        match self {
+            Self::Viridis => colorous::VIRIDIS,
+            Self::Magma => colorous::MAGMA,
+            Self::Inferno => colorous::INFERNO,
+            Self::Plasma => colorous::PLASMA,
+            Self::Cividis => colorous::CIVIDIS,
+            Self::Turbo => colorous::TURBO,
+            Self::RedBlue => colorous::RED_BLUE,
+            Self::PurpleOrange => colorous::PURPLE_ORANGE,
+            Self::Spectral => colorous::SPECTRAL,
+        }
+    }
+
+    /// The 8-bit sRGB colour at `t` in 0..1 (clamped; NaN gives the low end).
+    pub fn srgb8(self, t: f64) -> [u8; 3] {
+        let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+        let c = self.gradient().eval_continuous(t);
+        [c.r, c.g, c.b]
+    }
+
+    /// The map's linear RGB at `LOOKUP_STEPS` evenly spaced points of 0..1.
+    fn linear_lookup(self) -> Vec<[f64; 3]> {
+        (0..LOOKUP_STEPS)
+            .map(|k| self.srgb8(k as f64 / (LOOKUP_STEPS - 1) as f64).map(from_srgb8))
+            .collect()
+    }
+}
+
+/// Points of a colour map looked up per pixel: finer than its 8-bit output.
+const LOOKUP_STEPS: usize = 1024;
+
+/// The curvature `kind` of the level set of `spline` through `x` (world
+/// units; convex, as seen from where f < level, is positive), from the analytic
+/// gradient and Hessian; `None` outside the field or where the gradient vanishes.
+pub fn surface_curvature(spline: &Spline, x: DVec3, kind: Curvature) -> Option<f64> {
+    let d = CellCache::new(spline).derivatives(x)?;
+    curvature_of(d.gradient, d.hessian, kind)
+}
+
+/// The B-spline coefficients of the last cell evaluated, so that neighbouring
+/// pixels' hits in one cell fetch them once.
+struct CellCache<'a> {
+    spline: &'a Spline,
+    cell: Option<[u32; 3]>,
+    coefficients: Option<[f64; 27]>,
+}
+
+impl<'a> CellCache<'a> {
+    fn new(spline: &'a Spline) -> Self {
+        Self {
+            spline,
+            cell: None,
+            coefficients: None,
+        }
+    }
+
+    fn derivatives(&mut self, x: DVec3) -> Option<Derivatives> {
+        let (cell, u) = self.spline.grid().locate(x)?;
+        if self.cell != Some(cell) {
+            self.cell = Some(cell);
+            self.coefficients = self.spline.cell_bspline(cell);
+        }
+        Some(self.spline.local_derivatives(self.coefficients.as_ref()?, u))
+    }
+}
+
+/// [`surface_curvature`] from f's gradient `g` and Hessian `h` (f grows inwards).
+pub fn curvature_of(g: DVec3, h: DMat3, kind: Curvature) -> Option<f64> {
+    let g2 = g.length_squared();
+    if g2.is_nan() || g2 <= 1e-24 || g2.is_infinite() {
+        return None;
+    }
+    let trace = h.x_axis.x + h.y_axis.y + h.z_axis.z;
+    // Goldman 2005, for F = -f (which grows outwards): H = div(n) / 2.
+    let mean = -(g2 * trace - g.dot(h * g)) / (2.0 * g2 * g2.sqrt());
+    // g^T adj(H) g: the rows of the adjugate are cross products of the columns.
+    let adj_g = DVec3::new(
+        h.y_axis.cross(h.z_axis).dot(g),
+        h.z_axis.cross(h.x_axis).dot(g),
+        h.x_axis.cross(h.y_axis).dot(g),
+    );
+    let gaussian = g.dot(adj_g) / (g2 * g2);
+    let value = match kind {
+        Curvature::Mean => mean,
+        Curvature::Gaussian => gaussian,
+        Curvature::Max => mean.abs() + (mean * mean - gaussian).max(0.0).sqrt(),
+    };
+    value.is_finite().then_some(value)
+}
+
+/// The fields a mapped colouring reads at the hits.
+#[derive(Clone, Copy)]
+pub struct HitFields<'a> {
+    /// The field whose level the frame shows (curvature).
+    pub shape: &'a Spline,
+    /// The second field of [`ColorBy::Field`], on the same grid.
+    pub values: Option<&'a Spline>,
+}
+
+/// The world position of pixel `n`'s hit, from its view-axis depth.
+fn hit_point(camera: &Camera, rays: &crate::camera::PixelRays, forward: DVec3, n: usize, depth: f32) -> DVec3 {
+    let w = camera.width as usize;
+    let d = rays.ray((n % w) as u32, (n / w) as u32);
+    camera.eye + d * (f64::from(depth) / d.dot(forward))
+}
+
+/// Recolours the hit pixels of `output` (drawn with `camera`) by
+/// `settings.shading.color_by` when it is mapped ([`ColorBy::is_mapped`]), lit
+/// with the frame's normals; returns the legend, or `None` when the colouring
+/// is not mapped. A hit where the quantity has no value (a vanishing gradient)
+/// stays as the renderer drew it.
+pub fn color_hits(
+    output: &mut RenderOutput,
+    camera: &Camera,
+    settings: &RenderSettings,
+    fields: HitFields<'_>,
+) -> Result<Option<Legend>, RenderError> {
+    let shading = &settings.shading;
+    let (title, map) = match shading.color_by {
+        ColorBy::Curvature(kind) => (curvature_title(kind), shading.color_map.unwrap_or(ColorMap::RedBlue)),
+        ColorBy::Field => ("field".to_string(), shading.color_map.unwrap_or(ColorMap::Viridis)),
+        ColorBy::Surface | ColorBy::Work => return Ok(None),
+    };
+    let values = hit_values(output, camera, settings.shading.color_by, fields)?;
+    let range = shading
+        .color_range
+        .unwrap_or_else(|| frame_range(&values, map.is_diverging()));
+    let light = settings.light_direction(&camera.frame());
+    let ambient = shading.ambient;
+    let lookup = map.linear_lookup();
+    let last = (LOOKUP_STEPS - 1) as f64;
+    output
+        .color
+        .par_iter_mut()
+        .zip(&values)
+        .zip(&output.normals)
+        .for_each(|((pixel, value), normal)| {
+            if let Some(v) = value {
+                let t = ((v - range[0]) / (range[1] - range[0])).clamp(0.0, 1.0);
+                let albedo = lookup[(t * last).round() as usize];
+                let lit = shade(DVec3::from(normal.map(f64::from)), light, ambient, albedo);
+                let [r, g, b] = lit.map(to_srgb8);
+                *pixel = [r, g, b, 255];
+            }
+        });
+    Ok(Some(Legend { title, map, range }))
+}
+
+fn curvature_title(kind: Curvature) -> String {
+    match kind {
+        Curvature::Mean => "mean curvature".into(),
+        Curvature::Gaussian => "Gaussian curvature".into(),
+        Curvature::Max => "max |principal curvature|".into(),
+    }
+}
+
+/// The colouring's quantity at each pixel's hit; `None` where nothing is hit.
+pub fn hit_values(
+    output: &RenderOutput,
+    camera: &Camera,
+    color_by: ColorBy,
+    fields: HitFields<'_>,
+) -> Result<Vec<Option<f64>>, RenderError> {
+    let values = match (color_by, fields.values) {
+        (ColorBy::Field, None) => {
+            return Err(RenderError::BadSetting {
+                what: "--color-by field",
+                message: "no second field was given to colour by".into(),
+            });
+        }
+        (ColorBy::Field, Some(v)) => v,
+        _ => fields.shape,
+    };
+    let grid = values.grid();
+    let (lo, hi) = (grid.min, grid.max());
+    let rays = camera.pixel_rays();
+    let forward = camera.frame().forward;
+    let w = camera.width as usize;
+    let mut out = vec![None; output.depth.len()];
+    out.par_chunks_mut(w)
+        .zip(output.depth.par_chunks(w))
+        .enumerate()
+        .for_each(|(row, (out, depths))| {
+            let mut cache = CellCache::new(values);
+            for (k, (o, &depth)) in out.iter_mut().zip(depths).enumerate() {
+                if !depth.is_finite() {
+                    continue;
+                }
+                // A hit on the domain's face may round just outside it.
+                let x = hit_point(camera, &rays, forward, row * w + k, depth).clamp(lo, hi);
+                let Some(d) = cache.derivatives(x) else { continue };
+                *o = match color_by {
+                    ColorBy::Curvature(kind) => curvature_of(d.gradient, d.hessian, kind),
+                    _ => d.value.is_finite().then_some(d.value),
+                };
+            }
+        });
+    Ok(out)
+}
+
+/// The 2nd and 98th percentiles of the values (symmetric about 0 when
+/// `symmetric`), widened where they coincide; (-1, 1) when there are none.
+pub fn frame_range(values: &[Option<f64>], symmetric: bool) -> [f64; 2] {
+    let mut v: Vec<f64> = values.iter().flatten().copied().collect();
+    if v.is_empty() {
+        return [-1.0, 1.0];
+    }
+    let mut at = |q: f64| {
+        let k = ((v.len() - 1) as f64 * q).round() as usize;
+        *v.select_nth_unstable_by(k, f64::total_cmp).1
+    };
+    let (mut lo, mut hi) = (at(0.02), at(0.98));
+    if symmetric {
+        let m = lo.abs().max(hi.abs());
+        (lo, hi) = (-m, m);
+    }
+    if hi - lo <= 1e-12 * (1.0 + lo.abs().max(hi.abs())) {
+        let pad = 1e-3 * (1.0 + lo.abs());
+        (lo, hi) = (lo - pad, hi + pad);
+    }
+    [lo, hi]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ball_has_mean_curvature_one_over_r_and_gaussian_one_over_r_squared() {
+        // f = r - |x| near x = (r, 0, 0): g = -x/|x|, H = -(I - n n^T) / r.
+        let r = 0.8;
+        let n = DVec3::new(0.6, 0.0, 0.8);
+        let g = -n;
+        let h = -(DMat3::IDENTITY - DMat3::from_cols(n * n.x, n * n.y, n * n.z)) / r;
+        let mean = curvature_of(g, h, Curvature::Mean).unwrap();
+        let gauss = curvature_of(g, h, Curvature::Gaussian).unwrap();
+        let max = curvature_of(g * 3.0, h * 3.0, Curvature::Max).unwrap();
+        assert!((mean - 1.0 / r).abs() < 1e-12, "{mean}");
+        assert!((gauss - 1.0 / (r * r)).abs() < 1e-12, "{gauss}");
+        assert!((max - 1.0 / r).abs() < 1e-12, "scale-free: {max}");
+    }
+
+    #[test]
+    fn a_saddle_has_negative_gaussian_curvature() {
+        // f = y - (x^2 - z^2) / 2 at the origin: principal curvatures +-1.
+        let g = DVec3::Y;
+        let h = DMat3::from_diagonal(DVec3::new(-1.0, 0.0, 1.0));
+        assert!((curvature_of(g, h, Curvature::Gaussian).unwrap() + 1.0).abs() < 1e-12);
+        assert!(curvature_of(g, h, Curvature::Mean).unwrap().abs() < 1e-12);
+        assert!((curvature_of(g, h, Curvature::Max).unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(curvature_of(DVec3::ZERO, h, Curvature::Mean), None);
+    }
+
+    #[test]
+    fn frame_ranges_are_percentiles_symmetric_on_diverging_maps() {
+        let v: Vec<Option<f64>> = (0..=100).map(|k| Some(f64::from(k))).chain([None]).collect();
+        assert_eq!(frame_range(&v, false), [2.0, 98.0]);
+        assert_eq!(frame_range(&v, true), [-98.0, 98.0]);
+        let flat = [Some(2.0); 5];
+        let [lo, hi] = frame_range(&flat, false);
+        assert!(lo < 2.0 && hi > 2.0);
+        assert_eq!(frame_range(&[None], false), [-1.0, 1.0]);
+    }
+
+    #[test]
+    fn colour_maps_have_their_names_and_ends() {
+        for m in ColorMap::ALL {
+            assert_eq!(ColorMap::from_name(m.name()), Some(m));
+        }
+        assert_ne!(ColorMap::Viridis.srgb8(0.0), ColorMap::Viridis.srgb8(1.0));
+        assert_eq!(ColorMap::Viridis.srgb8(f64::NAN), ColorMap::Viridis.srgb8(0.0));
+        assert_eq!(ColorMap::Viridis.srgb8(7.0), ColorMap::Viridis.srgb8(1.0));
+    }
+}

@@ -1,0 +1,350 @@
+//! Seeing into the data against closed forms: curvature and a second field's
+//! colouring, and anti-aliasing, on the CPU and the GPU alike.
+
+mod common;
+
+use cellmarch_field::{ActiveCells, Scene, Spline};
+use cellmarch_render::{
+    Camera, ColorBy, Curvature, GpuRenderer, HitFields, Method, RenderOutput, RenderSettings, Shading, SparseCells,
+    hit_values, render_antialiased, render_sparse,
+};
+use common::{camera, gpu, scene};
+use glam::DVec3;
+
+fn exact() -> RenderSettings {
+    RenderSettings {
+        method: Method::Exact,
+        ..Default::default()
+    }
+}
+
+fn on_cpu(active: &ActiveCells, cam: &Camera, settings: &RenderSettings) -> RenderOutput {
+    render_sparse(&SparseCells::new(active).unwrap(), cam, settings)
+}
+
+/// The frame on the GPU (the default path, the traversal), where a device runs.
+fn on_gpu(spline: &Spline, active: &ActiveCells, cam: &Camera, settings: &RenderSettings) -> Option<RenderOutput> {
+    let ctx = gpu()?;
+    let mut r = GpuRenderer::new(&ctx, spline, active, *settings, cam).unwrap();
+    Some(r.render(cam, 1).unwrap().0)
+}
+
+fn curvatures(out: &RenderOutput, cam: &Camera, spline: &Spline, kind: Curvature) -> Vec<Option<f64>> {
+    let fields = HitFields {
+        shape: spline,
+        values: None,
+    };
+    hit_values(out, cam, ColorBy::Curvature(kind), fields).unwrap()
+}
+
+/// Relative errors of the ball's mean curvature against 1/r over the hit pixels.
+fn ball_errors(out: &RenderOutput, cam: &Camera, spline: &Spline) -> Vec<f64> {
+    let r = 0.8;
+    let mut e: Vec<f64> = curvatures(out, cam, spline, Curvature::Mean)
+        .into_iter()
+        .flatten()
+        .map(|k| (k * r - 1.0).abs())
+        .collect();
+    e.sort_by(f64::total_cmp);
+    e
+}
+
+/// The ball of radius 0.8 fitted at 64^3: its mean curvature is 1/r on average
+/// over the hit pixels within 0.1 %, within 1 % on 90 % of them and within
+/// 2.5 % on every one (the quadratic pieces' second derivatives are constant
+/// along each axis of a cell, so the curvature of the fit varies from cell to
+/// cell by about 2 % at 64^3); its Gaussian curvature is 1/r^2 as closely.
+/// The GPU's hits give the same curvatures as the CPU's.
+#[test]
+fn a_fitted_ball_has_mean_curvature_one_over_r() {
+    let (spline, active) = scene(Scene::Sphere, 64);
+    let cam = camera(&spline, 128, 128);
+    let cpu = on_cpu(&active, &cam, &exact());
+    let e = ball_errors(&cpu, &cam, &spline);
+    let n = e.len();
+    assert!(n > 2000, "{n} hit pixels");
+    let signed_mean: f64 = curvatures(&cpu, &cam, &spline, Curvature::Mean)
+        .into_iter()
+        .flatten()
+        .map(|k| k * 0.8 - 1.0)
+        .sum::<f64>()
+        / n as f64;
+    println!(
+        "mean curvature: mean error {signed_mean:.2e}, p90 {:.2e}, max {:.2e}",
+        e[n * 9 / 10],
+        e[n - 1]
+    );
+    assert!(signed_mean.abs() < 1e-3, "{signed_mean}");
+    assert!(
+        e[n * 9 / 10] < 0.01 && e[n - 1] < 0.025,
+        "p90 {} max {}",
+        e[n * 9 / 10],
+        e[n - 1]
+    );
+    let gauss: Vec<f64> = curvatures(&cpu, &cam, &spline, Curvature::Gaussian)
+        .into_iter()
+        .flatten()
+        .collect();
+    let gauss_mean = gauss.iter().sum::<f64>() / gauss.len() as f64;
+    assert!((gauss_mean * 0.64 - 1.0).abs() < 2e-3, "{gauss_mean}");
+    let Some(gpu) = on_gpu(&spline, &active, &cam, &exact()) else {
+        return;
+    };
+    let (a, b) = (
+        curvatures(&cpu, &cam, &spline, Curvature::Mean),
+        curvatures(&gpu, &cam, &spline, Curvature::Mean),
+    );
+    let mut both = 0;
+    let mut differ = 0;
+    for (x, y) in a.iter().zip(&b) {
+        if let (Some(x), Some(y)) = (x, y) {
+            both += 1;
+            // A hit on a cell face may be located in either cell.
+            differ += usize::from((x - y).abs() > 1e-6 * x.abs());
+        }
+    }
+    println!("GPU: {differ} of {both} pixels' curvatures differ from the CPU's by over 1e-6");
+    assert!(both > n * 99 / 100 && differ * 100 <= both, "{differ} of {both}");
+    let g = ball_errors(&gpu, &cam, &spline);
+    assert!(g[g.len() - 1] < 0.025);
+}
+
+/// The torus (ring radius R = 0.6, tube r = 0.25, about the y axis), seen from
+/// above: Gaussian curvature cos(phi) / (r (R + r cos phi)) is positive on the
+/// outer side and negative on the inner side (away from the top circle where it
+/// crosses zero), and everywhere within 10 % of its largest magnitude
+/// 1 / (r (R - r)) of the formula (8 cells across the tube at 64^3).
+#[test]
+fn a_torus_has_positive_gaussian_curvature_outside_and_negative_inside() {
+    let (spline, active) = scene(Scene::Torus, 64);
+    let cam = Camera {
+        eye: DVec3::new(0.0, 3.0, 0.3),
+        target: DVec3::ZERO,
+        ..camera(&spline, 128, 128)
+    };
+    let (big, small) = (0.6, 0.25);
+    for (what, out) in [
+        ("CPU", Some(on_cpu(&active, &cam, &exact()))),
+        ("GPU", on_gpu(&spline, &active, &cam, &exact())),
+    ] {
+        let Some(out) = out else { continue };
+        let k = curvatures(&out, &cam, &spline, Curvature::Gaussian);
+        let rays = cam.pixel_rays();
+        let forward = cam.frame().forward;
+        let (mut outer, mut inner, mut checked, mut worst) = (0, 0, 0, 0.0f64);
+        for (n, value) in k.iter().enumerate() {
+            let Some(value) = value else { continue };
+            let d = rays.ray((n % 128) as u32, (n / 128) as u32);
+            let p = cam.eye + d * (f64::from(out.depth[n]) / d.dot(forward));
+            let rho = (p.x * p.x + p.z * p.z).sqrt();
+            let cos_phi = ((rho - big) / small).clamp(-1.0, 1.0);
+            let want = cos_phi / (small * (big + small * cos_phi));
+            if cos_phi > 0.2 {
+                assert!(*value > 0.0, "{what}: outer side at {p}: {value}");
+                outer += 1;
+            } else if cos_phi < -0.2 {
+                assert!(*value < 0.0, "{what}: inner side at {p}: {value}");
+                inner += 1;
+            }
+            worst = worst.max((value - want).abs() * small * (big - small));
+            checked += 1;
+        }
+        println!(
+            "{what}: {outer} outer and {inner} inner pixels; worst error {worst:.3} of the largest |K| over {checked}"
+        );
+        assert!(worst < 0.1, "{what}: {worst}");
+        assert!(outer > 500 && inner > 200, "{what}: {outer} outer, {inner} inner");
+    }
+}
+
+/// Flat white on black: a pixel's linear value is the share of its rays that hit.
+fn coverage_settings(aa: u32) -> RenderSettings {
+    RenderSettings {
+        aa,
+        shading: Shading {
+            ambient: 1.0,
+            color: [1.0; 3],
+            background: [0.0; 3],
+            ..Shading::default()
+        },
+        ..exact()
+    }
+}
+
+/// The area of pixel (px, py) (a unit square from (px, py)) inside the disc
+/// of centre `c` and radius `r` (pixels), by the integral over x of the chord's
+/// overlap with the pixel's rows (2000 strips: exact to about 1e-6).
+fn disc_area(px: u32, py: u32, c: [f64; 2], r: f64) -> f64 {
+    let strips = 2000;
+    let (x0, y0) = (f64::from(px), f64::from(py));
+    (0..strips)
+        .map(|k| {
+            let x = x0 + (k as f64 + 0.5) / strips as f64;
+            let half = (r * r - (x - c[0]).powi(2)).max(0.0).sqrt();
+            let (lo, hi) = ((c[1] - half).max(y0), (c[1] + half).min(y0 + 1.0));
+            (hi - lo).max(0.0) / strips as f64
+        })
+        .sum()
+}
+
+fn linear(code: u8) -> f64 {
+    let c = f64::from(code) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// `--aa 4` on the ball seen along an axis (its silhouette a disc of radius
+/// tan(asin(0.8 / D)) / tan(fov / 2) half-heights): each edge pixel's
+/// coverage is the disc's area fraction within 0.1 on the CPU and on the GPU,
+/// where without anti-aliasing it is 0 or 1; the two agree within 1/8.
+#[test]
+fn anti_aliasing_gives_each_edge_pixel_the_discs_area_fraction() {
+    let (spline, active) = scene(Scene::Sphere, 64);
+    let size = 64;
+    let cam = Camera {
+        eye: DVec3::new(0.0, 0.0, 3.0),
+        target: DVec3::ZERO,
+        fov_degrees: 40.0,
+        ..camera(&spline, size, size)
+    };
+    let half = f64::from(size) / 2.0;
+    let radius = (0.8f64 / 3.0).asin().tan() / (20f64.to_radians().tan()) * half;
+    let fields = HitFields {
+        shape: &spline,
+        values: None,
+    };
+    let sparse = SparseCells::new(&active).unwrap();
+    let cpu = |aa| {
+        render_antialiased::<cellmarch_render::RenderError>(&cam, &coverage_settings(aa), fields, |c| {
+            Ok(render_sparse(&sparse, c, &coverage_settings(aa)))
+        })
+        .unwrap()
+        .0
+    };
+    let ctx = gpu();
+    let gpu_frame = |aa| {
+        let ctx = ctx.as_ref()?;
+        let mut r = GpuRenderer::new(ctx, &spline, &active, coverage_settings(aa), &cam).unwrap();
+        Some(
+            render_antialiased::<cellmarch_render::RenderError>(&cam, &coverage_settings(aa), fields, |c| {
+                Ok(r.render(c, 1)?.0)
+            })
+            .unwrap()
+            .0,
+        )
+    };
+    let (plain, smooth) = (cpu(1), cpu(4));
+    let smooth_gpu = gpu_frame(4);
+    let (mut edges, mut worst, mut worst_plain, mut worst_gpu_cpu) = (0, 0.0f64, 0.0f64, 0.0f64);
+    for py in 0..size {
+        for px in 0..size {
+            let want = disc_area(px, py, [half, half], radius);
+            let n = (py * size + px) as usize;
+            if want > 0.02 && want < 0.98 {
+                edges += 1;
+                let got = linear(smooth.color[n][0]);
+                worst = worst.max((got - want).abs());
+                worst_plain = worst_plain.max((linear(plain.color[n][0]) - want).abs());
+                if let Some(g) = &smooth_gpu {
+                    worst_gpu_cpu = worst_gpu_cpu.max((linear(g.color[n][0]) - got).abs());
+                    let on_gpu = linear(g.color[n][0]);
+                    assert!(
+                        (on_gpu - want).abs() < 0.1,
+                        "GPU pixel ({px}, {py}): {on_gpu} against {want}, CPU {got}"
+                    );
+                }
+            }
+        }
+    }
+    println!(
+        "{edges} edge pixels: worst coverage error {worst:.3} with --aa 4, {worst_plain:.3} without; GPU - CPU {worst_gpu_cpu:.3}"
+    );
+    assert!(edges > 100, "{edges}");
+    assert!(worst < 0.1, "{worst}");
+    assert!(
+        worst_plain > 0.3,
+        "without anti-aliasing the edge is stepped: {worst_plain}"
+    );
+    assert!(worst_gpu_cpu <= 0.125, "{worst_gpu_cpu}");
+    // Depth stays the pixel centre's.
+    assert_eq!(smooth.depth, plain.depth);
+}
+
+/// The ball coloured by a second field on its grid, x + y + z sampled at the
+/// cell centres and fitted (the quadratic spline reproduces a linear function):
+/// unlit (ambient 1), each hit pixel shows viridis at the value of x + y + z at
+/// its hit, within 2 codes of 255, on the CPU and the GPU.
+#[test]
+fn a_second_field_colours_each_hit_by_its_value_there() {
+    use cellmarch_field::{Volume, fit_volume};
+    use cellmarch_render::{ColorMap, color_hits};
+    let (spline, active) = scene(Scene::Sphere, 64);
+    let g = *spline.grid();
+    let mut data = Vec::new();
+    for i in 0..64 {
+        for j in 0..64 {
+            for k in 0..64 {
+                data.push(g.cell_centre([i, j, k]).element_sum() as f32);
+            }
+        }
+    }
+    let values = fit_volume(&Volume::new([64; 3], data).unwrap(), g).unwrap();
+    let cam = camera(&spline, 96, 96);
+    let range = [-1.5, 1.5];
+    let settings = RenderSettings {
+        shading: Shading {
+            ambient: 1.0,
+            color_by: ColorBy::Field,
+            color_map: Some(ColorMap::Viridis),
+            color_range: Some(range),
+            ..Shading::default()
+        },
+        ..exact()
+    };
+    let fields = HitFields {
+        shape: &spline,
+        values: Some(&values),
+    };
+    let frames = [
+        Some(on_cpu(&active, &cam, &settings)),
+        on_gpu(&spline, &active, &cam, &settings),
+    ];
+    for (what, frame) in ["CPU", "GPU"].iter().zip(frames) {
+        let Some(mut out) = frame else { continue };
+        let legend = color_hits(&mut out, &cam, &settings, fields)
+            .unwrap()
+            .expect("a legend");
+        assert_eq!((legend.map, legend.range), (ColorMap::Viridis, range));
+        let rays = cam.pixel_rays();
+        let forward = cam.frame().forward;
+        let mut worst = 0;
+        for n in (0..out.depth.len()).filter(|&n| out.is_hit(n)) {
+            let d = rays.ray((n % 96) as u32, (n / 96) as u32);
+            let p = cam.eye + d * (f64::from(out.depth[n]) / d.dot(forward));
+            let want = ColorMap::Viridis.srgb8((p.element_sum() - range[0]) / (range[1] - range[0]));
+            for (got, want) in out.color[n].iter().zip(want) {
+                worst = worst.max(got.abs_diff(want));
+            }
+        }
+        println!(
+            "{what}: {} hit pixels, worst colour difference {worst} codes",
+            out.hit_count()
+        );
+        assert!(out.hit_count() > 1000 && worst <= 2, "{what}: {worst}");
+    }
+    let no_field = HitFields {
+        shape: &spline,
+        values: None,
+    };
+    let mut out = on_cpu(&active, &cam, &settings);
+    assert!(matches!(
+        color_hits(&mut out, &cam, &settings, no_field),
+        Err(cellmarch_render::RenderError::BadSetting {
+            what: "--color-by field",
+            ..
+        })
+    ));
+}
