@@ -31,7 +31,7 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     let kind = args.renderer_kind();
     let gpu_only = args.gpu_only_setting();
     // Before the fit, which can take long: the image's size does not depend on it.
-    check_frame_memory(args.size)?;
+    check_frame_memory(args.size, &settings)?;
     let choice = choose_renderer(kind, gpu_only).context("--renderer gpu")?;
     for line in &choice.skipped {
         eprintln!("note: {line}");
@@ -169,16 +169,32 @@ fn device_refusal(e: &anyhow::Error) -> bool {
 /// Host bytes per pixel of a rendered frame: colour, depth and normals as read
 /// back, and the encoded image's rows.
 const FRAME_BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4;
+/// Host bytes per pixel that anti-aliasing adds: one sample's frame beside the
+/// centre's, and the linear sum of the colours (4 f64).
+const AA_BYTES_PER_PIXEL: u64 = FRAME_BYTES_PER_PIXEL + 32;
+/// Host bytes per pixel of a mapped colouring's values (an `Option<f64>` each).
+const COLORING_BYTES_PER_PIXEL: u64 = 16;
 
 /// Refuses an image whose frame would not fit in the host's available memory,
 /// before anything is allocated for it.
-fn check_frame_memory((width, height): (u32, u32)) -> Result<()> {
+fn check_frame_memory((width, height): (u32, u32), settings: &RenderSettings) -> Result<()> {
     let pixels = u64::from(width) * u64::from(height);
-    let needed = pixels.saturating_mul(FRAME_BYTES_PER_PIXEL);
+    let per_pixel = FRAME_BYTES_PER_PIXEL
+        + if settings.aa > 1 { AA_BYTES_PER_PIXEL } else { 0 }
+        + if settings.shading.color_by.is_mapped() {
+            COLORING_BYTES_PER_PIXEL
+        } else {
+            0
+        };
+    let needed = pixels.saturating_mul(per_pixel);
     let available = cellmarch_field::available_memory();
     if needed > available {
+        let with = match settings.aa {
+            1 => String::new(),
+            n => format!(" with --aa {n}"),
+        };
         bail!(
-            "--size {width}x{height}: the frame needs about {} of memory and {} are available",
+            "--size {width}x{height}: the frame needs about {}{with} of memory and {} are available",
             human_bytes(needed),
             human_bytes(available)
         );
@@ -527,6 +543,18 @@ mod tests {
             }
         };
         Some(GpuContext::from_choice_with_binding_size(choice, 1024).expect("a device"))
+    }
+
+    #[test]
+    fn anti_aliasing_and_colouring_count_in_the_frames_memory() {
+        // A frame of 40 bytes a pixel would take all the memory: the plain
+        // frame (24) fits, with anti-aliasing's sample and sum (80) it does not.
+        let side = ((cellmarch_field::available_memory() / 40) as f64).sqrt() as u32;
+        let plain = RenderSettings::default();
+        assert!(check_frame_memory((side, side), &plain).is_ok());
+        let aa = RenderSettings { aa: 2, ..plain };
+        let err = check_frame_memory((side, side), &aa).unwrap_err().to_string();
+        assert!(err.contains("--size") && err.contains("with --aa 2"), "{err}");
     }
 
     #[test]
