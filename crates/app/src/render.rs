@@ -68,12 +68,13 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
         write_json(path, &stats)?;
     }
     if settings.aa > 1 {
+        // Odd N has a sub-pixel sample on the pixel centre; even N draws the centre's frame besides.
+        let frames = settings.aa * settings.aa + u32::from(settings.aa.is_multiple_of(2));
         say!(
-            "anti-aliased: {} x {} rays per pixel, {:.2} ms for the picture ({} sub-pixel frames and the centre's)",
+            "anti-aliased: {} x {} rays per pixel, {:.2} ms for the picture ({frames} frames)",
             settings.aa,
             settings.aa,
             frame.picture_ms,
-            settings.aa * settings.aa
         )?;
     }
     if let Some(legend) = &frame.legend {
