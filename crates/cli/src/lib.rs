@@ -312,10 +312,7 @@ fn parse_color_map(s: &str) -> Result<cellmarch_render::ColorMap, String> {
 }
 
 fn parse_range(s: &str) -> Result<[f64; 2], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
-        .collect::<Result<_, _>>()?;
+    let v = parse_numbers(s)?;
     match v[..] {
         [lo, hi] if lo.is_finite() && hi.is_finite() && lo < hi => Ok([lo, hi]),
         _ => Err(format!("'{s}'; expected two finite numbers LO,HI with LO < HI")),
@@ -534,12 +531,15 @@ fn parse_bounds(s: &str) -> Result<[f64; 6], String> {
     Ok(b)
 }
 
-fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
-    let v: Vec<f64> = s
-        .split(',')
+/// Comma-separated numbers.
+fn parse_numbers(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
         .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
-        .collect::<Result<_, _>>()?;
-    let v: [f64; 3] = v
+        .collect()
+}
+
+fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    let v: [f64; 3] = parse_numbers(s)?
         .try_into()
         .map_err(|v: Vec<f64>| format!("{} numbers; expected three: x,y,z", v.len()))?;
     if v.iter().any(|x| !x.is_finite()) {

@@ -29,6 +29,13 @@ fn on_gpu(spline: &Spline, active: &ActiveCells, cam: &Camera, settings: &Render
     Some(r.render(cam, 1).unwrap().0)
 }
 
+/// The world point of pixel `n`'s hit: its ray at its view-axis depth.
+fn hit_world(cam: &Camera, out: &RenderOutput, n: usize) -> DVec3 {
+    let w = cam.width as usize;
+    let d = cam.ray((n % w) as u32, (n / w) as u32);
+    cam.eye + d * (f64::from(out.depth[n]) / d.dot(cam.frame().forward))
+}
+
 fn curvatures(out: &RenderOutput, cam: &Camera, spline: &Spline, kind: Curvature) -> Vec<Option<f64>> {
     let fields = HitFields {
         shape: spline,
@@ -129,13 +136,10 @@ fn a_torus_has_positive_gaussian_curvature_outside_and_negative_inside() {
     ] {
         let Some(out) = out else { continue };
         let k = curvatures(&out, &cam, &spline, Curvature::Gaussian);
-        let rays = cam.pixel_rays();
-        let forward = cam.frame().forward;
         let (mut outer, mut inner, mut checked, mut worst) = (0, 0, 0, 0.0f64);
         for (n, value) in k.iter().enumerate() {
             let Some(value) = value else { continue };
-            let d = rays.ray((n % 128) as u32, (n / 128) as u32);
-            let p = cam.eye + d * (f64::from(out.depth[n]) / d.dot(forward));
+            let p = hit_world(&cam, &out, n);
             let rho = (p.x * p.x + p.z * p.z).sqrt();
             let cos_phi = ((rho - big) / small).clamp(-1.0, 1.0);
             let want = cos_phi / (small * (big + small * cos_phi));
@@ -318,12 +322,9 @@ fn a_second_field_colours_each_hit_by_its_value_there() {
             .unwrap()
             .expect("a legend");
         assert_eq!((legend.map, legend.range), (ColorMap::Viridis, range));
-        let rays = cam.pixel_rays();
-        let forward = cam.frame().forward;
         let mut worst = 0;
         for n in (0..out.depth.len()).filter(|&n| out.is_hit(n)) {
-            let d = rays.ray((n % 96) as u32, (n / 96) as u32);
-            let p = cam.eye + d * (f64::from(out.depth[n]) / d.dot(forward));
+            let p = hit_world(&cam, &out, n);
             let want = ColorMap::Viridis.srgb8((p.element_sum() - range[0]) / (range[1] - range[0]));
             for (got, want) in out.color[n].iter().zip(want) {
                 worst = worst.max(got.abs_diff(want));

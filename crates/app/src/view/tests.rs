@@ -351,14 +351,20 @@ fn curvature_colouring_and_anti_aliasing_change_the_picture() {
     settle(&mut h);
     let _ = h.get_by_label("mean curvature");
     // The measured times (frame, FPS, the picture's) are masked out.
+    snapshot_with_times_masked(&mut h, "viewer-seeing", "picture");
+}
+
+/// Compares the window with `tests/snapshots/NAME.png`, the figures' rows from
+/// the frame time down to the row labelled `last_measured` masked out.
+fn snapshot_with_times_masked(h: &mut Harness<'_, Viewer>, name: &str, last_measured: &str) {
     let time = h.get_by_label("frame time").rect();
-    let picture = h.get_by_label("picture").rect();
+    let last = h.get_by_label(last_measured).rect();
     h.mask(egui::Rect::from_min_max(
         time.min,
-        egui::pos2(time.min.x + 300.0, picture.max.y),
+        egui::pos2(time.min.x + 300.0, last.max.y),
     ));
     h.snapshot_options(
-        "viewer-seeing",
+        name,
         &egui_kittest::SnapshotOptions::new()
             .output_path("tests/snapshots")
             .threshold(1.0)
@@ -371,19 +377,7 @@ fn the_window_matches_its_snapshot() {
     let mut h = harness(args(500));
     settle(&mut h);
     // The frame time and FPS are measured: masked out.
-    let time = h.get_by_label("frame time").rect();
-    let fps = h.get_by_label("FPS").rect();
-    h.mask(egui::Rect::from_min_max(
-        time.min,
-        egui::pos2(time.min.x + 300.0, fps.max.y),
-    ));
-    h.snapshot_options(
-        "viewer",
-        &egui_kittest::SnapshotOptions::new()
-            .output_path("tests/snapshots")
-            .threshold(1.0)
-            .max_failed_pixels(200),
-    );
+    snapshot_with_times_masked(&mut h, "viewer", "FPS");
 }
 
 #[test]
