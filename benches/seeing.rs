@@ -3,17 +3,21 @@
 //! cells (default 128), `exact`, `CELLMARCH_BENCH_SEEING_SIZE` pixels square
 //! (default 512), on the CPU sparse traversal and, where a device runs, the GPU
 //! traversal; each figure the median of `CELLMARCH_BENCH_FRAMES` runs (default
-//! 3) after a warm-up. Rows: the plain frame (read back); colouring its hits by
-//! curvature and by a second field (the host's pass alone, and its share of the
-//! frame); the anti-aliased picture at N = 2, 3, 4 (N^2 frames, and one more
-//! for even N, with their read-backs).
+//! 3) after a warm-up. Rows: the plain frame (read back); the frame clipped by
+//! a plane through the centre facing the camera (the renderer's clipping), and
+//! its caps (the host's pass alone, and its share of the plain frame);
+//! colouring the plain frame's hits by curvature and by a second field (the
+//! host's pass alone, and its share); two levels (0 and 0.02, a thinner shell
+//! inside the wall, at opacities 0.5 and 1: both frames and their composite,
+//! against the plain frame); the anti-aliased picture at N = 2, 3, 4 (N^2
+//! frames, and one more for even N, with their read-backs).
 
 use std::time::Instant;
 
-use cellmarch::field::{NoProgress, Scene, Spline, fit_scene};
+use cellmarch::field::{ActiveCells, NoProgress, Scene, Spline, fit_scene};
 use cellmarch::render::{
-    Camera, ColorBy, Curvature, GpuContext, GpuRenderer, HitFields, Method, RenderError, RenderOutput, RenderSettings,
-    SparseCells, color_hits, render_antialiased, render_sparse,
+    Camera, Clip, ClipPlane, ColorBy, Curvature, GpuContext, GpuRenderer, HitFields, Method, RenderError, RenderOutput,
+    RenderSettings, SparseCells, cap_cuts, color_hits, composite_levels, render_antialiased, render_sparse,
 };
 
 fn var(name: &str, default: u32) -> u32 {
@@ -34,7 +38,8 @@ fn median_ms(runs: u32, mut f: impl FnMut()) -> f64 {
     t[t.len() / 2]
 }
 
-type Draw<'a> = Box<dyn FnMut(&Camera) -> RenderOutput + 'a>;
+/// A renderer drawing a frame of a camera with settings.
+type Draw<'a> = Box<dyn FnMut(&Camera, &RenderSettings) -> RenderOutput + 'a>;
 
 fn main() {
     if !cellmarch_testkit::bench_requested("seeing") {
@@ -53,41 +58,92 @@ fn main() {
         method: Method::Exact,
         ..Default::default()
     };
-    let sparse = SparseCells::new(&active).expect("the cells fit");
-    let mut renderers: Vec<(String, Draw)> = vec![(
-        "CPU sparse".into(),
-        Box::new(|c: &Camera| render_sparse(&sparse, c, &settings)),
-    )];
-    match GpuContext::from_env() {
-        Ok(ctx) => {
-            let label = format!("GPU traversal ({})", ctx.adapter.name);
-            let mut r = GpuRenderer::new(&ctx, &spline, &active, settings, &camera).expect("the renderer");
-            renderers.push((label, Box::new(move |c: &Camera| r.render(c, 1).expect("a frame").0)));
-        }
-        Err(e) => eprintln!("bench seeing: no GPU rows: {e}"),
-    }
+    // A second level inside the shell's wall (the field stores a band around 0).
+    let inner = spline.level_set(0.02);
+    let inner_active = inner.active_cells(cellmarch::field::ActiveSearch::Exact, &NoProgress);
+    let gpu = GpuContext::from_env()
+        .inspect_err(|e| eprintln!("bench seeing: no GPU rows: {e}"))
+        .ok();
+    let mut renderers = drawers(&spline, &active, &settings, &camera, gpu.as_ref());
+    let seconds = drawers(&inner, &inner_active, &settings, &camera, gpu.as_ref());
     println!("holey sphere {res}^3, exact, {size}x{size}; median of {runs} runs");
     println!();
-    println!("| renderer | plain frame | curvature colouring | field colouring | --aa 2 | --aa 3 | --aa 4 |");
-    println!("|---|---|---|---|---|---|---|");
-    for (name, draw) in &mut renderers {
-        row(name, draw, &camera, &settings, &spline, &values, runs);
+    println!(
+        "| renderer | plain frame | clipped frame | caps | curvature colouring | field colouring | 2 levels | --aa 2 | --aa 3 | --aa 4 |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for ((name, draw), (_, second)) in renderers.iter_mut().zip(seconds) {
+        let scene = Fields {
+            spline: &spline,
+            values: &values,
+            second,
+        };
+        row(name, draw, scene, &camera, &settings, runs);
     }
 }
 
-fn row(
-    name: &str,
-    draw: &mut Draw,
-    camera: &Camera,
+/// The CPU sparse traversal of `active`, and where there is a device its GPU traversal.
+fn drawers<'a>(
+    spline: &'a Spline,
+    active: &'a ActiveCells,
     settings: &RenderSettings,
-    spline: &Spline,
-    values: &Spline,
-    runs: u32,
-) {
+    camera: &Camera,
+    gpu: Option<&'a GpuContext>,
+) -> Vec<(String, Draw<'a>)> {
+    let sparse = SparseCells::new(active).expect("the cells fit");
+    let mut out: Vec<(String, Draw)> = vec![(
+        "CPU sparse".into(),
+        Box::new(move |c: &Camera, s: &RenderSettings| render_sparse(&sparse, c, s)),
+    )];
+    if let Some(ctx) = gpu {
+        let label = format!("GPU traversal ({})", ctx.adapter.name);
+        let mut r = GpuRenderer::new(ctx, spline, active, *settings, camera).expect("the renderer");
+        let draw = move |c: &Camera, s: &RenderSettings| {
+            r.set_settings(*s).expect("the settings");
+            r.render(c, 1).expect("a frame").0
+        };
+        out.push((label, Box::new(draw)));
+    }
+    out
+}
+
+/// The fields of a row: the shape, the second field to colour by, and the
+/// second level's renderer.
+struct Fields<'a> {
+    spline: &'a Spline,
+    values: &'a Spline,
+    second: Draw<'a>,
+}
+
+fn row(name: &str, draw: &mut Draw, fields_of: Fields<'_>, camera: &Camera, settings: &RenderSettings, runs: u32) {
+    let Fields {
+        spline,
+        values,
+        mut second,
+    } = fields_of;
     let plain = median_ms(runs, || {
-        draw(camera);
+        draw(camera, settings);
     });
-    let frame = draw(camera);
+    let frame = draw(camera, settings);
+    // A plane through the domain's centre, facing the camera: the front half cut away.
+    let g = spline.grid();
+    let normal = -camera.frame().forward;
+    let plane = ClipPlane {
+        normal,
+        offset: normal.dot((g.min + g.max()) * 0.5),
+    };
+    let clipped_settings = RenderSettings {
+        clip: Clip::new(&[plane], None).expect("a plane"),
+        ..*settings
+    };
+    let clipped = median_ms(runs, || {
+        draw(camera, &clipped_settings);
+    });
+    let cut = draw(camera, &clipped_settings);
+    let caps = median_ms(runs, || {
+        let mut out = cut.clone();
+        cap_cuts(&mut out, camera, &clipped_settings, spline);
+    });
     let fields = HitFields {
         shape: spline,
         values: Some(values),
@@ -107,18 +163,25 @@ fn row(
     };
     let curvature = colouring(ColorBy::Curvature(Curvature::Mean));
     let field = colouring(ColorBy::Field);
+    let levels = median_ms(runs, || {
+        let layers = [(draw(camera, settings), 0.5), (second(camera, settings), 1.0)];
+        composite_levels(&layers, settings.shading.background).expect("composited");
+    });
     let mut aa = |n| {
         let s = RenderSettings { aa: n, ..*settings };
         median_ms(runs, || {
-            render_antialiased::<RenderError>(camera, &s, fields, |c| Ok(draw(c))).expect("a picture");
+            render_antialiased::<RenderError>(camera, &s, fields, |c| Ok(draw(c, &s))).expect("a picture");
         })
     };
     let share = |ms: f64| format!("{ms:.1} ms ({:.0} %)", 100.0 * ms / plain);
     let times = |ms: f64| format!("{ms:.0} ms ({:.1}x)", ms / plain);
     println!(
-        "| {name} | {plain:.1} ms | {} | {} | {} | {} | {} |",
+        "| {name} | {plain:.1} ms | {} | {} | {} | {} | {} | {} | {} | {} |",
+        share(clipped),
+        share(caps),
         share(curvature),
         share(field),
+        times(levels),
         times(aa(2)),
         times(aa(3)),
         times(aa(4))

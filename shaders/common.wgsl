@@ -53,7 +53,33 @@ struct Frame {
     image_height: u32,
     eye_frac: vec3<f32>,
     eye_frac_pad: f32,
+    // The clip's half-spaces relative to the eye: (n, e) keeps eye + x with
+    // n . x <= e (`Clip::half_spaces`); `clip_count` of them are in use.
+    clip: array<vec4<f32>, MAX_HALF_SPACES>,
+    clip_count: u32,
+    clip_pad0: u32,
+    clip_pad1: u32,
+    clip_pad2: u32,
 };
+
+// The distances from the eye along the unit direction d where its ray enters
+// (x) and leaves (y) the clip's kept region; empty where y < x. The twin of
+// `Clip::span`.
+fn clip_span(d: vec3<f32>) -> vec2<f32> {
+    var span = vec2<f32>(0.0, FAR_T);
+    for (var i = 0u; i < min(frame.clip_count, MAX_HALF_SPACES); i++) {
+        let plane = frame.clip[i];
+        let along = dot(plane.xyz, d);
+        if along > 0.0 {
+            span.y = min(span.y, plane.w / along);
+        } else if along < 0.0 {
+            span.x = max(span.x, plane.w / along);
+        } else if plane.w < 0.0 {
+            span.y = -FAR_T;
+        }
+    }
+    return span;
+}
 
 // The direction of the ray through framebuffer position `pixel`: the same for
 // every fragment of a pixel, whatever it was rasterized from.

@@ -158,9 +158,12 @@ fn pixel_span(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
 
 // Sets up the fragment's ray from where it enters the cell-local box lo..hi of
 // its cell (the drawn box is dilated) and loads the cell; returns the distance
-// from there to the box's exit, or -1 where the ray misses the box.
+// from there to the box's exit, or -1 where the ray misses the box; both
+// within the part of the ray the clip keeps.
 fn begin_fragment(in: VsOut, lo: vec3<f32>, hi: vec3<f32>) -> f32 {
-    let span = pixel_span(in, lo, hi);
+    let box = pixel_span(in, lo, hi);
+    let keep = clip_span(ray_dir);
+    let span = vec2<f32>(max(box.x, keep.x), min(box.y, keep.y));
     if span.y <= span.x {
         return -1.0;
     }

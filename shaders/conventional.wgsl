@@ -84,11 +84,15 @@ fn fs_main(in: VsOut) -> Shaded {
     let eye = frame.eye;
     let d = normalize(in.position - eye);
     let size = vec3<f32>(frame.dims) * frame.h;
-    let t0 = entry_distance(eye, d, vec3<f32>(0.0), size);
+    let keep = clip_span(d);
+    let t0 = max(entry_distance(eye, d, vec3<f32>(0.0), size), keep.x);
     ray_start = eye + d * t0;
     ray_dir = d;
-    let length = exit_distance(ray_start, d, vec3<f32>(0.0), size);
-    let s = march(length);
+    let length = min(exit_distance(eye, d, vec3<f32>(0.0), size), keep.y) - t0;
+    var s = -1.0;
+    if length > 0.0 {
+        s = march(length);
+    }
     if s < 0.0 {
         if frame.shade == 0u {
             return work_miss();

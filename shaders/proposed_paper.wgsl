@@ -74,10 +74,17 @@ fn fs_main(in: VsOut) -> Shaded {
     // The cell is the one behind the face: step half a cell against its normal.
     let cell = floor(in.position / frame.h - 0.5 * in.normal);
     cell_lo = cell * frame.h;
-    ray_start = in.position;
     ray_dir = normalize(in.position - frame.eye);
-    let length = exit_distance(ray_start, ray_dir, cell_lo, cell_lo + frame.h);
-    let s = march(length);
+    // The face's part of the ray that the clip keeps.
+    let face = length(in.position - frame.eye);
+    let keep = clip_span(ray_dir) - face;
+    let start = max(keep.x, 0.0);
+    let end = min(exit_distance(in.position, ray_dir, cell_lo, cell_lo + frame.h), keep.y);
+    if !(start < end) {
+        discard;
+    }
+    ray_start = in.position + ray_dir * start;
+    let s = march(end - start);
     if s < 0.0 {
         discard;
     }

@@ -363,8 +363,9 @@ fn trace() -> f32 {
         return -1.0;
     }
     let bounds = box_span(walk.bounds_lo, walk.bounds_hi);
-    let t0 = max(bounds.x, 0.0);
-    let t1 = bounds.y;
+    let keep = clip_span(ray_dir);
+    let t0 = max(max(bounds.x, 0.0), keep.x);
+    let t1 = min(bounds.y, keep.y);
     if !(t0 < t1) || t1 >= FAR_T {
         return -1.0;
     }

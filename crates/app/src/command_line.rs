@@ -62,6 +62,24 @@ pub fn render_words(args: &RenderArgs, output: &Path) -> Vec<String> {
         w.value_if("--color-range", &format!("{lo},{hi}"), true);
     }
     w.number_if("--aa", args.aa, args.aa != d.aa);
+    for plane in &args.clip {
+        w.value_if("--clip", &plane.map(|v| v.to_string()).join(","), true);
+    }
+    if let Some(b) = args.clip_box {
+        w.value_if("--clip-box", &b.map(|v| v.to_string()).join(","), true);
+    }
+    w.value_if("--cap-color", &vec3(args.cap_color), args.cap_color != d.cap_color);
+    if let Some(crate::cli::Colors(colors)) = &args.colors {
+        let each: Vec<String> = colors.iter().map(|&c| vec3(c)).collect();
+        w.value_if("--colors", &each.join("/"), true);
+    }
+    if let Some(crate::cli::Opacities(a)) = &args.opacity {
+        w.value_if(
+            "--opacity",
+            &a.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","),
+            true,
+        );
+    }
     w.flag_if("--outlines", args.outlines);
     let renderer = if args.cpu {
         crate::cli::RendererArg::Cpu
@@ -93,8 +111,12 @@ fn input_words(w: &mut Words, input: &InputArgs, d: &InputArgs) {
         w.value_if("--bounds", &b.map(|v| v.to_string()).join(","), true);
     }
     w.flag_if("--inside-negative", input.inside_negative);
-    if let Some(iso) = input.iso {
-        w.number_if("--iso", iso, true);
+    if !input.iso.is_empty() {
+        w.value_if(
+            "--iso",
+            &input.iso.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(","),
+            true,
+        );
     }
     if let Some(grid) = &input.grid {
         w.value_if("--grid", grid, true);
@@ -193,11 +215,14 @@ mod tests {
             outlines in any::<bool>(),
             iso in -10.0f64..10.0,
             hit_depth in any::<bool>(),
+            clip in prop::collection::vec(prop::array::uniform4(-2.0f64..2.0), 0..=6),
+            clip_box in prop::option::of(prop::array::uniform3(-2.0f64..0.0)),
+            levels in prop::collection::vec((-1.0f64..1.0, prop::array::uniform3(0.0f64..=1.0), 0.0f64..=1.0), 0..4),
         ) {
             let mut args = default_render_args();
             args.input.scene = Some("torus".into());
             args.input.res = res;
-            args.input.iso = Some(iso);
+            args.input.iso = vec![iso];
             args.eye = Some(eye);
             args.target = Some(target);
             args.fov = fov;
@@ -206,6 +231,14 @@ mod tests {
             args.size = (w, h);
             args.color = color;
             args.outlines = outlines;
+            args.clip = clip;
+            args.clip_box = clip_box.map(|lo| [lo[0], lo[1], lo[2], 1.0, 1.5, 2.0]);
+            args.cap_color = [color[2], color[0], color[1]];
+            if levels.len() > 1 {
+                args.input.iso = levels.iter().map(|l| l.0).collect();
+                args.colors = Some(crate::cli::Colors(levels.iter().map(|l| l.1).collect()));
+                args.opacity = Some(crate::cli::Opacities(levels.iter().map(|l| l.2).collect()));
+            }
             if conventional {
                 args.method = MethodArg::Conventional;
             } else if hit_depth {

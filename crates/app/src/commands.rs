@@ -44,7 +44,8 @@ pub fn run(cli: Cli) -> Result<()> {
             if let Some(bad) = isovalues.iter().find(|c| !c.is_finite()) {
                 bail!("--isovalues: {bad} is not a finite number");
             }
-            if !isovalues.is_empty() && input.iso.is_some() {
+            input.level().map_err(anyhow::Error::msg)?;
+            if !isovalues.is_empty() && !input.iso.is_empty() {
                 bail!(
                     "--iso and --isovalues together: give every level in --isovalues (they are levels of the field as loaded)"
                 );
@@ -53,7 +54,7 @@ pub fn run(cli: Cli) -> Result<()> {
             let loaded = input::load_at_zero(&input, &progress)?;
             let fit_ms = started.elapsed().as_secs_f64() * 1e3;
             let level = loaded.level(&input);
-            let source = (loaded.volume.as_ref()).map(|v| SourceReport::of(v, level, input.iso.is_some()));
+            let source = (loaded.volume.as_ref()).map(|v| SourceReport::of(v, level, !input.iso.is_empty()));
             let spline = if level == 0.0 {
                 loaded.spline
             } else {

@@ -52,6 +52,8 @@ impl Loaded {
     /// The level drawn: `--iso` where given, else the source's default (0 but for intensity volumes).
     pub fn level(&self, args: &InputArgs) -> f64 {
         args.iso
+            .first()
+            .copied()
             .unwrap_or_else(|| self.volume.as_ref().map_or(0.0, |v| v.default_level))
     }
 }
@@ -63,9 +65,10 @@ pub fn load(args: &InputArgs, progress: &dyn Progress) -> Result<Spline> {
 
 /// The spline of `args` (shifted to its level), and for a scan what its fit did.
 pub fn load_with_summary(args: &InputArgs, progress: &dyn Progress) -> Result<(Spline, Option<ScanSummary>)> {
+    args.level().map_err(anyhow::Error::msg)?;
     let loaded = load_at_zero(args, progress)?;
     let level = loaded.level(args);
-    if args.iso.is_none() && level != 0.0 {
+    if args.iso.is_empty() && level != 0.0 {
         eprintln!("note: level {level} (Otsu's threshold of the samples; --iso to choose another)");
     }
     if level == 0.0 {
@@ -164,7 +167,7 @@ fn load_dense_file(path: &Path, kind: InputKind, args: &InputArgs) -> Result<Loa
         _ => io::read_nrrd(path),
     })?;
     let metadata = file.metadata;
-    let default_level = match args.iso {
+    let default_level = match args.iso.first().copied() {
         Some(iso) => iso,
         None if args.inside_negative => 0.0,
         None => timed("default level", || {
@@ -204,7 +207,7 @@ fn load_vdb(path: &Path, args: &InputArgs) -> Result<Loaded> {
     let grid =
         band_grid(&vdb.band, vdb.frame.origin, voxel).with_context(|| format!("the grid of {}", path.display()))?;
     let spline = timed("fit band", || fit_band(&vdb.band, grid, first))?;
-    let default_level = match (args.iso, vdb.metadata.kind) {
+    let default_level = match (args.iso.first().copied(), vdb.metadata.kind) {
         (Some(iso), _) => iso,
         (None, VolumeKind::SignedDistance) => 0.0,
         (None, VolumeKind::Intensity) => {

@@ -8,9 +8,9 @@ use cellmarch_field::human_bytes;
 use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
 use cellmarch_render::{
     BufferBytes, Camera, ColorBy, CpuScene, DepthMode, DrawOrder, FragmentCount, FrameTiming, GpuContext, GpuPath,
-    GpuRenderer, HitFields, Layout, Legend, Method, Precision, RenderError, RenderOutput, RenderSettings,
+    GpuRenderer, HitFields, Layout, Legend, LevelLayer, Method, Precision, RenderError, RenderOutput, RenderSettings,
     RendererChoice, RendererKind, Shading, SparseCells, TimingSource, adapter_label, check_dense_memory,
-    choose_renderer, dense_cells_checked, render_antialiased, render_cpu, render_sparse,
+    choose_renderer, dense_cells_checked, render_antialiased, render_cpu, render_levels, render_sparse,
 };
 use glam::DVec3;
 use serde::Serialize;
@@ -26,12 +26,15 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
             "render needs at least one of -o IMAGE.png, --depth DEPTH.exr, --normals NORMALS.exr, --stats STATS.json"
         );
     }
+    args.clip()?;
+    // The levels' counts and values, before the fit (the default level is the source's).
+    args.levels(0.0)?;
     let settings = settings(args);
     settings.validate()?;
     let kind = args.renderer_kind();
     let gpu_only = args.gpu_only_setting();
     // Before the fit, which can take long: the image's size does not depend on it.
-    check_frame_memory(args.size, &settings)?;
+    check_frame_memory(args.size, &settings, args.input.iso.len())?;
     let choice = choose_renderer(kind, gpu_only).context("--renderer gpu")?;
     for line in &choice.skipped {
         eprintln!("note: {line}");
@@ -47,12 +50,18 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
             check_dense_memory(&grid).with_context(|| format!("--res {}", args.input.res))?;
         }
     }
-    let spline = input::load(&args.input, progress)?;
-    let camera = camera(args, &spline);
-    camera.validate()?;
-    let active = spline.active_cells(search(args.active, args.samples), progress);
-    let values = color_field(args, &spline, progress)?;
-    let mut frame = render_frame(choice, args, &spline, values.as_ref(), &active, &camera)?;
+    let (spline, active, camera, mut frame) = match args.composites_levels() {
+        true => render_levels_of(&choice, args, progress)?,
+        false => {
+            let spline = input::load(&args.input, progress)?;
+            let camera = camera(args, &spline);
+            camera.validate()?;
+            let active = spline.active_cells(search(args.active, args.samples), progress);
+            let values = color_field(args, &spline, progress)?;
+            let frame = render_frame(&choice, args, &spline, values.as_ref(), &active, &camera)?;
+            (spline, active, camera, frame)
+        }
+    };
     if let Some(legend) = &frame.legend
         && args.output.is_some()
         && !legend.draw(&mut frame.output)
@@ -77,6 +86,24 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
             frame.picture_ms,
         )?;
     }
+    if !frame.levels.is_empty() {
+        let each: Vec<String> = (frame.levels.iter())
+            .map(|l| format!("{} (opacity {}, {} pixels)", l.iso, l.opacity, l.hit_pixels))
+            .collect();
+        say!(
+            "{} levels composited front to back: {}",
+            frame.levels.len(),
+            each.join(", ")
+        )?;
+    }
+    if settings.clip.is_active() {
+        let planes = settings.clip.planes().len();
+        let region = match settings.clip.bounds() {
+            Some(_) => format!("{planes} plane(s) and a box"),
+            None => format!("{planes} plane(s)"),
+        };
+        say!("clipped by {region}: cut faces through the solid drawn as caps")?;
+    }
     if let Some(legend) = &frame.legend {
         let [lo, hi] = legend.labels();
         say!("{} from {lo} to {hi} on {}", legend.title, legend.map.name())?;
@@ -95,11 +122,189 @@ pub fn run(args: &RenderArgs, progress: &dyn cellmarch_field::Progress) -> Resul
     Ok(())
 }
 
+/// The levels of `--iso c1,c2,...` (with `--colors` and `--opacity`), each
+/// drawn as its own frame of the field shifted to it, for every sub-pixel
+/// sample, and composited front to back (`render_levels`): the first level's
+/// field and active cells (for the statistics), the camera and the picture,
+/// whose `levels` say what each level drew.
+fn render_levels_of(
+    choice: &RendererChoice,
+    args: &RenderArgs,
+    progress: &dyn cellmarch_field::Progress,
+) -> Result<(Spline, ActiveCells, Camera, Rendered)> {
+    let loaded = input::load_at_zero(&args.input, progress)?;
+    let levels = args.levels(loaded.level(&args.input))?;
+    let camera = camera(args, &loaded.spline);
+    camera.validate()?;
+    let splines: Vec<Spline> = levels.iter().map(|l| loaded.spline.level_set(l.iso)).collect();
+    drop(loaded);
+    let actives: Vec<ActiveCells> = (splines.iter())
+        .map(|s| s.active_cells(search(args.active, args.samples), progress))
+        .collect();
+    let values = color_field(args, &splines[0], progress)?;
+    let base = settings(args);
+    let layers: Vec<LevelLayer> = (splines.iter().zip(&levels))
+        .map(|(spline, level)| {
+            let mut settings = base;
+            settings.shading.color = level.color;
+            let fields = HitFields {
+                shape: spline,
+                values: values.as_ref(),
+            };
+            LevelLayer {
+                fields,
+                settings,
+                opacity: level.opacity,
+            }
+        })
+        .collect();
+    let (mut drawers, renderer, adapter, reason) = level_drawers(choice, args, &splines, &actives, &camera)?;
+    let started = Instant::now();
+    let mut centre_ms = vec![0.0; levels.len()];
+    let mut hits = vec![0; levels.len()];
+    let (output, legend) = render_levels(&camera, base.aa, base.shading.background, &layers, |k, cam| {
+        let frame_started = Instant::now();
+        let frame = drawers[k].draw(&splines[k], &layers[k].settings, cam)?;
+        if cam.pixel_offset == [0.0; 2] {
+            centre_ms[k] = frame_started.elapsed().as_secs_f64() * 1e3;
+            hits[k] = frame.hit_count();
+        }
+        Ok::<_, anyhow::Error>(frame)
+    })?;
+    let picture_ms = started.elapsed().as_secs_f64() * 1e3;
+    let reports = (0..levels.len())
+        .map(|k| LevelStats {
+            iso: levels[k].iso,
+            color: levels[k].color,
+            opacity: levels[k].opacity,
+            active_cells: actives[k].len(),
+            hit_pixels: hits[k],
+            frame_ms_median: centre_ms[k],
+        })
+        .collect();
+    let frame = Rendered {
+        output,
+        timing: FrameTiming::of(vec![centre_ms.iter().sum()], TimingSource::WallClock),
+        picture_ms,
+        legend,
+        adapter,
+        renderer,
+        reason,
+        buffers: drawers.iter().flat_map(LevelDrawer::bytes).collect(),
+        fragments: None,
+        levels: reports,
+    };
+    let (spline, active) = (splines.into_iter().next(), actives.into_iter().next());
+    Ok((spline.context("a level")?, active.context("a level")?, camera, frame))
+}
+
+/// What draws one level's frames: its renderer on the device, or its cells on the CPU.
+#[allow(clippy::large_enum_variant, reason = "at most eight, kept in place")]
+enum LevelDrawer {
+    Gpu(GpuRenderer),
+    Cpu(CpuCells),
+}
+
+impl LevelDrawer {
+    fn draw(&mut self, spline: &Spline, settings: &RenderSettings, camera: &Camera) -> Result<RenderOutput> {
+        match self {
+            Self::Gpu(r) => {
+                r.set_settings(*settings)?;
+                Ok(r.render(camera, 1)?.0)
+            }
+            Self::Cpu(cells) => Ok(cells.draw(spline, settings, camera)),
+        }
+    }
+
+    fn bytes(&self) -> Vec<BufferBytes> {
+        match self {
+            Self::Gpu(r) => r.buffer_bytes(),
+            Self::Cpu(cells) => vec![cells.bytes()],
+        }
+    }
+}
+
+/// Each level's drawer on `choice`'s renderer (under `auto`, the CPU's where
+/// the device refuses a level), with the renderer's name, adapter and reason.
+fn level_drawers(
+    choice: &RendererChoice,
+    args: &RenderArgs,
+    splines: &[Spline],
+    actives: &[ActiveCells],
+    camera: &Camera,
+) -> Result<(Vec<LevelDrawer>, &'static str, String, String)> {
+    let on_cpu = |reason: String| -> Result<_> {
+        eprintln!("note: renderer cpu: {reason}");
+        let drawers = (splines.iter().zip(actives))
+            .map(|(spline, active)| CpuCells::new(&settings(args), spline, active, args).map(LevelDrawer::Cpu))
+            .collect::<Result<_>>()?;
+        let adapter = format!("CPU ({} threads)", rayon::current_num_threads());
+        Ok((drawers, "cpu", adapter, reason))
+    };
+    let Some(ctx) = &choice.gpu else {
+        return on_cpu(choice.reason.clone());
+    };
+    let fall_back = args.renderer_kind() == RendererKind::Auto && args.gpu_only_setting().is_none();
+    let made: Result<Vec<LevelDrawer>> = (splines.iter().zip(actives))
+        .map(|(spline, active)| Ok(LevelDrawer::Gpu(gpu_renderer(ctx, spline, active, camera, args)?)))
+        .collect();
+    match made {
+        Ok(drawers) => {
+            eprintln!("note: renderer gpu: {}", choice.reason);
+            Ok((drawers, "gpu", adapter_label(&ctx.adapter), choice.reason.clone()))
+        }
+        Err(e) if fall_back && device_refusal(&e) => on_cpu(format!("the device refused the field: {e:#}")),
+        Err(e) => Err(e),
+    }
+}
+
+/// A field's cells for the CPU renderers: the sparse traversal's, or the
+/// dense cells `conventional` marches (where they fit in memory).
+struct CpuCells {
+    sparse: Option<SparseCells>,
+    dense: Vec<BernsteinCell>,
+}
+
+impl CpuCells {
+    fn new(settings: &RenderSettings, spline: &Spline, active: &ActiveCells, args: &RenderArgs) -> Result<Self> {
+        // `conventional` marches the dense cells, where they fit in memory; the
+        // active-cell methods run on the fast sparse traversal (the same hits as
+        // `render_cpu`'s per-cell oracle).
+        Ok(match settings.method {
+            Method::Conventional => Self {
+                sparse: None,
+                dense: dense_cells_checked(spline).with_context(|| format!("--res {}", args.input.res))?,
+            },
+            _ => Self {
+                sparse: Some(timed("sparse cells", || SparseCells::new(active))?),
+                dense: Vec::new(),
+            },
+        })
+    }
+
+    fn draw(&self, spline: &Spline, settings: &RenderSettings, camera: &Camera) -> RenderOutput {
+        match &self.sparse {
+            Some(cells) => render_sparse(cells, camera, settings),
+            None => {
+                let scene = CpuScene::Dense {
+                    grid: *spline.grid(),
+                    cells: &self.dense,
+                };
+                render_cpu(&scene, camera, settings)
+            }
+        }
+    }
+
+    fn bytes(&self) -> BufferBytes {
+        cpu_cell_bytes(self.sparse.as_ref(), &self.dense)
+    }
+}
+
 /// The frame of `args` on `choice`'s renderer, with a note line on standard
 /// error saying which renderer runs and why, and under `auto` the CPU's taking
 /// over where the device refuses the field.
 fn render_frame(
-    choice: RendererChoice,
+    choice: &RendererChoice,
     args: &RenderArgs,
     spline: &Spline,
     values: Option<&Spline>,
@@ -110,7 +315,7 @@ fn render_frame(
     let fields = HitFields { shape: spline, values };
     let Some(ctx) = &choice.gpu else {
         eprintln!("note: renderer cpu: {}", choice.reason);
-        return render_on_cpu(fields, active, camera, &settings, args, choice.reason);
+        return render_on_cpu(fields, active, camera, &settings, args, choice.reason.clone());
     };
     eprintln!("note: renderer gpu: {}", choice.reason);
     let fall_back = args.renderer_kind() == RendererKind::Auto && args.gpu_only_setting().is_none();
@@ -178,8 +383,10 @@ const COLORING_BYTES_PER_PIXEL: u64 = 16;
 
 /// Refuses an image whose frame would not fit in the host's available memory,
 /// before anything is allocated for it.
-fn check_frame_memory((width, height): (u32, u32), settings: &RenderSettings) -> Result<()> {
+/// `levels` frames are kept for a picture of several levels, and their composite.
+fn check_frame_memory((width, height): (u32, u32), settings: &RenderSettings, levels: usize) -> Result<()> {
     let pixels = u64::from(width) * u64::from(height);
+    let frames = if levels > 1 { levels as u64 + 1 } else { 1 };
     let per_pixel = FRAME_BYTES_PER_PIXEL
         + if settings.aa > 1 { AA_BYTES_PER_PIXEL } else { 0 }
         + if settings.shading.color_by.is_mapped() {
@@ -187,13 +394,16 @@ fn check_frame_memory((width, height): (u32, u32), settings: &RenderSettings) ->
         } else {
             0
         };
-    let needed = pixels.saturating_mul(per_pixel);
+    let needed = pixels.saturating_mul(per_pixel).saturating_mul(frames);
     let available = cellmarch_field::available_memory();
     if needed > available {
-        let with = match settings.aa {
+        let mut with = match settings.aa {
             1 => String::new(),
             n => format!(" with --aa {n}"),
         };
+        if levels > 1 {
+            with += &format!(" for {levels} levels");
+        }
         bail!(
             "--size {width}x{height}: the frame needs about {}{with} of memory and {} are available",
             human_bytes(needed),
@@ -218,6 +428,20 @@ pub struct Rendered {
     reason: String,
     buffers: Vec<BufferBytes>,
     fragments: Option<FragmentCount>,
+    /// What each level of several drew (`--iso c1,c2,...`); empty for one.
+    levels: Vec<LevelStats>,
+}
+
+/// One level of a picture of several, in the statistics.
+#[derive(Debug, Clone, Serialize)]
+struct LevelStats {
+    iso: f64,
+    color: [f64; 3],
+    opacity: f64,
+    active_cells: usize,
+    /// The pixels where this level is hit (behind others or not).
+    hit_pixels: usize,
+    frame_ms_median: f64,
 }
 
 /// The settings of the command line, as the library takes them.
@@ -241,6 +465,8 @@ pub fn settings(args: &RenderArgs) -> RenderSettings {
             PrecisionArg::F16 => Precision::F16,
         },
         aa: args.aa,
+        // `run` has checked the clip (`RenderArgs::clip`) before it gets here.
+        clip: args.clip().unwrap_or_default(),
         steps: args.steps,
         bisection: args.bisection,
         tolerance: args.tolerance,
@@ -330,6 +556,7 @@ fn render_on_gpu(
         reason,
         buffers: renderer.buffer_bytes(),
         fragments,
+        levels: Vec::new(),
     })
 }
 
@@ -341,27 +568,8 @@ fn render_on_cpu(
     args: &RenderArgs,
     reason: String,
 ) -> Result<Rendered> {
-    // `conventional` marches the dense cells, where they fit in memory; the
-    // active-cell methods run on the fast sparse traversal (the same hits as
-    // `render_cpu`'s per-cell oracle).
-    let dense = match settings.method {
-        Method::Conventional => {
-            dense_cells_checked(fields.shape).with_context(|| format!("--res {}", args.input.res))?
-        }
-        _ => Vec::new(),
-    };
-    let sparse = match settings.method {
-        Method::Conventional => None,
-        _ => Some(timed("sparse cells", || SparseCells::new(active))?),
-    };
-    let scene = CpuScene::Dense {
-        grid: *fields.shape.grid(),
-        cells: &dense,
-    };
-    let draw = |cam: &Camera| match &sparse {
-        Some(cells) => render_sparse(cells, cam, settings),
-        None => render_cpu(&scene, cam, settings),
-    };
+    let cells = CpuCells::new(settings, fields.shape, active, args)?;
+    let draw = |cam: &Camera| cells.draw(fields.shape, settings, cam);
     let started = Instant::now();
     let mut times = Vec::new();
     let (output, legend) = render_antialiased(camera, settings, fields, |cam| {
@@ -378,7 +586,7 @@ fn render_on_cpu(
         out.context("at least one frame")
     })?;
     let picture_ms = started.elapsed().as_secs_f64() * 1e3;
-    let buffers = vec![cpu_cell_bytes(sparse.as_ref(), &dense)];
+    let buffers = vec![cells.bytes()];
     Ok(Rendered {
         output,
         timing: FrameTiming::of(times, TimingSource::WallClock),
@@ -389,6 +597,7 @@ fn render_on_cpu(
         reason,
         buffers,
         fragments: None,
+        levels: Vec::new(),
     })
 }
 
@@ -485,10 +694,18 @@ struct Stats<'a> {
     color_by: ColorBy,
     /// A mapped colouring's title, map and range.
     legend: Option<&'a Legend>,
+    /// The clip planes nx, ny, nz, d as given (`--clip`): kept where n . x <= d.
+    clip_planes: &'a [[f64; 4]],
+    /// The clip box (`--clip-box`).
+    clip_box: Option<[f64; 6]>,
+    /// Each level of several (`--iso c1,c2,...`), composited front to back;
+    /// the figures above are the first level's, `hit_pixels` the picture's.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    levels: &'a [LevelStats],
 }
 
 impl<'a> Stats<'a> {
-    fn new(args: &RenderArgs, spline: &Spline, active: &ActiveCells, camera: &Camera, f: &'a Rendered) -> Self {
+    fn new(args: &'a RenderArgs, spline: &Spline, active: &ActiveCells, camera: &Camera, f: &'a Rendered) -> Self {
         let s = settings(args);
         Self {
             method: s.method,
@@ -515,6 +732,9 @@ impl<'a> Stats<'a> {
             picture_ms: f.picture_ms,
             color_by: s.shading.color_by,
             legend: f.legend.as_ref(),
+            clip_planes: &args.clip,
+            clip_box: args.clip_box,
+            levels: &f.levels,
         }
     }
 }
@@ -552,9 +772,9 @@ mod tests {
         // frame (24) fits, with anti-aliasing's sample and sum (80) it does not.
         let side = ((cellmarch_field::available_memory() / 40) as f64).sqrt() as u32;
         let plain = RenderSettings::default();
-        assert!(check_frame_memory((side, side), &plain).is_ok());
+        assert!(check_frame_memory((side, side), &plain, 1).is_ok());
         let aa = RenderSettings { aa: 2, ..plain };
-        let err = check_frame_memory((side, side), &aa).unwrap_err().to_string();
+        let err = check_frame_memory((side, side), &aa, 1).unwrap_err().to_string();
         assert!(err.contains("--size") && err.contains("with --aa 2"), "{err}");
     }
 
@@ -570,7 +790,7 @@ mod tests {
             reason: "a hardware adapter (the test's)".into(),
             skipped: Vec::new(),
         };
-        let frame = render_frame(choice(&ctx), &args, &spline, None, &active, &camera).expect("auto falls back");
+        let frame = render_frame(&choice(&ctx), &args, &spline, None, &active, &camera).expect("auto falls back");
         assert_eq!(frame.renderer, "cpu");
         assert!(
             frame.reason.contains("the device refused the field"),
@@ -585,7 +805,7 @@ mod tests {
         let on_cpu = render_on_cpu(fields, &active, &camera, &settings(&args), &args, String::new()).unwrap();
         assert_eq!(frame.output.color, on_cpu.output.color, "the CPU's picture");
         args.renderer = RendererArg::Gpu;
-        let err = render_frame(choice(&ctx), &args, &spline, None, &active, &camera)
+        let err = render_frame(&choice(&ctx), &args, &spline, None, &active, &camera)
             .err()
             .expect("--renderer gpu keeps the error");
         assert!(

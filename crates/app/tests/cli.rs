@@ -259,13 +259,14 @@ fn render_writes_every_output() {
         let device_bytes = s["device_bytes"].as_u64().unwrap();
         assert_eq!(
             device_bytes,
-            // Uniforms (256 bytes), coefficients, packed indices, the cube's 36 indices.
-            256 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
+            // Uniforms (464 bytes, with the clip's 12 half-spaces), coefficients,
+            // packed indices, the cube's 36 indices.
+            464 + 108 * active + 4 * (3 * active).div_ceil(4) + 144
         );
         // The cells' bytes are what `--help` says per cell, up to the last word's padding.
         let help = cellmarch_cli::COMPACT_CELL_BYTES as u64 * active;
         assert!(
-            (device_bytes - 256 - 144).abs_diff(help) < 4,
+            (device_bytes - 464 - 144).abs_diff(help) < 4,
             "{device_bytes} bytes for {active} cells"
         );
     }
@@ -943,4 +944,117 @@ fn colouring_by_a_second_field_curvature_and_anti_aliasing_from_the_command_line
 fn plain_hits(stats: &str) -> u64 {
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(stats).unwrap()).unwrap();
     json["hit_pixels"].as_u64().unwrap()
+}
+
+/// `--clip` and `--clip-box` from the command line: the ball cut at z = 0
+/// seen from above shows its cap (the plane's normal at the plane's depth),
+/// the statistics list the planes, the line says what was clipped, and bad
+/// planes, boxes or a seventh plane give one message naming the flag.
+#[test]
+fn clipping_from_the_command_line_cuts_and_caps() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let base = [
+        "render", "--scene", "sphere", "--res", "32", "--size", "64x64", "--eye", "0,0,3", "--target", "0,0,0",
+    ];
+    let run = |extra: &[&str], name: &str| {
+        let (png, normals, stats) = (
+            p(&format!("{name}.png")),
+            p(&format!("{name}.exr")),
+            p(&format!("{name}.json")),
+        );
+        let mut words = base.to_vec();
+        words.extend_from_slice(&["-o", &png, "--normals", &normals, "--stats", &stats]);
+        words.extend_from_slice(extra);
+        let said = ok(&words);
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        (said, image::open(&png).unwrap().to_rgba8(), json)
+    };
+    let (_, plain, _) = run(&[], "plain");
+    let (said, cut, json) = run(&["--clip", "0,0,1,0", "--cap-color", "0,0,1"], "cut");
+    assert!(said.contains("clipped by 1 plane(s)"), "{said}");
+    assert_eq!(json["clip_planes"], serde_json::json!([[0.0, 0.0, 1.0, 0.0]]));
+    // The centre shows the cap: blue, lit.
+    let [r, g, b, _] = cut.get_pixel(32, 32).0;
+    assert!(b > 100 && r == 0 && g == 0, "{r} {g} {b}");
+    assert_ne!(plain.get_pixel(32, 32).0, cut.get_pixel(32, 32).0);
+    // A box around the whole domain cuts nothing.
+    let (_, boxed, json) = run(&["--clip-box", "-1,-1,-1,1,1,1"], "boxed");
+    assert_eq!(boxed, plain);
+    assert_eq!(json["clip_box"], serde_json::json!([-1.0, -1.0, -1.0, 1.0, 1.0, 1.0]));
+    let mut seven = base.to_vec();
+    seven.extend_from_slice(&["-o", "never.png"]);
+    for _ in 0..7 {
+        seven.extend_from_slice(&["--clip", "1,0,0,0"]);
+    }
+    let err = fails(&seven);
+    assert!(err.contains("--clip") && err.contains("at most 6"), "{err}");
+    for (flag, value, says) in [
+        ("--clip", "0,0,0,1", "non-zero normal"),
+        ("--clip", "1,0,0", "3 numbers"),
+        ("--clip", "1,0,nan,0", "NX,NY,NZ,D"),
+        ("--clip-box", "0,0,0,1,0,1", "min below its max"),
+        ("--cap-color", "2,0,0", "from 0 to 1"),
+    ] {
+        let err = fails(&["render", "--scene", "sphere", "-o", &p("x.png"), flag, value]);
+        assert!(err.contains(flag) && err.contains(says), "{flag} {value}: {err}");
+        assert!(!dir.path().join("x.png").exists(), "no output");
+    }
+}
+
+/// `--iso c1,c2` with `--colors` and `--opacity`: the statistics list each
+/// level, one line says what was composited, the picture differs from either
+/// level alone; counts that do not match the levels, or several levels given
+/// to a command that draws one, give one message naming the flag.
+#[test]
+fn several_levels_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let base = ["render", "--scene", "sphere", "--res", "32", "--size", "64x64"];
+    let run = |extra: &[&str], name: &str| {
+        let (png, stats) = (p(&format!("{name}.png")), p(&format!("{name}.json")));
+        let mut words = base.to_vec();
+        words.extend_from_slice(&["-o", &png, "--stats", &stats]);
+        words.extend_from_slice(extra);
+        let said = ok(&words);
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        (said, image::open(&png).unwrap().to_rgba8(), json)
+    };
+    let (said, both, json) = run(
+        &["--iso", "0,0.1", "--colors", "1,0.5,0/0,0,1", "--opacity", "0.5,1"],
+        "both",
+    );
+    assert!(said.contains("2 levels composited front to back"), "{said}");
+    let levels = json["levels"].as_array().expect("the levels");
+    assert_eq!(levels.len(), 2);
+    assert_eq!(levels[1]["opacity"], 1.0);
+    assert_eq!(levels[0]["color"], serde_json::json!([1.0, 0.5, 0.0]));
+    let (_, outer, json) = run(&["--iso", "0", "--color", "1,0.5,0"], "outer");
+    assert!(json.get("levels").is_none(), "one level has no list");
+    assert_ne!(
+        both.get_pixel(32, 32).0,
+        outer.get_pixel(32, 32).0,
+        "the inner level shows through"
+    );
+    for (extra, says) in [
+        (
+            vec!["--iso", "0,0.1", "--opacity", "0.5"],
+            "--opacity: 1 given for 2 levels",
+        ),
+        (
+            vec!["--iso", "0,0.1", "--colors", "1,0,0"],
+            "--colors: 1 given for 2 levels",
+        ),
+        (vec!["--iso", "0,1,2,3,4,5,6,7,8"], "at most 8"),
+        (vec!["--iso", "0,0.1", "--opacity", "0.5,2"], "from 0 to 1"),
+        (vec!["--iso", "0,0.1", "--colors", "1,0,0/0,0"], "expected three"),
+    ] {
+        let mut words = base.to_vec();
+        words.extend_from_slice(&["-o", "never.png"]);
+        words.extend_from_slice(&extra);
+        let err = fails(&words);
+        assert!(err.contains(says), "{extra:?}: {err}");
+    }
+    let err = fails(&["info", "--scene", "sphere", "--res", "16", "--iso", "0,0.1"]);
+    assert!(err.contains("--iso") && err.contains("only `render`"), "{err}");
 }

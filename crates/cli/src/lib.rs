@@ -170,11 +170,32 @@ pub struct RenderArgs {
     /// and 98th percentiles, symmetric about 0 on a diverging map).
     #[arg(long, value_parser = parse_range, allow_hyphen_values = true, value_name = "LO,HI")]
     pub color_range: Option<[f64; 2]>,
-    /// Anti-aliasing: N x N rays per pixel (a rotated sub-pixel lattice),
-    /// averaged in linear light; depth, normals and statistics keep the pixel
+    /// Anti-aliasing: N x N rays per pixel (at the centres of its N x N
+    /// sub-squares), averaged in linear light; depth, normals and statistics keep the pixel
     /// centre's ray.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(cellmarch_render::MAX_AA)), allow_negative_numbers = true, value_name = "N")]
     pub aa: u32,
+    /// Clip: draw only where nx x + ny y + nz z <= d (world units); up to 6
+    /// planes, each its own `--clip`. Where a ray enters the kept part inside
+    /// the solid, the cut face is drawn flat in `--cap-color` (a cap).
+    #[arg(long = "clip", value_parser = parse_clip_plane, allow_hyphen_values = true, value_name = "NX,NY,NZ,D")]
+    pub clip: Vec<[f64; 4]>,
+    /// Clip to a box: draw only inside xmin,ymin,zmin,xmax,ymax,zmax (world
+    /// units), with caps as `--clip`.
+    #[arg(long, value_parser = parse_bounds, allow_hyphen_values = true, value_name = "BOX")]
+    pub clip_box: Option<[f64; 6]>,
+    /// The caps' colour, linear RGB from 0 to 1.
+    #[arg(long, value_parser = parse_rgb, default_value = "0.55,0.62,0.72")]
+    pub cap_color: [f64; 3],
+    /// The colours of the levels of `--iso c1,c2,...`, linear RGB, one per
+    /// level, `/` between them: r,g,b/r,g,b (default: `--color` for the first,
+    /// then the Tableau 10 palette).
+    #[arg(long, value_parser = parse_colors, value_name = "R,G,B/...")]
+    pub colors: Option<Colors>,
+    /// The opacities of the levels, a1,a2,... from 0 to 1 (default: 1 each;
+    /// an opaque level hides what lies behind it).
+    #[arg(long, value_parser = parse_opacities, value_name = "A1,A2,...")]
+    pub opacity: Option<Opacities>,
     /// Draw the active cells' outlines over the image (GPU only).
     #[arg(long)]
     pub outlines: bool,
@@ -225,6 +246,27 @@ impl RenderArgs {
         }
     }
 
+    /// The clip of `--clip`, `--clip-box` and `--cap-color`; an error naming
+    /// `--clip` where more than [`cellmarch_render::MAX_CLIP_PLANES`] are given.
+    pub fn clip(&self) -> Result<cellmarch_render::Clip, cellmarch_render::RenderError> {
+        use cellmarch_render::{Clip, ClipPlane};
+        use glam::DVec3;
+        let planes: Vec<ClipPlane> = self
+            .clip
+            .iter()
+            .map(|&[x, y, z, d]| ClipPlane {
+                normal: DVec3::new(x, y, z),
+                offset: d,
+            })
+            .collect();
+        let bounds = self
+            .clip_box
+            .map(|b| [DVec3::new(b[0], b[1], b[2]), DVec3::new(b[3], b[4], b[5])]);
+        let mut clip = Clip::new(&planes, bounds)?;
+        clip.cap_color = self.cap_color;
+        Ok(clip)
+    }
+
     /// A setting only the GPU draws, named as its flag.
     pub fn gpu_only_setting(&self) -> Option<&'static str> {
         if self.outlines {
@@ -234,6 +276,103 @@ impl RenderArgs {
         } else {
             None
         }
+    }
+}
+
+/// `--colors`: one linear RGB colour per level.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Colors(pub Vec<[f64; 3]>);
+
+/// `--opacity`: one opacity per level.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Opacities(pub Vec<f64>);
+
+fn parse_colors(s: &str) -> Result<Colors, String> {
+    s.split('/').map(parse_rgb).collect::<Result<_, _>>().map(Colors)
+}
+
+fn parse_opacities(s: &str) -> Result<Opacities, String> {
+    let v = parse_numbers(s)?;
+    if v.iter().any(|a| !(0.0..=1.0).contains(a)) {
+        return Err(format!("'{s}'; expected numbers from 0 to 1, one per level: a1,a2,..."));
+    }
+    Ok(Opacities(v))
+}
+
+/// The colour of level `k` without `--colors`: `first` (`--color`) for the
+/// first, then the Tableau 10 palette's, in linear RGB.
+pub fn default_level_color(k: usize, first: [f64; 3]) -> [f64; 3] {
+    if k == 0 {
+        return first;
+    }
+    let c = cellmarch_render::categorical_color(k - 1);
+    c.map(cellmarch_render::from_srgb8)
+}
+
+impl RenderArgs {
+    /// The levels of `--iso`, `--colors` and `--opacity` (`--iso`'s one
+    /// level, or `default` without it); an error naming the flag whose count
+    /// or values are wrong.
+    pub fn levels(&self, default: f64) -> Result<Vec<cellmarch_render::Level>, cellmarch_render::RenderError> {
+        use cellmarch_render::{Level, MAX_LEVELS, RenderError};
+        let isos = match self.input.iso.is_empty() {
+            true => vec![default],
+            false => self.input.iso.clone(),
+        };
+        let count_error = |what: &'static str, given: usize| RenderError::BadSetting {
+            what,
+            message: format!(
+                "{given} given for {} levels; expected one per level of --iso",
+                isos.len()
+            ),
+        };
+        if isos.len() > MAX_LEVELS {
+            return Err(RenderError::BadSetting {
+                what: "--iso",
+                message: format!("{} levels; expected at most {MAX_LEVELS}", isos.len()),
+            });
+        }
+        if let Some(Colors(c)) = &self.colors
+            && c.len() != isos.len()
+        {
+            return Err(count_error("--colors", c.len()));
+        }
+        if let Some(Opacities(a)) = &self.opacity
+            && a.len() != isos.len()
+        {
+            return Err(count_error("--opacity", a.len()));
+        }
+        let levels: Vec<Level> = isos
+            .iter()
+            .enumerate()
+            .map(|(k, &iso)| {
+                let (color, opacity) = self.level_look(k);
+                Level { iso, color, opacity }
+            })
+            .collect();
+        levels.iter().try_for_each(Level::validate)?;
+        Ok(levels)
+    }
+
+    /// The colour and opacity of level `k`: `--colors` and `--opacity` where
+    /// they give one for it, else `--color` for the first and the palette's
+    /// after it ([`default_level_color`]), opaque.
+    pub fn level_look(&self, k: usize) -> ([f64; 3], f64) {
+        let color = match &self.colors {
+            Some(Colors(c)) => c.get(k).copied(),
+            None => None,
+        };
+        let opacity = self.opacity.as_ref().and_then(|Opacities(a)| a.get(k).copied());
+        (
+            color.unwrap_or_else(|| default_level_color(k, self.color)),
+            opacity.unwrap_or(1.0),
+        )
+    }
+
+    /// Whether the picture composites levels (several `--iso`, or colours or
+    /// opacities given).
+    pub fn composites_levels(&self) -> bool {
+        self.input.iso.len() > 1 || self.colors.is_some() || self.opacity.is_some()
     }
 }
 
@@ -309,6 +448,17 @@ fn parse_color_map(s: &str) -> Result<cellmarch_render::ColorMap, String> {
         let names: Vec<&str> = cellmarch_render::ColorMap::ALL.iter().map(|m| m.name()).collect();
         format!("'{s}'; expected one of {}", names.join(", "))
     })
+}
+
+fn parse_clip_plane(s: &str) -> Result<[f64; 4], String> {
+    let expected = "expected four finite numbers NX,NY,NZ,D with a non-zero normal (keeps NX x + NY y + NZ z <= D)";
+    let v: [f64; 4] = parse_numbers(s)?
+        .try_into()
+        .map_err(|v: Vec<f64>| format!("{} numbers; {expected}", v.len()))?;
+    if v.iter().any(|x| !x.is_finite()) || v[..3].iter().all(|&x| x == 0.0) {
+        return Err(format!("'{s}'; {expected}"));
+    }
+    Ok(v)
 }
 
 fn parse_range(s: &str) -> Result<[f64; 2], String> {
@@ -427,9 +577,10 @@ pub struct InputArgs {
     pub inside_negative: bool,
     /// The isovalue c: the surface is f = c, inside where f > c (after --inside-negative).
     /// Default: 0, or for an intensity volume (NIfTI, NRRD, a VDB fog volume) Otsu's threshold
-    /// of its samples, printed.
-    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
-    pub iso: Option<f64>,
+    /// of its samples, printed. `render` and `view` draw several at once, c1,c2,... (up to 8;
+    /// with --colors and --opacity), composited front to back.
+    #[arg(long, value_parser = finite, value_delimiter = ',', allow_hyphen_values = true, value_name = "C")]
+    pub iso: Vec<f64>,
     /// The grid of an OpenVDB file to draw (default: the first level set, else the first
     /// float grid; `info` lists them).
     #[arg(long, value_name = "NAME")]
@@ -458,6 +609,20 @@ pub struct InputArgs {
 }
 
 impl InputArgs {
+    /// The one isovalue asked for (`--iso c`), `None` without `--iso`; an
+    /// error naming `--iso` where several are given to a command that draws one.
+    pub fn level(&self) -> Result<Option<f64>, String> {
+        match self.iso[..] {
+            [] => Ok(None),
+            [c] => Ok(Some(c)),
+            _ => Err(format!(
+                "--iso: {} levels; only `render` and `view` draw several at once, give one here \
+                 (`info --isovalues c1,c2,...` counts the active cells of several)",
+                self.iso.len()
+            )),
+        }
+    }
+
     /// The points fit's options from the flags.
     pub fn points_options(&self) -> PointsFitOptions {
         PointsFitOptions {

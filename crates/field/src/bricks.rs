@@ -125,6 +125,12 @@ impl CoefficientBricks {
         self.slots.get(&coord).map(|&slot| slot as usize)
     }
 
+    /// The 512 values of the brick in `slot` (the order of
+    /// [`CoefficientBricks::brick_coords`]).
+    pub(crate) fn slot_values(&self, slot: usize) -> &[f32] {
+        &self.values[slot * BRICK_LEN..(slot + 1) * BRICK_LEN]
+    }
+
     /// The 512 values of brick `coord`, if stored.
     pub fn brick(&self, coord: [u32; 3]) -> Option<&[f32]> {
         let slot = *self.slots.get(&coord)? as usize;

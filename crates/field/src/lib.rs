@@ -53,6 +53,7 @@ mod morton;
 mod progress;
 mod scan;
 mod scene;
+mod sides;
 mod spline;
 mod surface_box;
 #[cfg(test)]
@@ -77,5 +78,5 @@ pub use scan::{
     surface_distances,
 };
 pub use scene::{Closure, Scene};
-pub use spline::{Derivatives, Spline};
+pub use spline::{Derivatives, InsideCursor, Spline};
 pub use surface_box::{SURFACE_BOX_SLACK, SURFACE_BOX_STEPS, SurfaceBox, clip_box};

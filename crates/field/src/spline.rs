@@ -1,15 +1,27 @@
 //! The tri-quadratic B-spline: a grid plus its coefficients.
 
+use std::sync::OnceLock;
+
 use glam::{DMat3, DVec3};
 
 use crate::basis::{segment_weight_derivatives, segment_weights};
+use crate::sides::Sides;
 use crate::{BernsteinCell, CoefficientBricks, FieldError, Grid};
 
 /// f(x) = sum c_ijk b(tx - i) b(ty - j) b(tz - k) over a grid of cells.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Spline {
     grid: Grid,
     coefficients: CoefficientBricks,
+    /// Built on the first [`Spline::is_inside`]; `None` where the table does
+    /// not fit the host's memory.
+    sides: OnceLock<Option<Sides>>,
+}
+
+impl PartialEq for Spline {
+    fn eq(&self, other: &Self) -> bool {
+        self.grid == other.grid && self.coefficients == other.coefficients
+    }
 }
 
 impl Spline {
@@ -27,7 +39,11 @@ impl Spline {
                 ),
             ));
         }
-        Ok(Self { grid, coefficients })
+        Ok(Self {
+            grid,
+            coefficients,
+            sides: OnceLock::new(),
+        })
     }
 
     /// f - `iso`: its zero set is the level set f = `iso` of this field, inside
@@ -43,6 +59,7 @@ impl Spline {
     /// copy of the coefficients.
     pub fn into_level_set(mut self, iso: f64) -> Spline {
         self.coefficients.shift(iso);
+        self.sides = OnceLock::new();
         self
     }
 
@@ -86,6 +103,61 @@ impl Spline {
         let c = self.cell_bspline(cell)?;
         let w = [segment_weights(u.x), segment_weights(u.y), segment_weights(u.z)];
         Some(weighted_sum(&c, w))
+    }
+
+    /// Whether f(x) >= 0 (inside), or `None` outside the domain: from f where
+    /// the coefficients of x's cell are stored, else from its central
+    /// coefficient: its sign where stored, else the side found for it once,
+    /// on the first call, by a flood fill from the stored coefficients (over
+    /// the coefficients a stored brick leaves out, and over the bricks not
+    /// stored, beyond the band, from the stored bricks' faces).
+    pub fn is_inside(&self, x: DVec3) -> Option<bool> {
+        self.inside_cursor().is_inside(x)
+    }
+
+    /// The one side of f = 0 that the whole world box `lo..=hi` (clamped to
+    /// the domain) lies on, where it is beyond the stored band: `None` where
+    /// any coefficient acting on it is stored (the box may hold the surface).
+    pub fn side_of_box(&self, lo: DVec3, hi: DVec3) -> Option<bool> {
+        let sides = self.sides()?;
+        let last = self.grid.dims.map(|n| f64::from(n - 1));
+        let cell = |x: DVec3| {
+            let t = self.grid.to_grid(x);
+            [0, 1, 2].map(|a| t[a].floor().clamp(0.0, last[a]) as u32)
+        };
+        if !(lo.is_finite() && hi.is_finite()) {
+            return None;
+        }
+        // One cell more on each side: a point of the box may round into the next.
+        let (a, b) = (cell(lo), cell(hi));
+        let d = self.grid.dims;
+        sides.side_of(
+            a.map(|v| v.saturating_sub(1)),
+            [0, 1, 2].map(|k| (b[k] + 3).min(d[k] + 1)),
+        )
+    }
+
+    /// The table of the bricks' sides, built on the first call (`None`, with a
+    /// warning logged, where it does not fit the host's memory).
+    fn sides(&self) -> Option<&Sides> {
+        self.sides
+            .get_or_init(|| {
+                Sides::new(&self.coefficients)
+                    .inspect_err(|e| log::warn!("no side of f = 0 beyond the band: {e}"))
+                    .ok()
+            })
+            .as_ref()
+    }
+
+    /// [`Spline::is_inside`] for many points in turn, each cell's coefficients
+    /// fetched once for a run of points in it.
+    pub fn inside_cursor(&self) -> InsideCursor<'_> {
+        InsideCursor {
+            spline: self,
+            sides: self.sides(),
+            cell: None,
+            side: CellSide::Uniform(false),
+        }
     }
 
     /// The analytic gradient of f at x (world units).
@@ -149,6 +221,86 @@ impl Spline {
                 yz,
                 t(0, 0, 2) / (h.z * h.z),
             ]),
+        }
+    }
+}
+
+/// [`Spline::is_inside`] with the last cell's coefficients kept
+/// ([`Spline::inside_cursor`]).
+pub struct InsideCursor<'a> {
+    spline: &'a Spline,
+    sides: Option<&'a Sides>,
+    cell: Option<[u32; 3]>,
+    side: CellSide,
+}
+
+/// What decides the side of the points of one cell.
+#[allow(clippy::large_enum_variant, reason = "one per cursor, kept in place")]
+enum CellSide {
+    /// Its 27 B-spline coefficients.
+    Coefficients([f64; 27]),
+    /// One side for the whole cell (its coefficients are not all stored).
+    Uniform(bool),
+    /// Not known: beyond the band, without the side table.
+    Unknown,
+}
+
+impl InsideCursor<'_> {
+    /// Whether f(x) >= 0, or `None` outside the domain, or beyond the band
+    /// where the side table did not fit ([`Spline::is_inside`]).
+    pub fn is_inside(&mut self, x: DVec3) -> Option<bool> {
+        let (cell, u) = self.spline.grid.locate(x)?;
+        if self.cell != Some(cell) {
+            self.cell = Some(cell);
+            self.side = match self.sides {
+                Some(sides) => self.cell_side(sides, cell),
+                None => match self.spline.cell_bspline(cell) {
+                    Some(c) => CellSide::Coefficients(c),
+                    None => CellSide::Unknown,
+                },
+            };
+        }
+        match &self.side {
+            CellSide::Uniform(inside) => Some(*inside),
+            CellSide::Coefficients(c) => {
+                let w = [segment_weights(u.x), segment_weights(u.y), segment_weights(u.z)];
+                Some(weighted_sum(c, w) >= 0.0)
+            }
+            CellSide::Unknown => None,
+        }
+    }
+
+    /// The cell's coefficients, or where they are not all stored, its central
+    /// coefficient's sign, else its brick's side; one side too where all 27
+    /// coefficients share their sign (the basis is positive).
+    fn cell_side(&self, sides: &Sides, cell: [u32; 3]) -> CellSide {
+        let coefficients = &self.spline.coefficients;
+        let mut c = [0.0; 27];
+        let (mut positive, mut negative) = (false, false);
+        for (n, value) in c.iter_mut().enumerate() {
+            let a = [
+                cell[0] + (n / 9) as u32,
+                cell[1] + (n / 3 % 3) as u32,
+                cell[2] + (n % 3) as u32,
+            ];
+            match sides.coefficient(coefficients, a) {
+                Ok(v) if !v.is_nan() => {
+                    *value = f64::from(v);
+                    positive |= v >= 0.0;
+                    negative |= v < 0.0;
+                }
+                _ => {
+                    let inside = match sides.coefficient(coefficients, cell.map(|v| v + 1)) {
+                        Ok(v) => v >= 0.0,
+                        Err(inside) => inside,
+                    };
+                    return CellSide::Uniform(inside);
+                }
+            }
+        }
+        match (positive, negative) {
+            (true, true) => CellSide::Coefficients(c),
+            (inside, _) => CellSide::Uniform(inside),
         }
     }
 }

@@ -9,8 +9,10 @@
 
 use crate::RenderError;
 use crate::camera::Camera;
+use crate::clip::cap_cuts;
 use crate::coloring::{HitFields, color_hits};
 use crate::legend::Legend;
+use crate::levels::composite_levels;
 use crate::march::{from_srgb8, to_srgb8};
 use crate::output::RenderOutput;
 use crate::settings::RenderSettings;
@@ -25,7 +27,8 @@ pub fn sample_offsets(n: u32) -> Vec<[f64; 2]> {
 }
 
 /// The picture of `settings` seen by `camera`, drawn by `render` (any
-/// renderer, called with the cameras it is to draw): the frame at the pixel
+/// renderer, called with the cameras it is to draw), each frame coloured
+/// ([`color_hits`]) and capped ([`cap_cuts`]): the frame at the pixel
 /// centres, which gives depth, normals and a mapped colouring's range and
 /// legend, and under `settings.aa = N > 1` the other sub-pixel frames (all
 /// N x N for even N) whose colours, each coloured with that range, are
@@ -36,21 +39,105 @@ pub fn render_antialiased<E: From<RenderError>>(
     fields: HitFields<'_>,
     mut render: impl FnMut(&Camera) -> Result<RenderOutput, E>,
 ) -> Result<(RenderOutput, Option<Legend>), E> {
+    let layer = LevelLayer {
+        fields,
+        settings: *settings,
+        opacity: 1.0,
+    };
+    let mut colouring = Colouring::default();
+    let out = antialias(camera, settings.aa, |cam, centre| -> Result<RenderOutput, E> {
+        let frame = render(cam)?;
+        Ok(colouring.finish(frame, &layer, cam, centre)?)
+    })?;
+    Ok((out, colouring.legend))
+}
+
+/// One level of [`render_levels`]: the field shifted to it (and a second
+/// field to colour by), its settings (its colour) and its opacity.
+#[derive(Clone, Copy)]
+pub struct LevelLayer<'a> {
+    /// The level's fields.
+    pub fields: HitFields<'a>,
+    /// Its settings: the picture's, in the level's colour.
+    pub settings: RenderSettings,
+    /// Its opacity.
+    pub opacity: f64,
+}
+
+/// The picture of several levels seen by `camera`: for every sub-pixel
+/// sample of `aa` ([`render_antialiased`]), each level's frame drawn by
+/// `render(level, camera)`, coloured and capped with that level's fields,
+/// and the levels composited front to back over `background` (linear RGB,
+/// [`composite_levels`]); so that anti-aliased edges composite right. A mapped
+/// colouring takes the first level's centre frame's range for every level
+/// and sample; its legend is returned.
+pub fn render_levels<E: From<RenderError>>(
+    camera: &Camera,
+    aa: u32,
+    background: [f64; 3],
+    layers: &[LevelLayer<'_>],
+    mut render: impl FnMut(usize, &Camera) -> Result<RenderOutput, E>,
+) -> Result<(RenderOutput, Option<Legend>), E> {
+    let mut colouring = Colouring::default();
+    let out = antialias(camera, aa, |cam, centre| -> Result<RenderOutput, E> {
+        let mut frames = Vec::with_capacity(layers.len());
+        for (k, layer) in layers.iter().enumerate() {
+            let frame = render(k, cam)?;
+            let frame = colouring.finish(frame, layer, cam, centre && k == 0)?;
+            frames.push((frame, layer.opacity));
+        }
+        Ok(composite_levels(&frames, background)?)
+    })?;
+    Ok((out, colouring.legend))
+}
+
+/// A mapped colouring's legend, from the first frame coloured, whose range
+/// every later frame takes.
+#[derive(Default)]
+struct Colouring {
+    legend: Option<Legend>,
+}
+
+impl Colouring {
+    /// `frame` of `layer` coloured and capped; where `first`, its legend kept.
+    fn finish(
+        &mut self,
+        mut frame: RenderOutput,
+        layer: &LevelLayer<'_>,
+        camera: &Camera,
+        first: bool,
+    ) -> Result<RenderOutput, RenderError> {
+        let mut settings = layer.settings;
+        if let Some(l) = &self.legend {
+            settings.shading.color_range = Some(l.range);
+        }
+        let legend = color_hits(&mut frame, camera, &settings, layer.fields)?;
+        if first {
+            self.legend = legend;
+        }
+        cap_cuts(&mut frame, camera, &settings, layer.fields.shape);
+        Ok(frame)
+    }
+}
+
+/// The frame `sample(camera, centre)` gives at the pixel centres (`centre`
+/// true), which keeps its depth and normals, with the colours of the `aa` x
+/// `aa` sub-pixel samples averaged in linear light where `aa` > 1.
+fn antialias<E>(
+    camera: &Camera,
+    aa: u32,
+    mut sample: impl FnMut(&Camera, bool) -> Result<RenderOutput, E>,
+) -> Result<RenderOutput, E> {
     let centre_camera = Camera {
         pixel_offset: [0.0; 2],
         ..*camera
     };
-    let mut out = render(&centre_camera)?;
-    let legend = color_hits(&mut out, &centre_camera, settings, fields)?;
-    if settings.aa <= 1 {
-        return Ok((out, legend));
-    }
-    let mut fixed = *settings;
-    if let Some(l) = &legend {
-        fixed.shading.color_range = Some(l.range);
+    let mut out = sample(&centre_camera, true)?;
+    if aa <= 1 {
+        return Ok(out);
     }
     let mut sum = vec![[0.0f64; 4]; out.color.len()];
-    let offsets = sample_offsets(settings.aa);
+    let offsets = sample_offsets(aa);
     for offset in &offsets {
         if *offset == [0.0; 2] {
             accumulate(&mut sum, &out);
@@ -60,16 +147,14 @@ pub fn render_antialiased<E: From<RenderError>>(
             pixel_offset: *offset,
             ..centre_camera
         };
-        let mut sample = render(&sample_camera)?;
-        color_hits(&mut sample, &sample_camera, &fixed, fields)?;
-        accumulate(&mut sum, &sample);
+        accumulate(&mut sum, &sample(&sample_camera, false)?);
     }
     let weight = 1.0 / offsets.len() as f64;
     for (pixel, s) in out.color.iter_mut().zip(&sum) {
         let [r, g, b, a] = s.map(|v| v * weight);
         *pixel = [to_srgb8(r), to_srgb8(g), to_srgb8(b), (a * 255.0).round() as u8];
     }
-    Ok((out, legend))
+    Ok(out)
 }
 
 /// Adds a frame's colours, in linear light (alpha as it is), to `sum`.

@@ -6,6 +6,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
+use crate::clip::ClipSpan;
 use crate::dense::linear_index;
 use crate::march::{march_cell, march_segment, ray_box, shade, to_srgb8};
 use crate::output::RenderOutput;
@@ -85,25 +86,28 @@ pub fn render_cpu(scene: &CpuScene<'_>, camera: &Camera, settings: &RenderSettin
         (settings.method, scene),
         (Method::Proposed | Method::Exact, CpuScene::Active(_)) | (Method::Conventional, CpuScene::Dense { .. })
     ));
-    render_pixels(camera, settings, camera.all_pixels(), |d| match scene {
-        CpuScene::Active(active) => trace_active(active, o, d, solver),
-        CpuScene::Dense { cells, .. } => trace_dense(&grid, cells, o, d, dd, settings.bisection),
+    render_pixels(camera, settings, camera.all_pixels(), |d, keep| match scene {
+        CpuScene::Active(active) => trace_active(active, o, d, keep, solver),
+        CpuScene::Dense { cells, .. } => trace_dense(&grid, cells, o, d, keep, dd, settings.bisection),
     })
 }
 
 /// Pixels per side of the square tiles the CPU renderers trace in turn.
 const TILE: usize = 8;
 
-/// The image of `trace`'s hit (or none) along each pixel's ray direction, bands
-/// of [`TILE`] rows in parallel, tile by tile: colour, depth along the view
-/// axis and normals, as the GPU writes them. Pixels outside `rect` show the
-/// background untraced.
+/// The image of `trace`'s hit (or none) along each pixel's ray direction
+/// within the part of the ray that `settings.clip` keeps ([`Clip::span`]),
+/// bands of [`TILE`] rows in parallel, tile by tile: colour, depth along the
+/// view axis and normals, as the GPU writes them. Pixels outside `rect` show
+/// the background untraced.
 pub(crate) fn render_pixels(
     camera: &Camera,
     settings: &RenderSettings,
     rect: PixelRect,
-    trace: impl Fn(DVec3) -> Option<PixelHit> + Sync,
+    trace: impl Fn(DVec3, RaySpan) -> Option<PixelHit> + Sync,
 ) -> RenderOutput {
+    let clipped = settings.clip.is_active();
+    let clip = settings.clip.seen_from(camera.eye);
     let frame = camera.frame();
     let rays = camera.pixel_rays();
     let light = settings.light_direction(&frame);
@@ -130,7 +134,16 @@ pub(crate) fn render_pixels(
                     let row = (py as usize - n * TILE) * w;
                     for px in x0..(x0 + TILE as u32).min(rect.x.end) {
                         let d = rays.ray(px, py);
-                        let Some(hit) = trace(d) else { continue };
+                        let keep = match clipped {
+                            true => clip.span(d),
+                            false => ClipSpan::WHOLE,
+                        };
+                        if keep.is_empty() {
+                            continue;
+                        }
+                        let Some(hit) = trace(d, (keep.near, keep.far)) else {
+                            continue;
+                        };
                         let at = row + px as usize;
                         depth[at] = (hit.t * d.dot(frame.forward)) as f32;
                         normals[at] = hit.normal.as_vec3().to_array();
@@ -143,12 +156,30 @@ pub(crate) fn render_pixels(
     out
 }
 
+/// The part (t_near, t_far) of a ray to search, from a clip ([`ClipSpan`]);
+/// (0, +inf) for all of it.
+pub type RaySpan = (f64, f64);
+
+/// All of a ray.
+pub const WHOLE_RAY: RaySpan = (0.0, f64::INFINITY);
+
+/// The part of [t0, t1] ahead of the eye and in `keep`.
+pub(crate) fn within(keep: RaySpan, t0: f64, t1: f64) -> (f64, f64) {
+    (t0.max(0.0).max(keep.0), t1.min(keep.1))
+}
+
 /// The first hit of the ray o + t d (o relative to the grid's min corner)
-/// among the active cells, visiting cells front to back.
-pub fn trace_active(active: &ActiveCells, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
+/// with t in `keep` among the active cells, visiting cells front to back.
+pub fn trace_active(
+    active: &ActiveCells,
+    o: DVec3,
+    d: DVec3,
+    keep: RaySpan,
+    solver: SegmentSolver,
+) -> Option<PixelHit> {
     let grid = active.grid();
     let mut found = None;
-    visit_cells(grid, o, d, |cell, t0, t1| {
+    visit_cells(grid, o, d, keep, |cell, t0, t1| {
         let Some(n) = active.find(cell) else { return false };
         let poly = &active.cells()[n];
         let lo = DVec3::new(f64::from(cell[0]), f64::from(cell[1]), f64::from(cell[2])) * grid.h;
@@ -196,17 +227,19 @@ pub(crate) fn exact_segment(poly: &BernsteinCell, p: DVec3, q: DVec3, tolerance:
     crate::exact::first_crossing(&g, tolerance / length)
 }
 
-/// The first hit of the ray through the whole domain, marching every cell.
+/// The first hit of the ray with t in `keep` through the whole domain,
+/// marching every cell.
 pub fn trace_dense(
     grid: &Grid,
     cells: &[BernsteinCell],
     o: DVec3,
     d: DVec3,
+    keep: RaySpan,
     dd: f64,
     bisection: u32,
 ) -> Option<PixelHit> {
     let (t0, t1) = ray_box(o, d, DVec3::ZERO, grid.h * grid.dims_f64());
-    let t0 = t0.max(0.0);
+    let (t0, t1) = within(keep, t0, t1);
     let at = |t: f64| {
         let p = (o + d * t) / grid.h;
         let cell = [0, 1, 2].map(|a| p[a].floor().clamp(0.0, f64::from(grid.dims[a] - 1)) as u32);
@@ -241,11 +274,12 @@ pub(crate) fn outward(grad: DVec3, d: DVec3) -> DVec3 {
 }
 
 /// Calls `visit(cell, t_in, t_out)` for the cells along the ray inside the
-/// domain, front to back, until it returns true (3D DDA, Amanatides & Woo).
-pub fn visit_cells(grid: &Grid, o: DVec3, d: DVec3, mut visit: impl FnMut([u32; 3], f64, f64) -> bool) {
+/// domain with t in `keep`, front to back, until it returns true (3D DDA,
+/// Amanatides & Woo).
+pub fn visit_cells(grid: &Grid, o: DVec3, d: DVec3, keep: RaySpan, mut visit: impl FnMut([u32; 3], f64, f64) -> bool) {
     let size = grid.h * grid.dims_f64();
     let (t0, t1) = ray_box(o, d, DVec3::ZERO, size);
-    let t0 = t0.max(0.0);
+    let (t0, t1) = within(keep, t0, t1);
     if t0.is_nan() || t1.is_nan() || t0 >= t1 {
         return;
     }
@@ -318,8 +352,8 @@ mod tests {
             let size = grid.h * grid.dims_f64();
             let o = size * 0.5 - d * size.length();
             let dd = grid.h.min_element() / 400.0;
-            let a = trace_active(&active, o, d, SegmentSolver::March { step: dd, bisection: 30 });
-            let b = trace_dense(&grid, &cells, o, d, dd, 30);
+            let a = trace_active(&active, o, d, WHOLE_RAY, SegmentSolver::March { step: dd, bisection: 30 });
+            let b = trace_dense(&grid, &cells, o, d, WHOLE_RAY, dd, 30);
             match (a, b) {
                 (Some(a), Some(b)) => prop_assert!((a.t - b.t).abs() < 2.0 * dd, "{} vs {}", a.t, b.t),
                 (None, None) => {}
@@ -341,6 +375,7 @@ mod tests {
                     &active,
                     size * 0.5 - d * size.length(),
                     d,
+                    WHOLE_RAY,
                     SegmentSolver::March {
                         step: 1e-3,
                         bisection: 10,
@@ -361,7 +396,7 @@ mod tests {
         let mut seen = Vec::new();
         let o = DVec3::new(-1.0, 0.5, 0.5);
         let d = DVec3::new(1.0, 0.4, 0.0).normalize();
-        visit_cells(&grid, o, d, |c, t0, t1| {
+        visit_cells(&grid, o, d, WHOLE_RAY, |c, t0, t1| {
             assert!(t1 >= t0);
             let mid = (o + d * (0.5 * (t0 + t1))) / grid.h;
             assert_eq!(mid.floor().as_uvec3().to_array(), c, "the segment lies in the cell");

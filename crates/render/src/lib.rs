@@ -12,6 +12,7 @@ mod accuracy;
 mod antialias;
 mod camera;
 mod choice;
+mod clip;
 mod coloring;
 mod cpu;
 mod dense;
@@ -20,6 +21,7 @@ pub mod exact;
 #[cfg(feature = "gpu")]
 mod gpu;
 mod legend;
+mod levels;
 mod march;
 mod output;
 mod settings;
@@ -28,12 +30,15 @@ mod sparse;
 mod test_fields;
 
 pub use accuracy::{Accuracy, MISMATCH_CELLS};
-pub use antialias::{render_antialiased, sample_offsets};
+pub use antialias::{LevelLayer, render_antialiased, render_levels, sample_offsets};
 pub use camera::{Camera, Frame, HostMatrices, LinearRays, MAX_PIXEL_SPAN, PixelRays, PixelRect};
 pub use cellmarch_field as field;
 pub use choice::{RendererChoice, RendererKind, choose_renderer};
+pub use clip::{Clip, ClipPlane, ClipSpan, EyeClip, MAX_CLIP_PLANES, MAX_HALF_SPACES, cap_cuts};
 pub use coloring::{ColorMap, HitFields, color_hits, curvature_of, frame_range, hit_values, surface_curvature};
-pub use cpu::{CpuScene, PixelHit, SegmentSolver, render_cpu, trace_active, trace_dense, visit_cells};
+pub use cpu::{
+    CpuScene, PixelHit, RaySpan, SegmentSolver, WHOLE_RAY, render_cpu, trace_active, trace_dense, visit_cells,
+};
 pub use dense::{check_dense_memory, dense_cell_bytes, dense_cells, dense_cells_checked, linear_index};
 pub use error::RenderError;
 #[cfg(feature = "gpu")]
@@ -43,7 +48,8 @@ pub use gpu::{
     missing_capabilities,
 };
 pub use legend::Legend;
-pub use march::march_segment;
+pub use levels::{Level, MAX_LEVELS, categorical_color, composite_levels};
+pub use march::{from_srgb8, march_segment, to_srgb8};
 pub use output::RenderOutput;
 pub use settings::{
     ColorBy, Curvature, DepthMode, DrawOrder, GpuPath, Layout, MAX_AA, MAX_BISECTION, MAX_STEPS, Method, Precision,

@@ -95,7 +95,7 @@ pub fn shade(normal: DVec3, light: DVec3, ambient: f64, color: [f64; 3]) -> [f64
 }
 
 /// Linear to 8-bit sRGB, as an `Rgba8UnormSrgb` target stores it: the code
-/// of [`srgb8_formula`], looked up instead of computed.
+/// of the sRGB formula, looked up instead of computed.
 pub fn to_srgb8(linear: f64) -> u8 {
     let table = srgb8_table();
     let c = linear.clamp(0.0, 1.0);

@@ -3,6 +3,7 @@
 use glam::DVec3;
 
 use crate::RenderError;
+use crate::clip::Clip;
 use crate::coloring::ColorMap;
 
 /// Which rendering method.
@@ -196,6 +197,9 @@ pub struct RenderSettings {
     /// Anti-aliasing: N x N rays per pixel, box-filtered; 1 is off
     /// ([`crate::render_antialiased`]).
     pub aa: u32,
+    /// What is drawn: every ray is clipped to it before a root is sought,
+    /// and its cut faces are capped ([`crate::cap_cuts`]).
+    pub clip: Clip,
 }
 
 impl Default for RenderSettings {
@@ -212,6 +216,7 @@ impl Default for RenderSettings {
             gpu_path: GpuPath::default(),
             precision: Precision::default(),
             aa: 1,
+            clip: Clip::default(),
         }
     }
 }
@@ -267,6 +272,13 @@ impl RenderSettings {
                 message: format!("{lo},{hi}; expected two finite numbers, the first below the second"),
             });
         }
+        let cap = self.clip.cap_color;
+        if !cap.iter().all(|c| (0.0..=1.0).contains(c)) {
+            return Err(RenderError::BadSetting {
+                what: "--cap-color",
+                message: format!("{},{},{}; expected three numbers from 0 to 1", cap[0], cap[1], cap[2]),
+            });
+        }
         if self.depth == DepthMode::Hit && !self.draws_compact_cells() {
             return Err(RenderError::BadSetting {
                 what: "--depth-mode hit",
@@ -277,6 +289,12 @@ impl RenderSettings {
             });
         }
         Ok(())
+    }
+
+    /// Whether a frame is finished on the host after it is drawn: a mapped
+    /// colouring, anti-aliasing or a clip's caps ([`crate::render_antialiased`]).
+    pub fn finishes_on_host(&self) -> bool {
+        self.shading.color_by.is_mapped() || self.aa > 1 || self.clip.is_active()
     }
 
     /// Whether the GPU walks the sparse cells (`proposed`, compact layout, or

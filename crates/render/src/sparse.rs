@@ -28,7 +28,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
-use crate::cpu::{PixelHit, SegmentSolver, exact_segment, outward, render_pixels};
+use crate::cpu::{PixelHit, RaySpan, SegmentSolver, exact_segment, outward, render_pixels, within};
 use crate::error::RenderError;
 use crate::march::march_cell;
 use crate::output::RenderOutput;
@@ -359,15 +359,16 @@ impl SparseCells {
         brick.cell(bit).map(|n| &self.cells[n].poly)
     }
 
-    /// The first hit of the ray o + t d (o relative to the grid's min corner).
+    /// The first hit of the ray o + t d (o relative to the grid's min corner)
+    /// with t in `keep`.
     #[inline(always)]
-    pub fn trace(&self, o: DVec3, d: DVec3, solver: SegmentSolver) -> Option<PixelHit> {
+    pub fn trace(&self, o: DVec3, d: DVec3, keep: RaySpan, solver: SegmentSolver) -> Option<PixelHit> {
         if self.cells.is_empty() {
             return None;
         }
         let ray = Ray::new(o, d, self.grid.h);
         let (t0, t1) = ray.box_range(self.bounds.0, self.bounds.1);
-        let t0 = t0.max(0.0);
+        let (t0, t1) = within(keep, t0, t1);
         if !meets(t0, t1) || t0 == t1 || !t1.is_finite() {
             return None;
         }
@@ -680,12 +681,13 @@ pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSett
         true => PixelRect { x: 0..0, y: 0..0 },
         false => camera.box_pixels(grid.min + lo * grid.h, grid.min + hi * grid.h),
     };
-    render_pixels(camera, settings, rect, |d| cells.trace(o, d, solver))
+    render_pixels(camera, settings, rect, |d, keep| cells.trace(o, d, keep, solver))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cpu::WHOLE_RAY;
     use cellmarch_field::{ActiveSearch, NoProgress, Scene, fit_scene};
 
     #[test]
@@ -765,8 +767,8 @@ mod tests {
             let d = d.normalize();
             let o = DVec3::from_array(from) * g.h * g.dims_f64();
             let solver = SegmentSolver::Exact { tolerance: 1e-6 };
-            let oracle = crate::trace_active(&active, o, d, solver);
-            let fast = sparse.trace(o, d, solver);
+            let oracle = crate::trace_active(&active, o, d, WHOLE_RAY, solver);
+            let fast = sparse.trace(o, d, WHOLE_RAY, solver);
             match (oracle, fast) {
                 (Some(a), Some(b)) => proptest::prop_assert!(
                     (a.t - b.t).abs() < 1e-5 * g.h.min_element(),
@@ -844,8 +846,8 @@ mod tests {
                 let aim = c + (DVec3::new(towards[1], towards[2], towards[0]) - 0.5) * 2.0 * r;
                 proptest::prop_assume!((aim - o).length() > 1e-3);
                 let d = (aim - o).normalize();
-                let oracle = crate::trace_active(&active, o, d, solver);
-                let fast = sparse.trace(o, d, solver);
+                let oracle = crate::trace_active(&active, o, d, WHOLE_RAY, solver);
+                let fast = sparse.trace(o, d, WHOLE_RAY, solver);
                 match (oracle, fast) {
                     (Some(a), Some(b)) => proptest::prop_assert!((a.t - b.t).abs() < 1e-5, "t {} against {}", a.t, b.t),
                     (None, None) => {}

@@ -229,10 +229,10 @@ fn least_fragments(active: &cellmarch_field::ActiveCells, cam: &Camera) -> f64 {
     for py in 0..cam.height {
         for px in 0..cam.width {
             let d = cam.ray(px, py);
-            let hit = cellmarch_render::trace_active(active, o, d, solver).map(|h| h.t);
+            let hit = cellmarch_render::trace_active(active, o, d, cellmarch_render::WHOLE_RAY, solver).map(|h| h.t);
             hits += usize::from(hit.is_some());
             let t_hit = hit.unwrap_or(f64::INFINITY);
-            cellmarch_render::visit_cells(g, o, d, |cell, t0, _| {
+            cellmarch_render::visit_cells(g, o, d, cellmarch_render::WHOLE_RAY, |cell, t0, _| {
                 if t0 > t_hit {
                     return true;
                 }

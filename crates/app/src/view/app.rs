@@ -8,6 +8,7 @@ use std::sync::{Arc, Mutex};
 use cellmarch_render::{Camera, RenderError, RenderOutput};
 use glam::DVec3;
 
+use super::clipping::{ClipView, Clipping};
 use super::loader::{Scene, SceneRequest};
 use super::look::Look;
 use super::orbit::Pose;
@@ -43,6 +44,8 @@ pub struct Viewer {
     pub scene: SceneState,
     /// The light's angles beside the settings.
     pub look: Look,
+    /// Whether a clip plane follows the camera.
+    pub clipping: Clipping,
     /// The renderer, its frame and its figures.
     pub renderer: ViewRenderer,
     /// The last error (a load or a frame that failed), shown in the panel.
@@ -86,6 +89,7 @@ impl Viewer {
         Self {
             scene,
             look: Look::new(&args),
+            clipping: Clipping::default(),
             renderer: ViewRenderer::new(render_state, ctx),
             args,
             error: None,
@@ -134,6 +138,15 @@ impl Viewer {
     /// The camera of the view on screen (the framing of the domain before the first scene).
     pub fn camera(&self) -> Option<Camera> {
         self.scene.current().map(|s| camera(&self.args, &s.spline))
+    }
+
+    /// The domain and camera the clipping section places planes by.
+    pub fn clip_view(&self) -> Option<ClipView> {
+        let grid = *self.scene.current()?.spline.grid();
+        Some(ClipView {
+            domain: [grid.min, grid.max()],
+            camera: self.camera()?,
+        })
     }
 
     /// The camera pose, the defaults filled in.

@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
 use cellmarch_render::{
-    BufferBytes, Camera, CpuScene, HitFields, Legend, RenderError, RenderOutput, RenderSettings, SparseCells,
-    dense_cells_checked, render_antialiased, render_cpu, render_sparse,
+    BufferBytes, Camera, CpuScene, HitFields, Legend, LevelLayer, RenderError, RenderOutput, RenderSettings,
+    SparseCells, dense_cells_checked, render_antialiased, render_cpu, render_levels, render_sparse,
 };
 
 use crate::cli::MethodArg;
@@ -30,8 +30,24 @@ pub struct CpuJob {
     pub method: MethodArg,
     /// The camera, at the frame's size.
     pub camera: Camera,
-    /// The renderer's settings.
+    /// The renderer's settings (the first level's colour).
     pub settings: RenderSettings,
+    /// The first level's opacity where there are several.
+    pub opacity: f64,
+    /// The further levels of several, composited with the first.
+    pub more_levels: Vec<CpuLevel>,
+}
+
+/// A further level of a [`CpuJob`].
+pub struct CpuLevel {
+    /// Its field (shifted to its isovalue).
+    pub spline: Arc<Spline>,
+    /// Its active cells.
+    pub active: Arc<ActiveCells>,
+    /// Its colour, linear RGB.
+    pub color: [f64; 3],
+    /// Its opacity.
+    pub opacity: f64,
 }
 
 /// A frame drawn on the CPU.
@@ -74,7 +90,7 @@ impl CpuWorker {
         #[cfg(test)]
         let worker_hold = Arc::clone(&hold);
         std::thread::spawn(move || {
-            let mut cells = None;
+            let mut cells = Vec::new();
             while let Some((id, job)) = newest(&jobs) {
                 #[cfg(test)]
                 Hold::started(&worker_hold);
@@ -151,38 +167,73 @@ fn newest(jobs: &Receiver<Request>) -> Option<Request> {
     Some(job)
 }
 
-/// Draws `job`, making the cells it needs where `cells` are not those.
-fn draw(cells: &mut Option<CpuCells>, job: &CpuJob) -> Result<CpuFrame, String> {
-    if !cells.as_ref().is_some_and(|c| c.serve(job)) {
-        // The old cells go first: a dense grid can be large.
-        *cells = None;
-        *cells = Some(CpuCells::new(job)?);
+impl CpuJob {
+    /// The job's levels: the first one's settings as given, the others' in their colours.
+    fn layers(&self) -> Vec<(LevelLayer<'_>, &Arc<ActiveCells>)> {
+        fn layer(spline: &Spline, settings: RenderSettings, opacity: f64) -> LevelLayer<'_> {
+            LevelLayer {
+                fields: HitFields {
+                    shape: spline,
+                    values: None,
+                },
+                settings,
+                opacity,
+            }
+        }
+        let first = (layer(&self.spline, self.settings, self.opacity), &self.active);
+        let more = self.more_levels.iter().map(|l| {
+            let mut settings = self.settings;
+            settings.shading.color = l.color;
+            (layer(&l.spline, settings, l.opacity), &l.active)
+        });
+        std::iter::once(first).chain(more).collect()
     }
-    let cells = cells.as_ref().expect("made above");
-    // A panic in the renderer is a bug, but it must not leave the viewer waiting.
+}
+
+/// Draws `job`, making the cells it needs where `cells` (one per level) are
+/// not those; several levels are composited front to back (`render_levels`).
+fn draw(cells: &mut Vec<CpuCells>, job: &CpuJob) -> Result<CpuFrame, String> {
+    let levels = job.layers();
+    if cells.len() != levels.len() || !cells.iter().all(|c| c.serve(job)) {
+        // The old cells go first: a dense grid can be large.
+        cells.clear();
+        for (layer, active) in &levels {
+            cells.push(CpuCells::new(job, layer.fields.shape, active)?);
+        }
+    }
     let started = Instant::now();
-    let mut centre_ms = None;
-    let fields = HitFields {
-        shape: &job.spline,
-        values: None,
-    };
+    let mut centre_ms = 0.0;
+    let layers: Vec<LevelLayer> = levels.iter().map(|(layer, _)| *layer).collect();
+    let background = job.settings.shading.background;
+    // A panic in the renderer is a bug, but it must not leave the viewer waiting.
     let picture = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        render_antialiased::<RenderError>(&job.camera, &job.settings, fields, |camera| {
+        let mut draw_level = |k: usize, camera: &Camera| {
             let frame_started = Instant::now();
-            let frame = cells.render(job, camera);
-            centre_ms.get_or_insert(frame_started.elapsed().as_secs_f64() * 1e3);
-            Ok(frame)
-        })
+            let frame = cells[k].render(layers[k].fields.shape, &layers[k].settings, camera);
+            if camera.pixel_offset == [0.0; 2] {
+                centre_ms += frame_started.elapsed().as_secs_f64() * 1e3;
+            }
+            Ok::<_, RenderError>(frame)
+        };
+        match layers.len() {
+            1 => render_antialiased(&job.camera, &job.settings, layers[0].fields, |c| draw_level(0, c)),
+            _ => render_levels(&job.camera, job.settings.aa, background, &layers, draw_level),
+        }
     }))
     .map_err(|_| "the CPU renderer failed (a bug, please report it)".to_string())?;
     let (frame, legend) = picture.map_err(|e| e.to_string())?;
     Ok(CpuFrame {
         frame,
-        ms: centre_ms.unwrap_or_default(),
+        ms: centre_ms,
         picture_ms: started.elapsed().as_secs_f64() * 1e3,
         samples: job.settings.aa * job.settings.aa,
         legend,
-        bytes: cells.bytes(),
+        bytes: (cells.iter().map(CpuCells::bytes))
+            .reduce(|a, b| BufferBytes {
+                bytes: a.bytes + b.bytes,
+                ..a
+            })
+            .expect("at least one level"),
     })
 }
 
@@ -201,14 +252,10 @@ enum CpuCellsKind {
 impl CpuCells {
     /// The cells `job` needs; the dense cells of `conventional` only where
     /// they fit in the host's available memory.
-    fn new(job: &CpuJob) -> Result<Self, String> {
+    fn new(job: &CpuJob, spline: &Spline, active: &ActiveCells) -> Result<Self, String> {
         let cells = match job.method {
-            MethodArg::Conventional => {
-                CpuCellsKind::Dense(dense_cells_checked(&job.spline).map_err(|e| e.to_string())?)
-            }
-            _ => CpuCellsKind::Sparse(
-                timed("sparse cells", || SparseCells::new(&job.active)).map_err(|e| e.to_string())?,
-            ),
+            MethodArg::Conventional => CpuCellsKind::Dense(dense_cells_checked(spline).map_err(|e| e.to_string())?),
+            _ => CpuCellsKind::Sparse(timed("sparse cells", || SparseCells::new(active)).map_err(|e| e.to_string())?),
         };
         Ok(Self {
             scene: job.scene,
@@ -222,15 +269,15 @@ impl CpuCells {
         self.scene == job.scene && dense == (job.method == MethodArg::Conventional)
     }
 
-    fn render(&self, job: &CpuJob, camera: &Camera) -> RenderOutput {
+    fn render(&self, spline: &Spline, settings: &RenderSettings, camera: &Camera) -> RenderOutput {
         match &self.cells {
-            CpuCellsKind::Sparse(cells) => render_sparse(cells, camera, &job.settings),
+            CpuCellsKind::Sparse(cells) => render_sparse(cells, camera, settings),
             CpuCellsKind::Dense(cells) => {
                 let dense = CpuScene::Dense {
-                    grid: *job.spline.grid(),
+                    grid: *spline.grid(),
                     cells,
                 };
-                render_cpu(&dense, camera, &job.settings)
+                render_cpu(&dense, camera, settings)
             }
         }
     }
@@ -286,6 +333,8 @@ mod tests {
             method: MethodArg::Proposed,
             camera: Camera::framing(g.min, g.max(), width, 24),
             settings: crate::render::settings(&default_render_args()),
+            opacity: 1.0,
+            more_levels: Vec::new(),
         }
     }
 

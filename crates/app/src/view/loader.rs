@@ -83,8 +83,21 @@ pub struct Scene {
     pub spline: Arc<Spline>,
     /// Its active cells.
     pub active: Arc<ActiveCells>,
+    /// The further levels of `--iso c1,c2,...`, composited with the first.
+    pub more_levels: Vec<SceneLevel>,
     /// Counts scenes, so that the renderer knows when to upload again.
     pub id: u64,
+}
+
+/// One further level of a scene: its isovalue, shifted field and active cells.
+#[derive(Clone)]
+pub struct SceneLevel {
+    /// The isovalue.
+    pub level: f64,
+    /// `base` minus the isovalue.
+    pub spline: Arc<Spline>,
+    /// Its active cells.
+    pub active: Arc<ActiveCells>,
 }
 
 /// The progress of the job in flight, read by the panel.
@@ -134,6 +147,7 @@ struct Made {
     level: f64,
     spline: Arc<Spline>,
     active: Arc<ActiveCells>,
+    more_levels: Vec<SceneLevel>,
 }
 
 /// A fitted or loaded field and what is made of it once, for any isovalue.
@@ -262,6 +276,7 @@ impl Loader {
                     level: made.level,
                     spline: made.spline,
                     active: made.active,
+                    more_levels: made.more_levels,
                     id,
                 });
                 return Some((request, scene));
@@ -282,7 +297,7 @@ fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
 /// The input at isovalue 0: what decides the fitted field.
 fn at_zero(input: &InputArgs) -> InputArgs {
     InputArgs {
-        iso: None,
+        iso: Vec::new(),
         ..input.clone()
     }
 }
@@ -321,21 +336,33 @@ fn make_scene(
             (fitted, index)
         }
     };
-    let iso = request.input.iso.unwrap_or(base.default_level);
+    let iso = request.input.iso.first().copied().unwrap_or(base.default_level);
     let search = search(request.active, request.samples);
-    let active = timed("active cells", || {
-        index.active_cells_with(&base.spline, iso, search, progress)
-    })
-    .map_err(|e| e.to_string())?;
-    let spline = match iso {
-        0.0 => Arc::clone(&base.spline),
-        _ => Arc::new(base.spline.level_set(iso)),
+    let level_of = |iso: f64| -> Result<SceneLevel, String> {
+        let active = timed("active cells", || {
+            index.active_cells_with(&base.spline, iso, search, progress)
+        })
+        .map_err(|e| e.to_string())?;
+        let spline = match iso {
+            0.0 => Arc::clone(&base.spline),
+            _ => Arc::new(base.spline.level_set(iso)),
+        };
+        Ok(SceneLevel {
+            level: iso,
+            spline,
+            active: Arc::new(active),
+        })
     };
+    let first = level_of(iso)?;
+    let more_levels = (request.input.iso.iter().skip(1))
+        .map(|&c| level_of(c))
+        .collect::<Result<_, _>>()?;
     Ok(Made {
-        spline,
+        spline: first.spline,
         level: iso,
+        active: first.active,
         base,
-        active: Arc::new(active),
+        more_levels,
     })
 }
 

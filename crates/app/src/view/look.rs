@@ -27,7 +27,10 @@ impl Look {
     pub fn ui(&mut self, ui: &mut Ui, args: &mut RenderArgs, on_cpu: bool) {
         ui.heading("Look");
         self.light_rows(ui, args);
-        color_row(ui, &mut args.color, "surface (linear RGB)");
+        // With several levels, each has its colour in the scene section.
+        if args.colors.is_none() {
+            color_row(ui, &mut args.color, "surface (linear RGB)");
+        }
         color_row(ui, &mut args.background, "background (linear RGB)");
         ui.checkbox(&mut args.outlines, "outline the active cells");
         ui.horizontal(|ui| {
@@ -117,7 +120,8 @@ fn rgb32(c: &[f64; 3]) -> [f32; 3] {
     c.map(|x| x as f32)
 }
 
-fn color_row(ui: &mut Ui, color: &mut [f64; 3], label: &str) {
+/// A colour button editing linear RGB `color`, and its label.
+pub(super) fn color_row(ui: &mut Ui, color: &mut [f64; 3], label: &str) {
     ui.horizontal(|ui| {
         let mut c = rgb32(color);
         // egui edits linear RGB here; the values are kept as f64 so that the

@@ -3,8 +3,10 @@
 //! `cellmarch render` and the viewport shows them live.
 
 mod app;
+mod clipping;
 mod cpu;
 mod labels;
+mod levels;
 mod loader;
 mod look;
 mod orbit;
@@ -29,6 +31,8 @@ use crate::cli::ViewArgs;
 /// Opens the viewer and runs until its window closes.
 pub fn run(mut args: ViewArgs) -> Result<()> {
     args.render.fold_cpu_flag();
+    args.render.clip()?;
+    args.render.levels(0.0)?;
     let (w, h) = args.window;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

@@ -14,13 +14,16 @@ use crate::command_line::{render_words, shell_line};
 pub fn panel(ui: &mut Ui, v: &mut Viewer) {
     let before = v.args.clone();
     egui::ScrollArea::vertical().show(ui, |ui| {
-        v.scene.ui(ui, v.error.as_deref());
+        v.scene.ui(ui, v.error.as_deref(), &mut v.args);
         ui.separator();
         let on_cpu = v.on_cpu();
         method_section(ui, &mut v.args, on_cpu);
         ui.separator();
         let on_cpu = v.on_cpu();
         v.look.ui(ui, &mut v.args, on_cpu);
+        ui.separator();
+        let clip_view = v.clip_view();
+        v.clipping.ui(ui, &mut v.args, clip_view.as_ref());
         ui.separator();
         v.renderer.figures_ui(ui, &v.args, v.scene.current());
         ui.separator();

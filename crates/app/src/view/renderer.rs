@@ -10,7 +10,7 @@ use cellmarch_render::{
 };
 use egui::Ui;
 
-use super::cpu::{CpuFrame, CpuJob, CpuWorker};
+use super::cpu::{CpuFrame, CpuJob, CpuLevel, CpuWorker};
 use super::labels::method_label;
 use super::loader::Scene;
 use crate::cli::{GpuPathArg, LayoutArg, MethodArg, OrderArg, PrecisionArg, RenderArgs};
@@ -66,6 +66,8 @@ pub enum CpuReason {
     Refused,
     /// `auto` on this software adapter, on which the CPU renderer is faster.
     Software(String),
+    /// Several levels: the viewer composites them on the CPU's worker.
+    Levels,
 }
 
 impl CpuReason {
@@ -76,6 +78,7 @@ impl CpuReason {
             Self::NoDevice(_) => "the CPU: the adapter cannot run the passes",
             Self::Refused => "the CPU: the device refused the field",
             Self::Software(_) => "the CPU (auto: a software adapter)",
+            Self::Levels => "the CPU: several levels",
         }
     }
 }
@@ -90,6 +93,7 @@ impl std::fmt::Display for CpuReason {
                 f,
                 "{label} is a software rasterizer, on which the CPU renderer is faster"
             ),
+            Self::Levels => write!(f, "the viewer composites several levels on the CPU's worker"),
         }
     }
 }
@@ -225,6 +229,9 @@ impl ViewRenderer {
         if self.refused.is_some() && self.refused == refusal_key(args, scene) {
             return Some(CpuReason::Refused);
         }
+        if scene.is_some_and(|s| !s.more_levels.is_empty()) {
+            return Some(CpuReason::Levels);
+        }
         let software = self.gpu.as_ref().filter(|g| is_software(&g.adapter));
         match (software, kind, args.gpu_only_setting()) {
             (Some(gpu), RendererKind::Auto, None) => Some(CpuReason::Software(adapter_label(&gpu.adapter))),
@@ -359,8 +366,8 @@ impl ViewRenderer {
         }
         let (renderer, _) = self.device_renderer.as_mut().expect("made above");
         renderer.set_settings(look)?;
-        // Anti-aliasing and mapped colours are finished on the host, from frames read back.
-        let on_host = look.aa > 1 || look.shading.color_by.is_mapped();
+        // Anti-aliasing, mapped colours and caps are finished on the host, from frames read back.
+        let on_host = look.finishes_on_host();
         let started = std::time::Instant::now();
         let mut centre_ms = None;
         let picture = if on_host {
@@ -425,8 +432,18 @@ impl ViewRenderer {
     /// domain's march for `conventional`); the last frame stays on screen
     /// until it arrives. Outlines and work colours are the GPU's only; the CPU
     /// draws the shaded surface.
-    fn draw_on_cpu(&mut self, args: &RenderArgs, scene: &Scene, camera: Camera, look: RenderSettings) {
+    fn draw_on_cpu(&mut self, args: &RenderArgs, scene: &Scene, camera: Camera, mut look: RenderSettings) {
         self.device_renderer = None;
+        let looks = level_looks(args, 1 + scene.more_levels.len());
+        look.shading.color = looks[0].0;
+        let more_levels = (scene.more_levels.iter().zip(&looks[1..]))
+            .map(|(level, &(color, opacity))| CpuLevel {
+                spline: std::sync::Arc::clone(&level.spline),
+                active: std::sync::Arc::clone(&level.active),
+                color,
+                opacity,
+            })
+            .collect();
         self.cpu.request(CpuJob {
             scene: scene.id,
             spline: std::sync::Arc::clone(&scene.spline),
@@ -434,6 +451,8 @@ impl ViewRenderer {
             method: args.method,
             camera,
             settings: look,
+            opacity: looks[0].1,
+            more_levels,
         });
     }
 
@@ -624,6 +643,12 @@ fn scene_rows(ui: &mut Ui, scene: &Scene) {
             100.0 * scene.active.len() as f64 / cells as f64
         ),
     );
+    if !scene.more_levels.is_empty() {
+        let further: Vec<String> = (scene.more_levels.iter())
+            .map(|l| format!("{:.4}: {} cells", l.level, l.active.len()))
+            .collect();
+        row(ui, "further levels", further.join(", "));
+    }
 }
 
 fn row(ui: &mut Ui, name: &str, value: String) {
@@ -691,6 +716,11 @@ pub fn view_settings(args: &RenderArgs, dragging: bool) -> RenderSettings {
         look.aa = 1;
     }
     look
+}
+
+/// The colour and opacity of each of `count` levels ([`RenderArgs::level_look`]).
+pub fn level_looks(args: &RenderArgs, count: usize) -> Vec<([f64; 3], f64)> {
+    (0..count).map(|k| args.level_look(k)).collect()
 }
 
 /// The eye the front-to-back order is sorted for; `None` where the order does not depend on it.

@@ -6,8 +6,9 @@ use std::sync::Arc;
 
 use egui::Ui;
 
+use super::levels::levels_rows;
 use super::loader::{Loader, Scene, SceneRequest};
-use crate::cli::SearchKind;
+use crate::cli::{RenderArgs, SearchKind};
 
 /// How often the panel redraws its progress bar while a job runs: often enough
 /// to read, seldom enough to leave the cores to the job.
@@ -105,8 +106,9 @@ impl SceneState {
     }
 
     /// The panel's scene section: built-in scene or file, resolution, search,
-    /// isovalue, the job's progress and `error`.
-    pub fn ui(&mut self, ui: &mut Ui, error: Option<&str>) {
+    /// isovalue and further levels (their colours and opacities in `look`),
+    /// the job's progress and `error`.
+    pub fn ui(&mut self, ui: &mut Ui, error: Option<&str>, look: &mut RenderArgs) {
         ui.heading("Scene");
         self.source_rows(ui);
         egui::ComboBox::from_label("grid resolution")
@@ -124,7 +126,7 @@ impl SceneState {
         if self.wanted.active == SearchKind::Sampled {
             ui.add(egui::Slider::new(&mut self.wanted.samples, 2..=16).text("samples per cell axis"));
         }
-        self.isovalue_row(ui);
+        self.isovalue_row(ui, look);
         if let Some(progress) = self.loader.progress() {
             ui.ctx().request_repaint_after(LOADING_REPAINT);
             let (phase, done) = progress.state();
@@ -164,12 +166,13 @@ impl SceneState {
         });
     }
 
-    /// The isovalue slider over the field's coefficient range, its histogram behind it.
-    fn isovalue_row(&mut self, ui: &mut Ui) {
+    /// The isovalue slider over the field's coefficient range, its histogram
+    /// behind it with a mark at each level, and the further levels' rows.
+    fn isovalue_row(&mut self, ui: &mut Ui, look: &mut RenderArgs) {
         let Some((histogram, drawn)) = self.current.as_ref().map(|s| (Arc::clone(&s.histogram), s.level)) else {
             return;
         };
-        let wanted = self.wanted.input.iso.unwrap_or(drawn);
+        let wanted = self.wanted.input.iso.first().copied().unwrap_or(drawn);
         let (lo, hi) = histogram.range;
         let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width().min(300.0), 32.0), egui::Sense::hover());
         let most = histogram.counts.iter().copied().max().unwrap_or(1).max(1) as f32;
@@ -186,14 +189,24 @@ impl SceneState {
             painter.rect_filled(r, 0.0, ui.visuals().widgets.inactive.bg_fill);
         }
         if hi > lo {
-            let at = rect.min.x + ((wanted - lo) / (hi - lo)).clamp(0.0, 1.0) as f32 * rect.width();
-            painter.vline(at, rect.y_range(), ui.visuals().selection.stroke);
+            let further = self.wanted.input.iso.iter().skip(1).copied();
+            for level in std::iter::once(wanted).chain(further) {
+                let at = rect.min.x + ((level - lo) / (hi - lo)).clamp(0.0, 1.0) as f32 * rect.width();
+                painter.vline(at, rect.y_range(), ui.visuals().selection.stroke);
+            }
         }
         let mut iso = wanted;
         let range = lo.min(iso)..=hi.max(iso);
         ui.add_enabled(hi > lo, egui::Slider::new(&mut iso, range).text("isovalue"));
-        if iso != wanted {
-            self.wanted.input.iso = Some(iso);
+        let mut isos = self.wanted.input.iso.clone();
+        if isos.is_empty() {
+            isos.push(iso);
+        }
+        isos[0] = iso;
+        levels_rows(ui, &mut isos, look, (lo, hi));
+        // The isovalue asked for stays unset while it is the default, alone.
+        if isos.len() > 1 || iso != wanted || !self.wanted.input.iso.is_empty() {
+            self.wanted.input.iso = isos;
         }
     }
 }

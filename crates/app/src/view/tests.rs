@@ -10,7 +10,8 @@ use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 
-use cellmarch_render::GpuContext;
+use cellmarch_render::{GpuContext, RenderOutput};
+use glam::DVec3;
 
 use super::Viewer;
 use crate::cli::{Cli, Command, MethodArg, RenderArgs, RendererArg};
@@ -67,7 +68,7 @@ fn colors(h: &Harness<'_, Viewer>) -> Vec<[u8; 4]> {
 
 #[test]
 fn the_panel_controls_change_the_renderer_settings() {
-    let mut h = harness(args(500));
+    let mut h = harness_of_size(args(500), egui::vec2(760.0, 1400.0));
     settle(&mut h);
     let (settings, _) = h.state().renderer.renderer_state().expect("a renderer");
     assert_eq!(settings.steps, 500);
@@ -352,6 +353,137 @@ fn curvature_colouring_and_anti_aliasing_change_the_picture() {
     let _ = h.get_by_label("mean curvature");
     // The measured times (frame, FPS, the picture's) are masked out.
     snapshot_with_times_masked(&mut h, "viewer-seeing", "picture");
+}
+
+/// A clip plane added facing the camera cuts the sphere through its centre
+/// and caps the cut (pixels with the plane's normal at the plane, drawn in the
+/// cap colour); dragging its offset down cuts more away; a clip box around the
+/// whole domain changes nothing; removing the plane gives the first picture.
+#[test]
+fn a_clip_plane_cuts_the_picture_and_caps_the_cut() {
+    let mut h = harness_of_size(args(500), egui::vec2(760.0, 1600.0));
+    settle(&mut h);
+    let plain = h.state().read_frame().expect("a frame");
+    h.get_by_label("add a clip plane (facing the camera)").click();
+    settle(&mut h);
+    let [nx, ny, nz, d] = h.state().args.clip[0];
+    let forward = h.state().camera().expect("a camera").frame().forward;
+    assert!(
+        (DVec3::new(nx, ny, nz) + forward).length() < 1e-9,
+        "it faces the camera"
+    );
+    let cut = h.state().read_frame().expect("a frame");
+    let normal = [nx as f32, ny as f32, nz as f32];
+    let caps = |f: &RenderOutput| {
+        (0..f.color.len())
+            .filter(|&n| f.is_hit(n) && f.normals[n] == normal)
+            .count()
+    };
+    let cut_caps = caps(&cut);
+    assert!(cut_caps > 200, "{cut_caps} cap pixels");
+    assert_eq!(caps(&plain), 0);
+    let [r, g, b, _] = cut.color[(0..cut.color.len()).find(|&n| cut.normals[n] == normal).unwrap()];
+    assert!(b > r && b > g, "the cap colour (blue-grey): {r} {g} {b}");
+    h.get_by_role_and_label(Role::Slider, "plane 1: offset along n")
+        .set_value_accesskit(d - 0.5);
+    settle(&mut h);
+    let deeper = h.state().read_frame().expect("a frame");
+    assert!(
+        deeper.hit_count() < cut.hit_count(),
+        "{} >= {}",
+        deeper.hit_count(),
+        cut.hit_count()
+    );
+    h.get_by_label("clip box").click();
+    settle(&mut h);
+    assert!(h.state().args.clip_box.is_some());
+    assert_eq!(colors(&h), deeper.color, "a box around the domain cuts nothing");
+    h.get_by_label("remove").click();
+    settle(&mut h);
+    assert!(h.state().args.clip.is_empty());
+    assert_eq!(colors(&h), plain.color, "the whole sphere again");
+    h.get_by_label("clip box").click();
+    h.get_by_label("add a clip plane (facing the camera)").click();
+    settle(&mut h);
+    snapshot_with_times_masked(&mut h, "viewer-clipping", "picture");
+    // Turned by hand after the camera moved, then kept facing it as it moves.
+    let facing = |h: &Harness<'_, Viewer>| {
+        let [nx, ny, nz, _] = h.state().args.clip[0];
+        let forward = h.state().camera().expect("a camera").frame().forward;
+        (DVec3::new(nx, ny, nz).normalize() + forward).length() < 1e-9
+    };
+    let turn = |h: &mut Harness<'_, Viewer>, eye: DVec3| {
+        let mut pose = h.state().pose().expect("a pose");
+        pose.eye = eye;
+        h.state_mut().set_pose(pose);
+        settle(h);
+    };
+    turn(&mut h, DVec3::new(3.0, 0.5, 0.2));
+    assert!(!facing(&h), "the plane stays put while the camera moves");
+    h.get_by_label("face the camera").click();
+    settle(&mut h);
+    assert!(facing(&h));
+    h.get_by_label("plane 1 turns with the camera").click();
+    turn(&mut h, DVec3::new(-0.5, 2.5, 1.5));
+    h.run_steps(2);
+    assert!(facing(&h), "it turns with the camera");
+}
+
+/// "add a level" puts a second isovalue inside the ball (its colour the
+/// palette's, the first level turned half transparent): the frame composites
+/// the two, the inner ball showing through the outer, drawn on the CPU's
+/// worker; removing it gives the first picture again.
+#[test]
+fn a_second_level_shows_through_the_first() {
+    let mut a = args(500);
+    a.input.scene = Some("sphere".into());
+    let mut h = harness_of_size(a, egui::vec2(760.0, 1600.0));
+    settle(&mut h);
+    let plain = h.state().read_frame().expect("a frame");
+    h.get_by_label("add a level").click();
+    settle(&mut h);
+    let iso = h.state().args.input.iso.clone();
+    assert_eq!(iso.len(), 2, "{iso:?}");
+    assert!(iso[1] > iso[0], "the new level lies inside: {iso:?}");
+    assert_eq!(h.state().args.opacity, Some(crate::cli::Opacities(vec![0.5, 1.0])));
+    assert_eq!(h.state().cpu_reason(), Some(super::renderer::CpuReason::Levels));
+    let both = h.state().read_frame().expect("a frame");
+    let centre = (both.height / 2 * both.width + both.width / 2) as usize;
+    let (p, b) = (plain.color[centre], both.color[centre]);
+    assert!(
+        b[2] > p[2] && b[0] < p[0],
+        "the blue inner ball shows through: {p:?} -> {b:?}"
+    );
+    let outer_only = (0..plain.color.len())
+        .filter(|&n| plain.is_hit(n) && both.color[n] != plain.color[n])
+        .count();
+    assert!(outer_only * 10 > plain.hit_count() * 9, "every hit is composited");
+    let _ = h.get_by_label("level 2 colour");
+    snapshot_with_times_masked(&mut h, "viewer-levels", "FPS");
+    // The first level opaque: the inner ball is hidden again.
+    h.get_by_role_and_label(Role::Slider, "level 1 opacity")
+        .set_value_accesskit(1.0);
+    settle(&mut h);
+    let opaque = h.state().read_frame().expect("a frame");
+    let (o, p) = (opaque.color[centre], plain.color[centre]);
+    // The CPU's worker composites; the plain frame is the GPU's: within a code.
+    assert!(
+        (0..3).all(|k| o[k].abs_diff(p[k]) <= 1),
+        "the outer ball alone: {o:?} {p:?}"
+    );
+    h.get_by_label("remove level 2").click();
+    settle(&mut h);
+    assert_eq!(h.state().args.input.iso.len(), 1);
+    assert_eq!(h.state().args.opacity, None);
+    let after = colors(&h);
+    let differ = (0..after.len()).filter(|&n| after[n] != plain.color[n]).count();
+    assert_eq!(
+        differ,
+        0,
+        "one level again: {:?} {:?}",
+        h.state().cpu_reason(),
+        h.state().args.input.iso
+    );
 }
 
 /// Compares the window with `tests/snapshots/NAME.png`, the figures' rows from
@@ -780,7 +912,7 @@ fn moving_the_isovalue_slider_reselects_without_refitting_and_changes_the_surfac
         .set_value_accesskit(0.15);
     settle(&mut h);
     let v = h.state();
-    assert_eq!(v.args.input.iso, Some(0.15));
+    assert_eq!(v.args.input.iso, vec![0.15]);
     assert_eq!(
         v.renderer.renderers_made(),
         renderers,

@@ -733,6 +733,11 @@ mod tests {
             image_height,
             eye_frac,
             eye_frac_pad,
+            clip,
+            clip_count,
+            clip_pad0,
+            clip_pad1,
+            clip_pad2,
         })
     }
 

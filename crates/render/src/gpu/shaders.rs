@@ -10,6 +10,7 @@ use super::traversal_store::{
     BRICK_EDGE, EMPTY_BRICK, RECORD_FIRST_SUB, RECORD_HI, RECORD_LO, RECORD_OCCUPANCY, RECORD_WORDS, SUB_EDGE_CELLS,
     SUB_EDGE_COEFFICIENTS,
 };
+use crate::clip::MAX_HALF_SPACES;
 use crate::exact::{FACE_OVERLAP_CELLS, MAX_DEPTH, MAX_PIECES, MAX_REFINE};
 
 const COMMON: &str = include_str!("../../../../shaders/common.wgsl");
@@ -69,6 +70,7 @@ pub fn prelude() -> String {
         ("RECORD_HI", RECORD_HI),
         ("SUB_EDGE_CELLS", SUB_EDGE_CELLS),
         ("SUB_EDGE_COEFFICIENTS", SUB_EDGE_COEFFICIENTS),
+        ("MAX_HALF_SPACES", MAX_HALF_SPACES as u32),
     ];
     for (name, value) in u32s {
         let _ = writeln!(s, "const {name}: u32 = {value}u;");

@@ -2,6 +2,7 @@
 
 use glam::DVec3;
 
+use crate::clip::{EyeClip, MAX_HALF_SPACES};
 use crate::settings::{ColorBy, MAX_STEPS};
 use crate::{Camera, RenderSettings};
 use cellmarch_field::Grid;
@@ -68,6 +69,17 @@ pub struct FrameUniforms {
     pub eye_frac: [f32; 3],
     /// Padding.
     pub eye_frac_pad: f32,
+    /// The clip's half-spaces ([`Clip::half_spaces`]) relative to the eye:
+    /// (n, e) keeps the points eye + x with n . x <= e.
+    pub clip: [[f32; 4]; MAX_HALF_SPACES],
+    /// How many of `clip` are in use.
+    pub clip_count: u32,
+    /// Padding.
+    pub clip_pad0: u32,
+    /// Padding.
+    pub clip_pad1: u32,
+    /// Padding.
+    pub clip_pad2: u32,
 }
 
 /// The uniforms whose values depend on the pass, not on the frame.
@@ -118,7 +130,23 @@ impl FrameUniforms {
             image_height: camera.height,
             eye_frac,
             eye_frac_pad: 0.0,
+            clip: [[0.0; 4]; MAX_HALF_SPACES],
+            clip_count: 0,
+            clip_pad0: 0,
+            clip_pad1: 0,
+            clip_pad2: 0,
         }
+        .with_clip(&settings.clip.seen_from(camera.eye))
+    }
+
+    /// The uniforms with the clip's half-spaces relative to the eye.
+    fn with_clip(mut self, clip: &EyeClip) -> Self {
+        for (slot, &(normal, room)) in self.clip.iter_mut().zip(clip.half_spaces()) {
+            let n = normal.as_vec3();
+            *slot = [n.x, n.y, n.z, room as f32];
+            self.clip_count += 1;
+        }
+        self
     }
 }
 
