@@ -236,7 +236,9 @@ fn level_drawers(
     let on_cpu = |reason: String| -> Result<_> {
         eprintln!("note: renderer cpu: {reason}");
         let drawers = (splines.iter().zip(actives))
-            .map(|(spline, active)| CpuCells::new(&settings(args), spline, active, args).map(LevelDrawer::Cpu))
+            .map(|(spline, active)| {
+                CpuCells::new(settings(args).method, spline, active, Some(args.input.res)).map(LevelDrawer::Cpu)
+            })
             .collect::<Result<_>>()?;
         let adapter = format!("CPU ({} threads)", rayon::current_num_threads());
         Ok((drawers, "cpu", adapter, reason))
@@ -259,21 +261,28 @@ fn level_drawers(
 }
 
 /// A field's cells for the CPU renderers: the sparse traversal's, or the
-/// dense cells `conventional` marches (where they fit in memory).
-struct CpuCells {
+/// dense cells `conventional` marches (where they fit in memory). The
+/// command line's and the viewer's worker's.
+pub(crate) struct CpuCells {
     sparse: Option<SparseCells>,
     dense: Vec<BernsteinCell>,
 }
 
 impl CpuCells {
-    fn new(settings: &RenderSettings, spline: &Spline, active: &ActiveCells, args: &RenderArgs) -> Result<Self> {
+    /// The cells `method` draws from; a refusal of the dense cells names
+    /// `--res` where `res` is given.
+    pub(crate) fn new(method: Method, spline: &Spline, active: &ActiveCells, res: Option<u32>) -> Result<Self> {
         // `conventional` marches the dense cells, where they fit in memory; the
         // active-cell methods run on the fast sparse traversal (the same hits as
         // `render_cpu`'s per-cell oracle).
-        Ok(match settings.method {
+        Ok(match method {
             Method::Conventional => Self {
                 sparse: None,
-                dense: dense_cells_checked(spline).with_context(|| format!("--res {}", args.input.res))?,
+                dense: match (dense_cells_checked(spline), res) {
+                    (Ok(cells), _) => cells,
+                    (Err(e), Some(res)) => return Err(anyhow::Error::new(e).context(format!("--res {res}"))),
+                    (Err(e), None) => return Err(e.into()),
+                },
             },
             _ => Self {
                 sparse: Some(timed("sparse cells", || SparseCells::new(active))?),
@@ -282,7 +291,13 @@ impl CpuCells {
         })
     }
 
-    fn draw(&self, spline: &Spline, settings: &RenderSettings, camera: &Camera) -> RenderOutput {
+    /// Whether these are the dense cells of `conventional`.
+    pub(crate) fn is_dense(&self) -> bool {
+        self.sparse.is_none()
+    }
+
+    /// The frame of `spline` (whose cells these are) seen by `camera`.
+    pub(crate) fn draw(&self, spline: &Spline, settings: &RenderSettings, camera: &Camera) -> RenderOutput {
         match &self.sparse {
             Some(cells) => render_sparse(cells, camera, settings),
             None => {
@@ -295,7 +310,8 @@ impl CpuCells {
         }
     }
 
-    fn bytes(&self) -> BufferBytes {
+    /// Their host bytes.
+    pub(crate) fn bytes(&self) -> BufferBytes {
         cpu_cell_bytes(self.sparse.as_ref(), &self.dense)
     }
 }
@@ -568,7 +584,7 @@ fn render_on_cpu(
     args: &RenderArgs,
     reason: String,
 ) -> Result<Rendered> {
-    let cells = CpuCells::new(settings, fields.shape, active, args)?;
+    let cells = CpuCells::new(settings.method, fields.shape, active, Some(args.input.res))?;
     let draw = |cam: &Camera| cells.draw(fields.shape, settings, cam);
     let started = Instant::now();
     let mut times = Vec::new();

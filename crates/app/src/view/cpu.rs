@@ -8,15 +8,13 @@ use std::sync::Mutex;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::Instant;
 
-use cellmarch_field::{ActiveCells, BernsteinCell, Spline};
+use cellmarch_field::{ActiveCells, Spline};
 use cellmarch_render::{
-    BufferBytes, Camera, CpuScene, HitFields, Legend, LevelLayer, RenderError, RenderOutput, RenderSettings,
-    SparseCells, dense_cells_checked, render_antialiased, render_cpu, render_levels, render_sparse,
+    BufferBytes, Camera, HitFields, Legend, LevelLayer, RenderError, RenderOutput, RenderSettings, render_antialiased,
+    render_levels,
 };
 
 use crate::cli::MethodArg;
-use crate::progress::timed;
-use crate::render::cpu_cell_bytes;
 
 /// A frame to draw on the CPU: the scene's field and cells, and the view.
 pub struct CpuJob {
@@ -237,26 +235,19 @@ fn draw(cells: &mut Vec<CpuCells>, job: &CpuJob) -> Result<CpuFrame, String> {
     })
 }
 
-/// A scene's cells for the CPU renderer: the sparse traversal's bricks, or
-/// every cell for `conventional`'s march of the whole domain.
+/// A scene's cells for the CPU renderer ([`crate::render::CpuCells`]), and
+/// the scene they are of.
 struct CpuCells {
     scene: u64,
-    cells: CpuCellsKind,
-}
-
-enum CpuCellsKind {
-    Sparse(SparseCells),
-    Dense(Vec<BernsteinCell>),
+    cells: crate::render::CpuCells,
 }
 
 impl CpuCells {
     /// The cells `job` needs; the dense cells of `conventional` only where
     /// they fit in the host's available memory.
     fn new(job: &CpuJob, spline: &Spline, active: &ActiveCells) -> Result<Self, String> {
-        let cells = match job.method {
-            MethodArg::Conventional => CpuCellsKind::Dense(dense_cells_checked(spline).map_err(|e| e.to_string())?),
-            _ => CpuCellsKind::Sparse(timed("sparse cells", || SparseCells::new(active)).map_err(|e| e.to_string())?),
-        };
+        let cells =
+            crate::render::CpuCells::new(job.settings.method, spline, active, None).map_err(|e| format!("{e:#}"))?;
         Ok(Self {
             scene: job.scene,
             cells,
@@ -265,28 +256,15 @@ impl CpuCells {
 
     /// Whether these are the cells `job` needs.
     fn serve(&self, job: &CpuJob) -> bool {
-        let dense = matches!(self.cells, CpuCellsKind::Dense(_));
-        self.scene == job.scene && dense == (job.method == MethodArg::Conventional)
+        self.scene == job.scene && self.cells.is_dense() == (job.method == MethodArg::Conventional)
     }
 
     fn render(&self, spline: &Spline, settings: &RenderSettings, camera: &Camera) -> RenderOutput {
-        match &self.cells {
-            CpuCellsKind::Sparse(cells) => render_sparse(cells, camera, settings),
-            CpuCellsKind::Dense(cells) => {
-                let dense = CpuScene::Dense {
-                    grid: *spline.grid(),
-                    cells,
-                };
-                render_cpu(&dense, camera, settings)
-            }
-        }
+        self.cells.draw(spline, settings, camera)
     }
 
     fn bytes(&self) -> BufferBytes {
-        match &self.cells {
-            CpuCellsKind::Sparse(cells) => cpu_cell_bytes(Some(cells), &[]),
-            CpuCellsKind::Dense(cells) => cpu_cell_bytes(None, cells),
-        }
+        self.cells.bytes()
     }
 }
 
