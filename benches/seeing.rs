@@ -4,10 +4,13 @@
 //! (default 512), on the CPU sparse traversal and, where a device runs, the GPU
 //! traversal; each figure the median of `CELLMARCH_BENCH_FRAMES` runs (default
 //! 3) after a warm-up. Rows: the plain frame (read back); the frame clipped by
-//! a plane through the centre facing the camera (the renderer's clipping), and
-//! its caps (the host's pass alone, and its share of the plain frame);
-//! colouring the plain frame's hits by curvature and by a second field (the
-//! host's pass alone, and its share); two levels (0 and 0.02, a thinner shell
+//! a plane through the centre facing the camera (the renderer's clipping); its
+//! caps (the capped frame, drawn by the renderer where it can and finished by
+//! the host's pass, less the clipped frame, and that as a share of the plain
+//! frame); colouring by curvature and by a second field (the coloured frame,
+//! the renderer's part and the host's, less the plain frame, and its share);
+//! these five timed in turn, run after run, so that the machine's drift falls
+//! on all alike; two levels (0 and 0.02, a thinner shell
 //! inside the wall, at opacities 0.5 and 1: both frames and their composite,
 //! against the plain frame); the anti-aliased picture at N = 2, 3, 4 (N^2
 //! frames, and one more for even N, with their read-backs).
@@ -115,16 +118,35 @@ struct Fields<'a> {
     second: Draw<'a>,
 }
 
+/// The medians of `runs` timings of each of `fs`, milliseconds, after one
+/// warm-up each, run in turn so that the machine's drift falls on all alike.
+fn medians(runs: u32, fs: &mut [&mut dyn FnMut()]) -> Vec<f64> {
+    let mut times = vec![Vec::new(); fs.len()];
+    for f in fs.iter_mut() {
+        f();
+    }
+    for _ in 0..runs.max(1) {
+        for (f, t) in fs.iter_mut().zip(&mut times) {
+            let started = Instant::now();
+            f();
+            t.push(started.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect()
+}
+
 fn row(name: &str, draw: &mut Draw, fields_of: Fields<'_>, camera: &Camera, settings: &RenderSettings, runs: u32) {
     let Fields {
         spline,
         values,
         mut second,
     } = fields_of;
-    let plain = median_ms(runs, || {
-        draw(camera, settings);
-    });
-    let frame = draw(camera, settings);
     // A plane through the domain's centre, facing the camera: the front half cut away.
     let g = spline.grid();
     let normal = -camera.frame().forward;
@@ -136,51 +158,62 @@ fn row(name: &str, draw: &mut Draw, fields_of: Fields<'_>, camera: &Camera, sett
         clip: Clip::new(&[plane], None).expect("a plane"),
         ..*settings
     };
-    let clipped = median_ms(runs, || {
-        draw(camera, &clipped_settings);
-    });
-    let cut = draw(camera, &clipped_settings);
-    let caps = median_ms(runs, || {
-        let mut out = cut.clone();
-        cap_cuts(&mut out, camera, &clipped_settings, spline);
-    });
     let fields = HitFields {
         shape: spline,
         values: Some(values),
     };
-    let colouring = |color_by| {
-        let s = RenderSettings {
-            shading: cellmarch::render::Shading {
-                color_by,
-                ..settings.shading
-            },
-            ..*settings
-        };
-        median_ms(runs, || {
-            let mut out = frame.clone();
-            color_hits(&mut out, camera, &s, fields).expect("coloured");
-        })
+    let coloured = |color_by| RenderSettings {
+        shading: cellmarch::render::Shading {
+            color_by,
+            ..settings.shading
+        },
+        ..*settings
     };
-    let curvature = colouring(ColorBy::Curvature(Curvature::Mean));
-    let field = colouring(ColorBy::Field);
+    let (curvature_settings, field_settings) =
+        (coloured(ColorBy::Curvature(Curvature::Mean)), coloured(ColorBy::Field));
+    let draw = std::cell::RefCell::new(draw);
+    let frame = |s: &RenderSettings| (draw.borrow_mut())(camera, s);
+    let t = medians(
+        runs,
+        &mut [
+            &mut || {
+                frame(settings);
+            },
+            &mut || {
+                frame(&clipped_settings);
+            },
+            &mut || {
+                cap_cuts(&mut frame(&clipped_settings), camera, &clipped_settings, spline);
+            },
+            &mut || {
+                color_hits(&mut frame(&curvature_settings), camera, &curvature_settings, fields).expect("coloured");
+            },
+            &mut || {
+                color_hits(&mut frame(&field_settings), camera, &field_settings, fields).expect("coloured");
+            },
+        ],
+    );
+    let [plain, clipped, capped, curvature, field] = [t[0], t[1], t[2], t[3], t[4]];
     let levels = median_ms(runs, || {
-        let layers = [(draw(camera, settings), 0.5), (second(camera, settings), 1.0)];
+        let layers = [(frame(settings), 0.5), (second(camera, settings), 1.0)];
         composite_levels(&layers, settings.shading.background).expect("composited");
     });
-    let mut aa = |n| {
+    let aa = |n| {
         let s = RenderSettings { aa: n, ..*settings };
         median_ms(runs, || {
-            render_antialiased::<RenderError>(camera, &s, fields, |c| Ok(draw(c, &s))).expect("a picture");
+            render_antialiased::<RenderError>(camera, &s, fields, |c| Ok((draw.borrow_mut())(c, &s)))
+                .expect("a picture");
         })
     };
     let share = |ms: f64| format!("{ms:.1} ms ({:.0} %)", 100.0 * ms / plain);
+    let extra = |ms: f64, over: f64| format!("{:+.1} ms ({:+.0} %)", ms - over, 100.0 * (ms - over) / plain);
     let times = |ms: f64| format!("{ms:.0} ms ({:.1}x)", ms / plain);
     println!(
         "| {name} | {plain:.1} ms | {} | {} | {} | {} | {} | {} | {} | {} |",
         share(clipped),
-        share(caps),
-        share(curvature),
-        share(field),
+        extra(capped, clipped),
+        extra(curvature, plain),
+        extra(field, plain),
         times(levels),
         times(aa(2)),
         times(aa(3)),

@@ -44,3 +44,20 @@ fn gradient_at(s: f32) -> vec3<f32> {
     );
     return g / frame.h;
 }
+
+// The Hessian (world units) at distance s: second derivatives of the
+// Bernstein basis are (2, -4, 2) along each axis.
+fn hessian_at(s: f32) -> mat3x3<f32> {
+    let u = local_at(s);
+    let b = mat3x3<f32>(bern(u.x), bern(u.y), bern(u.z));
+    let d = mat3x3<f32>(bern_d(u.x), bern_d(u.y), bern_d(u.z));
+    let dd = vec3<f32>(2.0, -4.0, 2.0);
+    let h = frame.h;
+    let xx = bernstein_lines(b[2], b[1], dd) / (h.x * h.x);
+    let yy = bernstein_lines(b[2], dd, b[0]) / (h.y * h.y);
+    let zz = bernstein_lines(dd, b[1], b[0]) / (h.z * h.z);
+    let xy = bernstein_lines(b[2], d[1], d[0]) / (h.x * h.y);
+    let xz = bernstein_lines(d[2], b[1], d[0]) / (h.x * h.z);
+    let yz = bernstein_lines(d[2], d[1], b[0]) / (h.y * h.z);
+    return mat3x3<f32>(vec3<f32>(xx, xy, xz), vec3<f32>(xy, yy, yz), vec3<f32>(xz, yz, zz));
+}

@@ -57,9 +57,10 @@ struct Frame {
     // n . x <= e (`Clip::half_spaces`); `clip_count` of them are in use.
     clip: array<vec4<f32>, MAX_HALF_SPACES>,
     clip_count: u32,
-    clip_pad0: u32,
-    clip_pad1: u32,
-    clip_pad2: u32,
+    // The caps' colour, linear (`Clip::cap_color`).
+    cap_r: f32,
+    cap_g: f32,
+    cap_b: f32,
 };
 
 // The distances from the eye along the unit direction d where its ray enters
@@ -79,6 +80,23 @@ fn clip_span(d: vec3<f32>) -> vec2<f32> {
         }
     }
     return span;
+}
+
+// The unit normal of the clip face through which the ray along d enters the
+// kept region, pointing back towards the eye (`ClipSpan::entered`); zero where
+// it starts in the region.
+fn clip_entry_normal(d: vec3<f32>) -> vec3<f32> {
+    var near = 0.0;
+    var normal = vec3<f32>(0.0);
+    for (var i = 0u; i < min(frame.clip_count, MAX_HALF_SPACES); i++) {
+        let plane = frame.clip[i];
+        let along = dot(plane.xyz, d);
+        if along < 0.0 && plane.w / along > near {
+            near = plane.w / along;
+            normal = plane.xyz;
+        }
+    }
+    return normal;
 }
 
 // The direction of the ray through framebuffer position `pixel`: the same for
@@ -243,6 +261,11 @@ struct Shaded {
     @location(2) normal: vec4<f32>,
 };
 
+// The light on a surface of unit normal n: the ambient part and the diffuse.
+fn lit(n: vec3<f32>) -> f32 {
+    return frame.ambient + (1.0 - frame.ambient) * max(dot(n, frame.light), 0.0);
+}
+
 // Colour, view-axis depth and outward normal of a hit at distance s along the ray.
 fn shaded_hit(s: f32, gradient: vec3<f32>) -> Shaded {
     var n = -gradient;
@@ -250,9 +273,8 @@ fn shaded_hit(s: f32, gradient: vec3<f32>) -> Shaded {
         n = -ray_dir;
     }
     n = normalize(n);
-    let k = frame.ambient + (1.0 - frame.ambient) * max(dot(n, frame.light), 0.0);
     var out: Shaded;
-    out.color = vec4<f32>(frame.color * k, 1.0);
+    out.color = vec4<f32>(frame.color * lit(n), 1.0);
     if frame.shade == 0u {
         out.color = work_color();
     }

@@ -38,11 +38,19 @@ struct Walk {
     brick_budget: u32,
     // Active cells in the store.
     active_cells: u32,
+    // 1: settle each ray's cap (`TraversalAsks::caps`).
+    settle_caps: u32,
+    // The curvature to find at the hits: 0 none, else `CURVATURE_*`.
+    curvature: u32,
+    walk_pad0: u32,
+    walk_pad1: u32,
 };
 
 @group(0) @binding(1) var<uniform> walk: Walk;
-// Per traced pixel: the distance of its hit (or -1), and the gradient there with the work.
-@group(0) @binding(2) var hit_distance: texture_storage_2d<r32float, write>;
+// Per traced pixel: the distance of its hit (or -1) with what the walk settled
+// there (the curvature, NO_QUANTITY, or CAP_MARK), and the gradient there with
+// the work.
+@group(0) @binding(2) var hit_distance: texture_storage_2d<rg32float, write>;
 @group(0) @binding(3) var hit_gradient: texture_storage_2d<rgba32float, write>;
 
 // Word `address` of the store.
@@ -357,8 +365,25 @@ fn load_found(found: Found) {
     seg_local = (frame.eye_frac + ray_dir_cells * found.t0) - cell_rel;
 }
 
-// The first hit of the pixel's ray: its distance, or -1. Leaves the hit cell loaded.
+// Where the ray shows a cap (`trace`), its face's normal towards the eye.
+var<private> capped: bool;
+var<private> cap_normal: vec3<f32>;
+
+// Whether the point at distance t along the ray lies in the grid's domain
+// (within a thousandth of a cell), in cells from the eye's cell.
+fn in_domain(t: f32) -> bool {
+    let p = frame.eye_frac + ray_dir_cells * t + vec3<f32>(frame.eye_cell);
+    let slack = 1e-3;
+    return all(p >= vec3<f32>(-slack)) && all(p <= vec3<f32>(frame.dims) + slack);
+}
+
+// The first hit of the pixel's ray: its distance, or -1. Leaves the hit cell
+// loaded. Where `walk.settle_caps` asks and the ray enters the clip's kept
+// region through a face inside the domain, the side of f at the start of the
+// first active cell it meets is the side at that entry (the cells before it
+// hold no crossing): inside, the ray shows the cap (`capped`) at the entry.
 fn trace() -> f32 {
+    capped = false;
     if walk.active_cells == 0u {
         return -1.0;
     }
@@ -369,6 +394,8 @@ fn trace() -> f32 {
     if !(t0 < t1) || t1 >= FAR_T {
         return -1.0;
     }
+    cap_normal = clip_entry_normal(ray_dir);
+    let may_cap = walk.settle_caps != 0u && keep.x > 0.0 && dot(cap_normal, cap_normal) > 0.0 && in_domain(keep.x);
     var w: Walker;
     w.bricks = dda_start(t0, t1, vec3<i32>(0), BRICK_EDGE, vec3<i32>(walk.brick_dims));
     w.in_brick = false;
@@ -382,6 +409,10 @@ fn trace() -> f32 {
         }
         load_found(found);
         work += 1.0;
+        if may_cap && n == 0u && tensor_at(0.0) >= 0.0 {
+            capped = true;
+            return keep.x;
+        }
         let s = segment_hit(found.t1 - found.t0, overlap);
         if s >= 0.0 {
             hit_s = s;
@@ -403,9 +434,45 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
     work = 0.0;
     let t = trace();
     var gradient = vec3<f32>(0.0);
-    if t >= 0.0 {
+    var settled = NO_QUANTITY;
+    if capped {
+        // The shading's normal is -gradient.
+        gradient = -cap_normal;
+        settled = CAP_MARK;
+    } else if t >= 0.0 {
         gradient = gradient_at(hit_s);
+        if walk.curvature != 0u {
+            settled = curvature_at(gradient, hessian_at(hit_s), walk.curvature);
+        }
     }
-    textureStore(hit_distance, pixel, vec4<f32>(select(-1.0, t, t >= 0.0), 0.0, 0.0, 0.0));
+    textureStore(hit_distance, pixel, vec4<f32>(select(-1.0, t, t >= 0.0), settled, 0.0, 0.0));
     textureStore(hit_gradient, pixel, vec4<f32>(gradient, work));
+}
+
+// The curvature `kind` (`CURVATURE_*`) of the level set where f has gradient
+// g and Hessian h (world units; f grows inwards, convex positive), or
+// NO_QUANTITY where the gradient vanishes: the twin of `curvature_of`, with
+// the gradient's direction taken first so that no power of it overflows f32.
+fn curvature_at(g: vec3<f32>, h: mat3x3<f32>, kind: u32) -> f32 {
+    let length = sqrt(dot(g, g));
+    if !(length > 1e-30) || !(length < 1e30) {
+        return NO_QUANTITY;
+    }
+    let n = g / length;
+    let trace = h[0][0] + h[1][1] + h[2][2];
+    let mean = -(trace - dot(n, h * n)) / (2.0 * length);
+    // n^T adj(H) n: the rows of the adjugate are cross products of the columns.
+    let adj_n = vec3<f32>(dot(cross(h[1], h[2]), n), dot(cross(h[2], h[0]), n), dot(cross(h[0], h[1]), n));
+    let gaussian = dot(n, adj_n) / (length * length);
+    var value = mean;
+    if kind == CURVATURE_GAUSSIAN {
+        value = gaussian;
+    } else if kind == CURVATURE_MAX {
+        value = abs(mean) + sqrt(max(mean * mean - gaussian, 0.0));
+    }
+    // Finite and clear of the marks.
+    if !(abs(value) < 1e37) {
+        return NO_QUANTITY;
+    }
+    return value;
 }

@@ -389,13 +389,14 @@ fn device_refusal(e: &anyhow::Error) -> bool {
 }
 
 /// Host bytes per pixel of a rendered frame: colour, depth and normals as read
-/// back, and the encoded image's rows.
-const FRAME_BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4;
+/// back with the normals' fourth channel, the pixel's cap state, and the
+/// encoded image's rows.
+const FRAME_BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4 + 1 + 4;
 /// Host bytes per pixel that anti-aliasing adds: one sample's frame beside the
 /// centre's, and the linear sum of the colours (4 f64).
 const AA_BYTES_PER_PIXEL: u64 = FRAME_BYTES_PER_PIXEL + 32;
-/// Host bytes per pixel of a mapped colouring's values (an `Option<f64>` each).
-const COLORING_BYTES_PER_PIXEL: u64 = 16;
+/// Host bytes per pixel of a mapped colouring's values (an `f32` each).
+const COLORING_BYTES_PER_PIXEL: u64 = 4;
 
 /// Refuses an image whose frame would not fit in the host's available memory,
 /// before anything is allocated for it.

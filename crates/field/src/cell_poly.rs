@@ -117,6 +117,14 @@ impl BernsteinCell {
         )
     }
 
+    /// f, its gradient and its Hessian at cell-local point `u`, in world units
+    /// for a cell of size `h`.
+    pub fn derivatives(&self, u: DVec3, h: DVec3) -> crate::Derivatives {
+        // Each basis function's second derivative is (2, -4, 2).
+        let kinds = |u: f64| [bernstein3(u), bernstein3_derivative(u), [2.0, -4.0, 2.0]];
+        crate::Derivatives::of_tensor(&self.to_f64(), [kinds(u.x), kinds(u.y), kinds(u.z)], h)
+    }
+
     /// The smallest and largest control value: a conservative range of f over the cell.
     pub fn range(&self) -> (f32, f32) {
         self.0.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
@@ -202,6 +210,31 @@ mod tests {
                 let fd = (bern.eval(u + d) - bern.eval(u - d)) / (2.0 * e);
                 prop_assert!((fd - g[axis]).abs() < 1e-5, "axis {} fd {} g {}", axis, fd, g[axis]);
             }
+        }
+
+        /// The Bernstein form's derivatives are the B-spline form's
+        /// (`Spline::local_derivatives`' tensor), in a cell of uneven size.
+        #[test]
+        fn derivatives_match_the_bspline_forms(
+            c in proptest::array::uniform27(-3.0f64..3.0),
+            u in proptest::array::uniform3(0.0f64..=1.0),
+        ) {
+            let u = DVec3::from_array(u);
+            let h = DVec3::new(0.5, 0.25, 2.0);
+            let kinds = |u: f64| [
+                segment_weights(u),
+                crate::basis::segment_weight_derivatives(u),
+                [1.0, -2.0, 1.0],
+            ];
+            let want = crate::Derivatives::of_tensor(&c, [kinds(u.x), kinds(u.y), kinds(u.z)], h);
+            let got = BernsteinCell::from_bspline(&c).derivatives(u, h);
+            // The Bernstein coefficients are f32.
+            prop_assert!((got.value - want.value).abs() < 1e-5);
+            prop_assert!((got.gradient - want.gradient).abs().max_element() < 1e-4);
+            for (g, w) in got.hessian.to_cols_array().iter().zip(want.hessian.to_cols_array()) {
+                prop_assert!((g - w).abs() < 1e-3, "{} {}", g, w);
+            }
+            prop_assert!((got.gradient * h - BernsteinCell::from_bspline(&c).gradient_local(u)).abs().max_element() < 1e-9);
         }
 
         #[test]

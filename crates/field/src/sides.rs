@@ -32,6 +32,9 @@ pub(crate) struct Sides {
     /// Per stored brick with coefficients it does not store (by slot): each
     /// coefficient's side (`SIDE_*`).
     partial: HashMap<u32, Box<[u8; BRICK_LEN]>>,
+    /// Per stored brick (by slot): `SIDE_INSIDE` or `SIDE_OUTSIDE` where all
+    /// its coefficients are stored and share that side, else `SIDE_UNKNOWN`.
+    uniform: Vec<u8>,
 }
 
 impl Sides {
@@ -52,6 +55,12 @@ impl Sides {
             extent,
             entries: vec![OUTSIDE; len],
             partial: HashMap::new(),
+            uniform: coefficients
+                .brick_coords()
+                .iter()
+                .enumerate()
+                .map(|(slot, _)| uniform_side(coefficients.slot_values(slot)))
+                .collect(),
         };
         let mut known = vec![false; len];
         for (slot, &coord) in coefficients.brick_coords().iter().enumerate() {
@@ -180,20 +189,32 @@ impl Sides {
     pub(crate) fn side_of(&self, lo: [u32; 3], hi: [u32; 3]) -> Option<bool> {
         let b = BRICK_EDGE_COEFFICIENTS as u32;
         let (lo, hi) = (lo.map(|v| v / b), hi.map(|v| v / b));
-        let first = self.entries[index(self.extent, lo)];
-        if first != INSIDE && first != OUTSIDE {
-            return None;
-        }
+        let first = self.brick_side(lo)?;
         for z in lo[2]..=hi[2] {
             for y in lo[1]..=hi[1] {
                 for x in lo[0]..=hi[0] {
-                    if self.entries[index(self.extent, [x, y, z])] != first {
+                    if self.brick_side([x, y, z]) != Some(first) {
                         return None;
                     }
                 }
             }
         }
-        Some(first == INSIDE)
+        Some(first)
+    }
+
+    /// The one side of every coefficient of brick `coord`: an unstored
+    /// brick's, or a stored one's whose coefficients are all stored and on
+    /// one side (the basis is positive, so f is on it too).
+    fn brick_side(&self, coord: [u32; 3]) -> Option<bool> {
+        match self.entries[index(self.extent, coord)] {
+            INSIDE => Some(true),
+            OUTSIDE => Some(false),
+            slot => match self.uniform[slot as usize] {
+                SIDE_INSIDE => Some(true),
+                SIDE_OUTSIDE => Some(false),
+                _ => None,
+            },
+        }
     }
 
     /// The coefficient at storage index `a` (in range), or `Err(inside)` where
@@ -217,6 +238,18 @@ impl Sides {
                 }
             }
         }
+    }
+}
+
+/// The side all of a stored brick's `values` share (`SIDE_INSIDE` at >= 0),
+/// or `SIDE_UNKNOWN` where they do not or some are not stored.
+fn uniform_side(values: &[f32]) -> u8 {
+    if values.iter().all(|&v| v >= 0.0) {
+        SIDE_INSIDE
+    } else if values.iter().all(|&v| v < 0.0) {
+        SIDE_OUTSIDE
+    } else {
+        SIDE_UNKNOWN
     }
 }
 

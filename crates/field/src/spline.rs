@@ -76,20 +76,13 @@ impl Spline {
     /// The 27 B-spline coefficients that act on cell `cell`, or `None` where the
     /// field stores none (outside a band-limited field's band).
     pub fn cell_bspline(&self, cell: [u32; 3]) -> Option<[f64; 27]> {
-        let mut c = [0.0; 27];
-        for (n, value) in c.iter_mut().enumerate() {
-            let a = [
-                i64::from(cell[0]) + (n / 9) as i64,
-                i64::from(cell[1]) + (n / 3 % 3) as i64,
-                i64::from(cell[2]) + (n % 3) as i64,
-            ];
-            let v = self.coefficients.get(a);
-            if v.is_nan() {
-                return None;
-            }
-            *value = f64::from(v);
+        // One brick lookup per brick the 3^3 block touches (at most 8).
+        let mut block = [0.0f32; 27];
+        self.coefficients.gather(cell.map(i64::from), 3, &mut block);
+        if block.iter().any(|v| v.is_nan()) {
+            return None;
         }
-        Some(c)
+        Some(block.map(f64::from))
     }
 
     /// The cell-local Bernstein form of cell `cell`.
@@ -100,9 +93,13 @@ impl Spline {
     /// f(x), or `None` outside the domain or where no coefficients are stored.
     pub fn eval(&self, x: DVec3) -> Option<f64> {
         let (cell, u) = self.grid.locate(x)?;
-        let c = self.cell_bspline(cell)?;
-        let w = [segment_weights(u.x), segment_weights(u.y), segment_weights(u.z)];
-        Some(weighted_sum(&c, w))
+        Some(Self::local_value(&self.cell_bspline(cell)?, u))
+    }
+
+    /// f at local point `u` (0..1 on each axis) of the cell whose 27
+    /// B-spline coefficients are `c` ([`Spline::cell_bspline`]).
+    pub fn local_value(c: &[f64; 27], u: DVec3) -> f64 {
+        weighted_sum(c, [segment_weights(u.x), segment_weights(u.y), segment_weights(u.z)])
     }
 
     /// Whether f(x) >= 0 (inside), or `None` outside the domain: from f where
@@ -116,8 +113,10 @@ impl Spline {
     }
 
     /// The one side of f = 0 that the whole world box `lo..=hi` (clamped to
-    /// the domain) lies on, where it is beyond the stored band: `None` where
-    /// any coefficient acting on it is stored (the box may hold the surface).
+    /// the domain) lies on, where the bricks of the coefficients acting on it
+    /// all lie on that side: bricks beyond the stored band, and stored bricks
+    /// whose coefficients share one sign (the basis is positive, so f shares
+    /// it). `None` where they do not (the box may hold the surface).
     pub fn side_of_box(&self, lo: DVec3, hi: DVec3) -> Option<bool> {
         let sides = self.sides()?;
         let last = self.grid.dims.map(|n| f64::from(n - 1));
@@ -179,49 +178,9 @@ impl Spline {
     /// `c` ([`Spline::cell_bspline`]): for callers that evaluate many points of
     /// one cell with its coefficients fetched once.
     pub fn local_derivatives(&self, c: &[f64; 27], u: DVec3) -> Derivatives {
-        let w = [segment_weights(u.x), segment_weights(u.y), segment_weights(u.z)];
-        let d = [
-            segment_weight_derivatives(u.x),
-            segment_weight_derivatives(u.y),
-            segment_weight_derivatives(u.z),
-        ];
-        // Each weight's second derivative in u: (1, -2, 1).
-        let dd = [1.0, -2.0, 1.0];
-        // t[p][q][r]: the sum of c weighted by the p-th, q-th and r-th
-        // derivative's weights along x, y and z, one axis contracted at a time.
-        let kinds = |axis: usize| [w[axis], d[axis], dd];
-        let (kx, ky, kz) = (kinds(0), kinds(1), kinds(2));
-        let dot3 = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let along_z: [[[f64; 3]; 3]; 3] = std::array::from_fn(|i| {
-            std::array::from_fn(|j| kz.map(|k| dot3([c[i * 9 + j * 3], c[i * 9 + j * 3 + 1], c[i * 9 + j * 3 + 2]], k)))
-        });
-        let along_y: [[[f64; 3]; 3]; 3] = std::array::from_fn(|i| {
-            std::array::from_fn(|q| {
-                std::array::from_fn(|r| dot3([along_z[i][0][r], along_z[i][1][r], along_z[i][2][r]], ky[q]))
-            })
-        });
-        let t = |p: usize, q: usize, r: usize| dot3([along_y[0][q][r], along_y[1][q][r], along_y[2][q][r]], kx[p]);
-        let h = self.grid.h;
-        let (xy, xz, yz) = (
-            t(1, 1, 0) / (h.x * h.y),
-            t(1, 0, 1) / (h.x * h.z),
-            t(0, 1, 1) / (h.y * h.z),
-        );
-        Derivatives {
-            value: t(0, 0, 0),
-            gradient: DVec3::new(t(1, 0, 0), t(0, 1, 0), t(0, 0, 1)) / h,
-            hessian: DMat3::from_cols_array(&[
-                t(2, 0, 0) / (h.x * h.x),
-                xy,
-                xz,
-                xy,
-                t(0, 2, 0) / (h.y * h.y),
-                yz,
-                xz,
-                yz,
-                t(0, 0, 2) / (h.z * h.z),
-            ]),
-        }
+        let kinds = |u: f64| [segment_weights(u), segment_weight_derivatives(u), [1.0, -2.0, 1.0]];
+        // Each weight's second derivative in u is (1, -2, 1).
+        Derivatives::of_tensor(c, [kinds(u.x), kinds(u.y), kinds(u.z)], self.grid.h)
     }
 }
 
@@ -274,6 +233,13 @@ impl InsideCursor<'_> {
     /// coefficient's sign, else its brick's side; one side too where all 27
     /// coefficients share their sign (the basis is positive).
     fn cell_side(&self, sides: &Sides, cell: [u32; 3]) -> CellSide {
+        if let Some(c) = self.spline.cell_bspline(cell) {
+            // All stored: fetched a brick at a time.
+            return match (c.iter().any(|&v| v >= 0.0), c.iter().any(|&v| v < 0.0)) {
+                (true, true) => CellSide::Coefficients(c),
+                (inside, _) => CellSide::Uniform(inside),
+            };
+        }
         let coefficients = &self.spline.coefficients;
         let mut c = [0.0; 27];
         let (mut positive, mut negative) = (false, false);
@@ -316,12 +282,63 @@ pub struct Derivatives {
     pub hessian: DMat3,
 }
 
-fn weighted_sum(c: &[f64; 27], w: [[f64; 3]; 3]) -> f64 {
-    let mut sum = 0.0;
-    for (n, &v) in c.iter().enumerate() {
-        sum += w[0][n / 9] * w[1][n / 3 % 3] * w[2][n % 3] * v;
+impl Derivatives {
+    /// The derivatives of the tensor-product polynomial with the 27 values
+    /// `c` (index `(x * 3 + y) * 3 + z`) whose basis along axis a has the
+    /// values, first and second derivatives `kinds[a]` at the point, in a
+    /// cell of size `h`: one axis contracted at a time.
+    pub(crate) fn of_tensor(c: &[f64; 27], kinds: [[[f64; 3]; 3]; 3], h: DVec3) -> Self {
+        let [kx, ky, kz] = kinds;
+        let dot3 = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        // along_z[i][j][r]: c's line (i, j) weighted by the r-th derivative along z.
+        let mut along_z = [[[0.0; 3]; 3]; 3];
+        for (i, plane) in along_z.iter_mut().enumerate() {
+            for (j, line) in plane.iter_mut().enumerate() {
+                let at = i * 9 + j * 3;
+                let values = [c[at], c[at + 1], c[at + 2]];
+                *line = [dot3(values, kz[0]), dot3(values, kz[1]), dot3(values, kz[2])];
+            }
+        }
+        // along_y[i][q][r]: then by the q-th along y.
+        let mut along_y = [[[0.0; 3]; 3]; 3];
+        for (plane, z) in along_y.iter_mut().zip(&along_z) {
+            for (q, line) in plane.iter_mut().enumerate() {
+                for (r, v) in line.iter_mut().enumerate() {
+                    *v = dot3([z[0][r], z[1][r], z[2][r]], ky[q]);
+                }
+            }
+        }
+        // t(p, q, r): c weighted by the p-th, q-th and r-th derivatives along x, y and z.
+        let t = |p: usize, q: usize, r: usize| dot3([along_y[0][q][r], along_y[1][q][r], along_y[2][q][r]], kx[p]);
+        let (xy, xz, yz) = (
+            t(1, 1, 0) / (h.x * h.y),
+            t(1, 0, 1) / (h.x * h.z),
+            t(0, 1, 1) / (h.y * h.z),
+        );
+        Self {
+            value: t(0, 0, 0),
+            gradient: DVec3::new(t(1, 0, 0), t(0, 1, 0), t(0, 0, 1)) / h,
+            hessian: DMat3::from_cols_array(&[
+                t(2, 0, 0) / (h.x * h.x),
+                xy,
+                xz,
+                xy,
+                t(0, 2, 0) / (h.y * h.y),
+                yz,
+                xz,
+                yz,
+                t(0, 0, 2) / (h.z * h.z),
+            ]),
+        }
     }
-    sum
+}
+
+fn weighted_sum(c: &[f64; 27], w: [[f64; 3]; 3]) -> f64 {
+    // One axis at a time: z along each line, then y, then x.
+    let dot3 = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let line = |at: usize| dot3([c[at], c[at + 1], c[at + 2]], w[2]);
+    let plane = |at: usize| dot3([line(at), line(at + 3), line(at + 6)], w[1]);
+    dot3([plane(0), plane(9), plane(18)], w[0])
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use crate::RenderError;
 use crate::camera::Camera;
 use crate::march::{shade, to_srgb8};
-use crate::output::RenderOutput;
+use crate::output::{CapState, RenderOutput};
 use crate::settings::RenderSettings;
 use cellmarch_field::Spline;
 
@@ -231,7 +231,9 @@ impl EyeClip {
 /// inside `shape`'s domain where f >= 0 (inside the solid, the renderers'
 /// side of a crossing; [`Spline::is_inside`], also beyond a band-limited
 /// field's stored band) shows that face: depth there, the face's normal, the
-/// cap colour lit as the surface is. Returns the number of cap pixels.
+/// cap colour lit as the surface is. Pixels whose cap the renderer settled
+/// itself ([`RenderOutput::caps`]) are left as they are. Returns the number of
+/// cap pixels drawn.
 ///
 /// Tiles of `CAP_TILE` (8) pixels square whose corner rays enter through one
 /// face are decided at once where the face's part under them lies beyond the
@@ -257,10 +259,16 @@ pub fn cap_cuts(output: &mut RenderOutput, camera: &Camera, settings: &RenderSet
         .map(|(n, ((color, depth), normals))| {
             let top = (n * CAP_TILE) as u32;
             let rows = top.max(rect.y.start)..(top + (color.len() / w) as u32).min(rect.y.end);
+            let start = n * band;
+            let settled = match output.caps.is_empty() {
+                true => &[][..],
+                false => &output.caps[start..start + color.len()],
+            };
             let mut pixels = CapPixels {
                 color,
                 depth,
                 normals,
+                settled,
                 top,
                 width: w,
             };
@@ -275,6 +283,71 @@ pub fn cap_cuts(output: &mut RenderOutput, camera: &Camera, settings: &RenderSet
         .sum()
 }
 
+/// Where a ray can show a cap: its entry into the kept region through a clip
+/// face, inside the field's domain.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CapFaces {
+    domain: [DVec3; 2],
+    /// How far outside the domain an entry point may round.
+    slack: f64,
+}
+
+impl CapFaces {
+    pub(crate) fn new(camera: &Camera, grid: &cellmarch_field::Grid) -> Self {
+        Self {
+            domain: [grid.min, grid.max()],
+            slack: 1e-9 * (grid.diagonal() + (camera.eye - grid.min).length()),
+        }
+    }
+
+    /// The point where the ray from `eye` along `d` with clip span `span`
+    /// enters the kept region through a clip face inside the domain. A point
+    /// within the slack outside is taken as on the domain's face (a clip face
+    /// on the domain's own rounds to either side).
+    pub(crate) fn entry(&self, eye: DVec3, d: DVec3, span: &ClipSpan) -> Option<DVec3> {
+        span.entered?;
+        if span.is_empty() {
+            return None;
+        }
+        let x = eye + d * span.near;
+        let [lo, hi] = self.domain;
+        let inside = x.cmpge(lo - self.slack).all() && x.cmple(hi + self.slack).all();
+        inside.then(|| x.clamp(lo, hi))
+    }
+}
+
+/// How cap pixels look: the cap colour lit as the surface is.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CapLook {
+    forward: DVec3,
+    light: DVec3,
+    ambient: f64,
+    color: [f64; 3],
+}
+
+impl CapLook {
+    pub(crate) fn new(camera: &Camera, settings: &RenderSettings) -> Self {
+        let frame = camera.frame();
+        Self {
+            forward: frame.forward,
+            light: settings.light_direction(&frame),
+            ambient: settings.shading.ambient,
+            color: settings.clip.cap_color,
+        }
+    }
+
+    /// The colour, view-axis depth and normal of the cap pixel whose ray `d`
+    /// enters through the face of normal `normal` at distance `t`.
+    pub(crate) fn pixel(&self, d: DVec3, t: f64, normal: DVec3) -> ([u8; 4], f32, [f32; 3]) {
+        let [r, g, b] = shade(normal, self.light, self.ambient, self.color).map(to_srgb8);
+        (
+            [r, g, b, 255],
+            (t * d.dot(self.forward)) as f32,
+            normal.as_vec3().to_array(),
+        )
+    }
+}
+
 /// Pixels per side of the tiles [`cap_cuts`] decides at once.
 const CAP_TILE: usize = 8;
 
@@ -283,14 +356,9 @@ struct Caps<'a> {
     camera: &'a Camera,
     rays: crate::camera::PixelRays,
     seen: EyeClip,
-    forward: DVec3,
-    light: DVec3,
-    ambient: f64,
-    color: [f64; 3],
+    look: CapLook,
+    faces: CapFaces,
     shape: &'a Spline,
-    domain: [DVec3; 2],
-    /// How far outside the domain an entry point may round.
-    slack: f64,
 }
 
 /// One band of rows of the frame.
@@ -298,8 +366,27 @@ struct CapPixels<'a> {
     color: &'a mut [[u8; 4]],
     depth: &'a mut [f32],
     normals: &'a mut [[f32; 3]],
+    /// What the renderer settled (empty: nothing).
+    settled: &'a [CapState],
     top: u32,
     width: usize,
+}
+
+impl CapPixels<'_> {
+    /// Whether every pixel of the tile was settled by the renderer.
+    fn all_settled(&self, cols: &std::ops::Range<u32>, rows: &std::ops::Range<u32>) -> bool {
+        !self.settled.is_empty()
+            && rows.clone().all(|py| {
+                let row = (py - self.top) as usize * self.width;
+                self.settled[row + cols.start as usize..row + cols.end as usize]
+                    .iter()
+                    .all(|&c| c != CapState::Open)
+            })
+    }
+
+    fn is_settled(&self, at: usize) -> bool {
+        self.settled.get(at).is_some_and(|&c| c != CapState::Open)
+    }
 }
 
 /// How a tile's pixels are decided.
@@ -315,37 +402,24 @@ enum TileSide {
 
 impl<'a> Caps<'a> {
     fn new(camera: &'a Camera, settings: &RenderSettings, shape: &'a Spline) -> Self {
-        let frame = camera.frame();
-        let grid = shape.grid();
         Self {
             camera,
             rays: camera.pixel_rays(),
             seen: settings.clip.seen_from(camera.eye),
-            forward: frame.forward,
-            light: settings.light_direction(&frame),
-            ambient: settings.shading.ambient,
-            color: settings.clip.cap_color,
+            look: CapLook::new(camera, settings),
+            faces: CapFaces::new(camera, shape.grid()),
             shape,
-            domain: [grid.min, grid.max()],
-            slack: 1e-9 * (grid.diagonal() + (camera.eye - grid.min).length()),
         }
     }
 
     /// Where the ray of pixel (px, py) enters the kept region through a clip
-    /// face inside the domain: (ray, distance, face normal, point). A point
-    /// within [`Caps::slack`] outside is taken as on the domain's face (a
-    /// clip face on the domain's own rounds to either side).
+    /// face inside the domain ([`CapFaces::entry`]): (ray, distance, face
+    /// normal, point).
     fn entry(&self, px: u32, py: u32) -> Option<(DVec3, f64, DVec3, DVec3)> {
         let d = self.rays.ray(px, py);
         let span = self.seen.span(d);
-        let normal = span.entered?;
-        if span.is_empty() {
-            return None;
-        }
-        let x = self.camera.eye + d * span.near;
-        let [lo, hi] = self.domain;
-        let inside = x.cmpge(lo - self.slack).all() && x.cmple(hi + self.slack).all();
-        inside.then(|| (d, span.near, normal, x.clamp(lo, hi)))
+        let x = self.faces.entry(self.camera.eye, d, &span)?;
+        Some((d, span.near, span.entered?, x))
     }
 
     /// How the tile's pixels are decided, from its corners' rays.
@@ -377,7 +451,7 @@ impl<'a> Caps<'a> {
 
     /// Draws the caps of one tile; returns how many.
     fn tile(&self, pixels: &mut CapPixels<'_>, cols: std::ops::Range<u32>, rows: std::ops::Range<u32>) -> usize {
-        if cols.is_empty() || rows.is_empty() {
+        if cols.is_empty() || rows.is_empty() || pixels.all_settled(&cols, &rows) {
             return 0;
         }
         let side = self.tile_side(&cols, &rows);
@@ -388,17 +462,17 @@ impl<'a> Caps<'a> {
         for py in rows {
             let mut inside = self.shape.inside_cursor();
             for px in cols.clone() {
+                let at = (py - pixels.top) as usize * pixels.width + px as usize;
+                if pixels.is_settled(at) {
+                    continue;
+                }
                 let Some((d, t, normal, x)) = self.entry(px, py) else {
                     continue;
                 };
                 if side == TileSide::EachPixel && inside.is_inside(x) != Some(true) {
                     continue;
                 }
-                let at = (py - pixels.top) as usize * pixels.width + px as usize;
-                pixels.depth[at] = (t * d.dot(self.forward)) as f32;
-                pixels.normals[at] = normal.as_vec3().to_array();
-                let [r, g, b] = shade(normal, self.light, self.ambient, self.color).map(to_srgb8);
-                pixels.color[at] = [r, g, b, 255];
+                (pixels.color[at], pixels.depth[at], pixels.normals[at]) = self.look.pixel(d, t, normal);
                 caps += 1;
             }
         }

@@ -14,7 +14,7 @@ use crate::RenderError;
 use crate::camera::Camera;
 use crate::legend::Legend;
 use crate::march::{from_srgb8, shade, to_srgb8};
-use crate::output::RenderOutput;
+use crate::output::{HitQuantities, RenderOutput};
 use crate::settings::{ColorBy, Curvature, RenderSettings};
 
 /// A colour map of the `colorous` crate.
@@ -121,30 +121,55 @@ pub fn surface_curvature(spline: &Spline, x: DVec3, kind: Curvature) -> Option<f
     curvature_of(d.gradient, d.hessian, kind)
 }
 
-/// The B-spline coefficients of the last cell evaluated, so that neighbouring
-/// pixels' hits in one cell fetch them once.
+/// The B-spline coefficients of the last few cells evaluated, so that
+/// neighbouring pixels' hits in a cell fetch them once.
 struct CellCache<'a> {
     spline: &'a Spline,
-    cell: Option<[u32; 3]>,
-    coefficients: Option<[f64; 27]>,
+    cells: [Option<CachedCell>; CACHED_CELLS],
+    next: usize,
 }
+
+/// A cell and its coefficients (`None` where not all are stored).
+type CachedCell = ([u32; 3], Option<[f64; 27]>);
+
+/// Cells a [`CellCache`] holds: a tile of 8x8 pixels meets a few.
+const CACHED_CELLS: usize = 8;
 
 impl<'a> CellCache<'a> {
     fn new(spline: &'a Spline) -> Self {
         Self {
             spline,
-            cell: None,
-            coefficients: None,
+            cells: [None; CACHED_CELLS],
+            next: 0,
         }
     }
 
     fn derivatives(&mut self, x: DVec3) -> Option<Derivatives> {
+        let spline = self.spline;
+        let (c, u) = self.cell_at(x)?;
+        Some(spline.local_derivatives(c, u))
+    }
+
+    /// f at `x`.
+    fn value(&mut self, x: DVec3) -> Option<f64> {
+        let (c, u) = self.cell_at(x)?;
+        Some(Spline::local_value(c, u))
+    }
+
+    /// The coefficients of `x`'s cell and its local point there.
+    fn cell_at(&mut self, x: DVec3) -> Option<(&[f64; 27], DVec3)> {
         let (cell, u) = self.spline.grid().locate(x)?;
-        if self.cell != Some(cell) {
-            self.cell = Some(cell);
-            self.coefficients = self.spline.cell_bspline(cell);
-        }
-        Some(self.spline.local_derivatives(self.coefficients.as_ref()?, u))
+        let slot = match self.cells.iter().position(|c| c.is_some_and(|(c, _)| c == cell)) {
+            Some(slot) => slot,
+            None => {
+                let slot = self.next;
+                self.next = (self.next + 1) % CACHED_CELLS;
+                self.cells[slot] = Some((cell, self.spline.cell_bspline(cell)));
+                slot
+            }
+        };
+        let (_, coefficients) = self.cells[slot].as_ref()?;
+        Some((coefficients.as_ref()?, u))
     }
 }
 
@@ -181,18 +206,21 @@ pub struct HitFields<'a> {
     pub values: Option<&'a Spline>,
 }
 
-/// The world position of pixel `n`'s hit, from its view-axis depth.
-fn hit_point(camera: &Camera, rays: &crate::camera::PixelRays, forward: DVec3, n: usize, depth: f32) -> DVec3 {
+/// The world position of pixel `n`'s hit, from its view-axis depth: its ray
+/// unnormalized ([`crate::camera::PixelRays::linear`]) has unit view depth.
+fn hit_point(camera: &Camera, rays: &crate::camera::LinearRays, n: usize, depth: f32) -> DVec3 {
     let w = camera.width as usize;
-    let d = rays.ray((n % w) as u32, (n / w) as u32);
-    camera.eye + d * (f64::from(depth) / d.dot(forward))
+    let (px, py) = ((n % w) as f64 + 0.5, (n / w) as f64 + 0.5);
+    camera.eye + (rays.base + rays.x * px + rays.y * py) * f64::from(depth)
 }
 
 /// Recolours the hit pixels of `output` (drawn with `camera`) by
 /// `settings.shading.color_by` when it is mapped ([`ColorBy::is_mapped`]), lit
 /// with the frame's normals; returns the legend, or `None` when the colouring
 /// is not mapped. A hit where the quantity has no value (a vanishing gradient)
-/// stays as the renderer drew it.
+/// stays as the renderer drew it, as do the caps it drew. The quantity is the
+/// renderer's where it found it ([`RenderOutput::quantities`]), else computed
+/// here from the hits' depths.
 pub fn color_hits(
     output: &mut RenderOutput,
     camera: &Camera,
@@ -205,10 +233,15 @@ pub fn color_hits(
         ColorBy::Field => ("field".to_string(), shading.color_map.unwrap_or(ColorMap::Viridis)),
         ColorBy::Surface | ColorBy::Work => return Ok(None),
     };
-    let values = hit_values(output, camera, settings.shading.color_by, fields)?;
-    let range = shading
-        .color_range
-        .unwrap_or_else(|| frame_range(&values, map.is_diverging()));
+    let values = match output.quantities.take() {
+        // Found by the renderer in the hit's cell.
+        Some(q) if q.of == shading.color_by && q.values.len() == output.depth.len() => q.values,
+        _ => quantities(output, camera, shading.color_by, fields)?,
+    };
+    let range = shading.color_range.unwrap_or_else(|| {
+        let found = values.iter().filter(|v| !v.is_nan()).map(|&v| f64::from(v)).collect();
+        range_of(found, map.is_diverging())
+    });
     let light = settings.light_direction(&camera.frame());
     let ambient = shading.ambient;
     let lookup = map.linear_lookup();
@@ -218,15 +251,19 @@ pub fn color_hits(
         .par_iter_mut()
         .zip(&values)
         .zip(&output.normals)
-        .for_each(|((pixel, value), normal)| {
-            if let Some(v) = value {
-                let t = ((v - range[0]) / (range[1] - range[0])).clamp(0.0, 1.0);
+        .for_each(|((pixel, &v), normal)| {
+            if !v.is_nan() {
+                let t = ((f64::from(v) - range[0]) / (range[1] - range[0])).clamp(0.0, 1.0);
                 let albedo = lookup[(t * last).round() as usize];
                 let lit = shade(DVec3::from(normal.map(f64::from)), light, ambient, albedo);
                 let [r, g, b] = lit.map(to_srgb8);
                 *pixel = [r, g, b, 255];
             }
         });
+    output.quantities = Some(HitQuantities {
+        of: shading.color_by,
+        values,
+    });
     Ok(Some(Legend { title, map, range }))
 }
 
@@ -245,6 +282,22 @@ pub fn hit_values(
     color_by: ColorBy,
     fields: HitFields<'_>,
 ) -> Result<Vec<Option<f64>>, RenderError> {
+    let values = quantities(output, camera, color_by, fields)?;
+    Ok(values
+        .into_iter()
+        .map(|v| (!v.is_nan()).then_some(f64::from(v)))
+        .collect())
+}
+
+/// [`hit_values`] with NaN for `None` (and for the caps a renderer drew): the
+/// hit pixels of each 8x8 tile in turn, so that a tile's hits in a cell fetch
+/// its coefficients once.
+fn quantities(
+    output: &RenderOutput,
+    camera: &Camera,
+    color_by: ColorBy,
+    fields: HitFields<'_>,
+) -> Result<Vec<f32>, RenderError> {
     let values = match (color_by, fields.values) {
         (ColorBy::Field, None) => {
             return Err(RenderError::BadSetting {
@@ -257,35 +310,52 @@ pub fn hit_values(
     };
     let grid = values.grid();
     let (lo, hi) = (grid.min, grid.max());
-    let rays = camera.pixel_rays();
-    let forward = camera.frame().forward;
+    let rays = camera.pixel_rays().linear();
     let w = camera.width as usize;
-    let mut out = vec![None; output.depth.len()];
-    out.par_chunks_mut(w)
-        .zip(output.depth.par_chunks(w))
+    let band = QUANTITY_TILE * w;
+    let quantity = |cache: &mut CellCache, x: DVec3| match color_by {
+        ColorBy::Curvature(kind) => cache
+            .derivatives(x)
+            .and_then(|d| curvature_of(d.gradient, d.hessian, kind)),
+        _ => cache.value(x).filter(|v| v.is_finite()),
+    };
+    let mut out = vec![f32::NAN; output.depth.len()];
+    out.par_chunks_mut(band)
+        .zip(output.depth.par_chunks(band))
         .enumerate()
-        .for_each(|(row, (out, depths))| {
+        .for_each(|(n, (out, depths))| {
             let mut cache = CellCache::new(values);
-            for (k, (o, &depth)) in out.iter_mut().zip(depths).enumerate() {
-                if !depth.is_finite() {
-                    continue;
+            let rows = depths.len() / w;
+            for x0 in (0..w).step_by(QUANTITY_TILE) {
+                for row in 0..rows {
+                    for k in row * w + x0..row * w + (x0 + QUANTITY_TILE).min(w) {
+                        let depth = depths[k];
+                        if !depth.is_finite() || output.is_cap(n * band + k) {
+                            continue;
+                        }
+                        // A hit on the domain's face may round just outside it.
+                        let x = hit_point(camera, &rays, n * band + k, depth).clamp(lo, hi);
+                        if let Some(v) = quantity(&mut cache, x) {
+                            out[k] = v as f32;
+                        }
+                    }
                 }
-                // A hit on the domain's face may round just outside it.
-                let x = hit_point(camera, &rays, forward, row * w + k, depth).clamp(lo, hi);
-                let Some(d) = cache.derivatives(x) else { continue };
-                *o = match color_by {
-                    ColorBy::Curvature(kind) => curvature_of(d.gradient, d.hessian, kind),
-                    _ => d.value.is_finite().then_some(d.value),
-                };
             }
         });
     Ok(out)
 }
 
+/// Pixels per side of the tiles [`quantities`] visits in turn.
+const QUANTITY_TILE: usize = 8;
+
 /// The 2nd and 98th percentiles of the values (symmetric about 0 when
 /// `symmetric`), widened where they coincide; (-1, 1) when there are none.
 pub fn frame_range(values: &[Option<f64>], symmetric: bool) -> [f64; 2] {
-    let mut v: Vec<f64> = values.iter().flatten().copied().collect();
+    range_of(values.iter().flatten().copied().collect(), symmetric)
+}
+
+/// [`frame_range`] of the values `v` (reordered).
+fn range_of(mut v: Vec<f64>, symmetric: bool) -> [f64; 2] {
     if v.is_empty() {
         return [-1.0, 1.0];
     }

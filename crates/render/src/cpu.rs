@@ -6,11 +6,11 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
-use crate::clip::ClipSpan;
+use crate::clip::{CapFaces, CapLook, ClipSpan};
 use crate::dense::linear_index;
 use crate::march::{march_cell, march_segment, ray_box, shade, to_srgb8};
-use crate::output::RenderOutput;
-use crate::settings::{Method, RenderSettings};
+use crate::output::{CapState, HitQuantities, RenderOutput};
+use crate::settings::{ColorBy, Curvature, Method, RenderSettings};
 
 /// A surface point seen by one pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,6 +106,79 @@ pub(crate) fn render_pixels(
     rect: PixelRect,
     trace: impl Fn(DVec3, RaySpan) -> Option<PixelHit> + Sync,
 ) -> RenderOutput {
+    render_traced(camera, settings, rect, Settles::NOTHING, |d, keep, _| {
+        Traced::from(trace(d, keep))
+    })
+}
+
+/// What a trace found along one pixel's ray.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Traced {
+    /// The surface's first hit.
+    pub hit: Option<PixelHit>,
+    /// The colouring's quantity at the hit; NaN where none was asked or it has none.
+    pub quantity: f32,
+    /// The pixel's cap, where the trace settled it ([`CapState::Cap`]: no hit).
+    pub cap: CapState,
+}
+
+impl From<Option<PixelHit>> for Traced {
+    fn from(hit: Option<PixelHit>) -> Self {
+        Self {
+            hit,
+            quantity: f32::NAN,
+            cap: CapState::Open,
+        }
+    }
+}
+
+/// What a trace is asked beyond the hit, per ray.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Asked {
+    /// The ray enters the kept region through a clip face inside the domain:
+    /// settle its cap, from the side of f where it first meets an active cell
+    /// (the cells before it hold no crossing, so f keeps one sign up to it).
+    pub cap: bool,
+    /// The curvature to find at the hit.
+    pub curvature: Option<Curvature>,
+}
+
+impl Asked {
+    /// The hit alone.
+    pub(crate) const HIT: Asked = Asked {
+        cap: false,
+        curvature: None,
+    };
+}
+
+/// What a renderer's trace can settle itself: caps, and the curvature at its
+/// hits.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Settles<'a> {
+    /// The field's grid, where the trace settles caps.
+    pub caps: Option<&'a Grid>,
+    /// Whether the trace finds the curvature at its hits.
+    pub curvature: bool,
+}
+
+impl Settles<'_> {
+    /// Nothing: the host's passes settle caps and colouring.
+    pub(crate) const NOTHING: Settles<'static> = Settles {
+        caps: None,
+        curvature: false,
+    };
+}
+
+/// [`render_pixels`] with a trace that may settle caps and find the
+/// colouring's curvature itself (`settles`), recorded in
+/// [`RenderOutput::caps`] and [`RenderOutput::quantities`].
+pub(crate) fn render_traced(
+    camera: &Camera,
+    settings: &RenderSettings,
+    rect: PixelRect,
+    settles: Settles<'_>,
+    trace: impl Fn(DVec3, RaySpan, Asked) -> Traced + Sync,
+) -> RenderOutput {
     let clipped = settings.clip.is_active();
     let clip = settings.clip.seen_from(camera.eye);
     let frame = camera.frame();
@@ -118,42 +191,103 @@ pub(crate) fn render_pixels(
         camera.height,
         [background[0], background[1], background[2], 255],
     );
+    let faces = settles.caps.filter(|_| clipped).map(|grid| CapFaces::new(camera, grid));
+    let cap_look = CapLook::new(camera, settings);
+    let curvature = match sh.color_by {
+        ColorBy::Curvature(kind) if settles.curvature => Some(kind),
+        _ => None,
+    };
+    let pixels = out.color.len();
+    let mut caps = vec![CapState::Open; if faces.is_some() { pixels } else { 0 }];
+    let mut quantities = vec![f32::NAN; if curvature.is_some() { pixels } else { 0 }];
     let w = camera.width as usize;
     let band = TILE * w;
-    out.color
-        .par_chunks_mut(band)
-        .zip(out.depth.par_chunks_mut(band))
-        .zip(out.normals.par_chunks_mut(band))
-        .enumerate()
-        .for_each(|(n, ((color, depth), normals))| {
-            let rows = (n * TILE) as u32..(n * TILE) as u32 + (color.len() / w) as u32;
-            let rows = rows.start.max(rect.y.start)..rows.end.min(rect.y.end);
-            // Tile by tile, so that neighbouring rays meet cells still in the cache.
-            for x0 in (rect.x.start..rect.x.end).step_by(TILE) {
-                for py in rows.clone() {
-                    let row = (py as usize - n * TILE) * w;
-                    for px in x0..(x0 + TILE as u32).min(rect.x.end) {
-                        let d = rays.ray(px, py);
-                        let keep = match clipped {
-                            true => clip.span(d),
-                            false => ClipSpan::WHOLE,
-                        };
-                        if keep.is_empty() {
-                            continue;
-                        }
-                        let Some(hit) = trace(d, (keep.near, keep.far)) else {
-                            continue;
-                        };
-                        let at = row + px as usize;
-                        depth[at] = (hit.t * d.dot(frame.forward)) as f32;
-                        normals[at] = hit.normal.as_vec3().to_array();
-                        let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
-                        color[at] = [c[0], c[1], c[2], 255];
+    let bands: Vec<Band> = out
+        .color
+        .chunks_mut(band)
+        .zip(out.depth.chunks_mut(band))
+        .zip(out.normals.chunks_mut(band))
+        .zip(chunks_or_none(&mut caps, band))
+        .zip(chunks_or_none(&mut quantities, band))
+        .map(|((((color, depth), normals), caps), quantities)| Band {
+            color,
+            depth,
+            normals,
+            caps,
+            quantities,
+        })
+        .collect();
+    bands.into_par_iter().enumerate().for_each(|(n, band)| {
+        let rows = (n * TILE) as u32..(n * TILE) as u32 + (band.color.len() / w) as u32;
+        let rows = rows.start.max(rect.y.start)..rows.end.min(rect.y.end);
+        // Tile by tile, so that neighbouring rays meet cells still in the cache.
+        for x0 in (rect.x.start..rect.x.end).step_by(TILE) {
+            for py in rows.clone() {
+                let row = (py as usize - n * TILE) * w;
+                for px in x0..(x0 + TILE as u32).min(rect.x.end) {
+                    let d = rays.ray(px, py);
+                    let keep = match clipped {
+                        true => clip.span(d),
+                        false => ClipSpan::WHOLE,
+                    };
+                    let asked = Asked {
+                        cap: faces.is_some_and(|f| f.entry(camera.eye, d, &keep).is_some()),
+                        curvature,
+                    };
+                    let at = row + px as usize;
+                    if let Some(cap) = band.caps.get_mut(at) {
+                        // A ray that enters no clip face in the domain shows no cap.
+                        *cap = CapState::NoCap;
                     }
+                    if keep.is_empty() {
+                        continue;
+                    }
+                    let traced = trace(d, (keep.near, keep.far), asked);
+                    if let (Some(cap), true) = (band.caps.get_mut(at), asked.cap) {
+                        *cap = traced.cap;
+                    }
+                    if let Some(q) = band.quantities.get_mut(at) {
+                        *q = traced.quantity;
+                    }
+                    if let (CapState::Cap, Some(normal)) = (traced.cap, keep.entered) {
+                        (band.color[at], band.depth[at], band.normals[at]) = cap_look.pixel(d, keep.near, normal);
+                        continue;
+                    }
+                    let Some(hit) = traced.hit else {
+                        continue;
+                    };
+                    band.depth[at] = (hit.t * d.dot(frame.forward)) as f32;
+                    band.normals[at] = hit.normal.as_vec3().to_array();
+                    let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
+                    band.color[at] = [c[0], c[1], c[2], 255];
                 }
             }
-        });
+        }
+    });
+    out.caps = caps;
+    out.quantities = curvature.map(|kind| HitQuantities {
+        of: ColorBy::Curvature(kind),
+        values: quantities,
+    });
     out
+}
+
+/// One band of rows of a frame being traced; `caps` and `quantities` are
+/// empty where they are not recorded.
+struct Band<'a> {
+    color: &'a mut [[u8; 4]],
+    depth: &'a mut [f32],
+    normals: &'a mut [[f32; 3]],
+    caps: &'a mut [CapState],
+    quantities: &'a mut [f32],
+}
+
+/// `v` in chunks of `size`, or endless empty slices where `v` is empty.
+fn chunks_or_none<T>(v: &mut [T], size: usize) -> Box<dyn Iterator<Item = &mut [T]> + '_> {
+    match v.is_empty() {
+        true => Box::new(std::iter::repeat_with(|| &mut [][..])),
+        false => Box::new(v.chunks_mut(size)),
+    }
 }
 
 /// The part (t_near, t_far) of a ray to search, from a clip ([`ClipSpan`]);

@@ -6,6 +6,7 @@ use std::path::Path;
 use cellmarch_field::io::write_atomically;
 
 use crate::RenderError;
+use crate::settings::ColorBy;
 
 /// One rendered frame, rows from the top.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,6 +21,35 @@ pub struct RenderOutput {
     pub depth: Vec<f32>,
     /// World-space unit outward normal; 0 where nothing is hit.
     pub normals: Vec<[f32; 3]>,
+    /// Per pixel, whether the renderer settled the pixel's cap itself
+    /// ([`CapState`]); empty where it left every pixel to [`crate::cap_cuts`].
+    pub caps: Vec<CapState>,
+    /// The colouring's quantity at the hits, where the renderer found it
+    /// itself ([`HitQuantities`]); `None` leaves it to [`crate::color_hits`].
+    pub quantities: Option<HitQuantities>,
+}
+
+/// How a renderer settled a pixel's cap, the face of a clip plane where the
+/// ray enters the kept region inside the solid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CapState {
+    /// Not settled: [`crate::cap_cuts`] decides.
+    #[default]
+    Open,
+    /// The pixel shows the cap, drawn by the renderer.
+    Cap,
+    /// The pixel shows no cap.
+    NoCap,
+}
+
+/// The colouring's quantity at each pixel's hit, as a renderer found it in
+/// the hit's cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HitQuantities {
+    /// What it is ([`ColorBy::is_mapped`]).
+    pub of: ColorBy,
+    /// Per pixel; NaN where nothing is hit or the quantity has no value.
+    pub values: Vec<f32>,
 }
 
 impl RenderOutput {
@@ -32,7 +62,14 @@ impl RenderOutput {
             color: vec![background; n],
             depth: vec![f32::INFINITY; n],
             normals: vec![[0.0; 3]; n],
+            caps: Vec::new(),
+            quantities: None,
         }
+    }
+
+    /// Whether pixel `n` shows a cap the renderer drew.
+    pub fn is_cap(&self, n: usize) -> bool {
+        self.caps.get(n) == Some(&CapState::Cap)
     }
 
     /// Whether pixel `n` shows the surface.

@@ -86,8 +86,9 @@ pub enum ColorBy {
     Work,
     /// The surface's curvature at the hit, from the field's analytic gradient
     /// and Hessian (world units), on [`Shading::color_map`] (a diverging map
-    /// unless given), lit: every renderer, computed on the host from the
-    /// frame's hits ([`crate::color_hits`]).
+    /// unless given), lit: every renderer. The sparse traversals (the CPU's
+    /// and the GPU's) find it in the hit's cell; for the other renderers the
+    /// host computes it from the frame's hits ([`crate::color_hits`]).
     Curvature(Curvature),
     /// A second field's value at the hit (the same spline machinery on the
     /// same grid), on [`Shading::color_map`], lit: every renderer, as

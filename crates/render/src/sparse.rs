@@ -28,11 +28,14 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
-use crate::cpu::{PixelHit, RaySpan, SegmentSolver, exact_segment, outward, render_pixels, within};
+use crate::coloring::curvature_of;
+use crate::cpu::{
+    Asked, PixelHit, RaySpan, SegmentSolver, Settles, Traced, exact_segment, outward, render_traced, within,
+};
 use crate::error::RenderError;
 use crate::march::march_cell;
-use crate::output::RenderOutput;
-use crate::settings::RenderSettings;
+use crate::output::{CapState, RenderOutput};
+use crate::settings::{Curvature, RenderSettings};
 
 /// Cells along one edge of a brick of the sparse traversal ([`SparseCells`]).
 pub const SPARSE_BRICK_EDGE_CELLS: u32 = 8;
@@ -363,14 +366,22 @@ impl SparseCells {
     /// with t in `keep`.
     #[inline(always)]
     pub fn trace(&self, o: DVec3, d: DVec3, keep: RaySpan, solver: SegmentSolver) -> Option<PixelHit> {
+        self.trace_asked(o, d, keep, solver, Asked::HIT).hit
+    }
+
+    /// [`SparseCells::trace`], settling what `asked` asks: the cap, from f's
+    /// side at the start of the first active cell the ray meets, and the
+    /// curvature at the hit, from the hit cell's polynomial.
+    pub(crate) fn trace_asked(&self, o: DVec3, d: DVec3, keep: RaySpan, solver: SegmentSolver, asked: Asked) -> Traced {
+        let mut traced = Traced::from(None);
         if self.cells.is_empty() {
-            return None;
+            return traced;
         }
         let ray = Ray::new(o, d, self.grid.h);
         let (t0, t1) = ray.box_range(self.bounds.0, self.bounds.1);
         let (t0, t1) = within(keep, t0, t1);
         if !meets(t0, t1) || t0 == t1 || !t1.is_finite() {
-            return None;
+            return traced;
         }
         let [nx, ny, nz] = self.brick_dims;
         let brick_dims = [nx as i32, ny as i32, nz as i32];
@@ -383,7 +394,10 @@ impl SparseCells {
         // each jump starts it further on than the brick it leaves.
         let mut budget = 2 * (nx + ny + nz) + 2;
         while let Some(b) = bricks.next() {
-            budget = budget.checked_sub(1)?;
+            let Some(left) = budget.checked_sub(1) else {
+                return traced;
+            };
+            budget = left;
             let slot = self.table[b.index as usize];
             if slot >= EMPTY {
                 // Leave the cube of empty bricks around this one.
@@ -413,12 +427,32 @@ impl SparseCells {
                 let Some(at) = record.cell(c.index as u32) else {
                     continue;
                 };
-                if let Some(hit) = self.solve_cell(at, origin + c.corner(), &ray, c.t0, c.t1, solver) {
-                    return Some(hit);
+                let lo = origin + c.corner();
+                if asked.cap && traced.cap == CapState::Open {
+                    // The first active cell: f has kept its sign since the entry.
+                    let inside = self.cells[at].poly.eval(ray.o + ray.d * c.t0 - lo) >= 0.0;
+                    traced.cap = if inside { CapState::Cap } else { CapState::NoCap };
+                    if inside {
+                        return traced;
+                    }
+                }
+                if let Some(hit) = self.solve_cell(at, lo, &ray, c.t0, c.t1, solver) {
+                    if let Some(kind) = asked.curvature {
+                        traced.quantity = self.curvature_at(at, lo, &ray, hit.t, kind);
+                    }
+                    traced.hit = Some(hit);
+                    return traced;
                 }
             }
         }
-        None
+        traced
+    }
+
+    /// The curvature `kind` of the surface in active cell `at` (min corner
+    /// `lo`, in cells) where the ray is at `t`; NaN where it has none.
+    fn curvature_at(&self, at: usize, lo: DVec3, ray: &Ray, t: f64, kind: Curvature) -> f32 {
+        let d = self.cells[at].poly.derivatives(ray.o + ray.d * t - lo, ray.h);
+        curvature_of(d.gradient, d.hessian, kind).map_or(f32::NAN, |v| v as f32)
     }
 
     /// The first crossing in active cell `at`, whose min corner is `lo` (in
@@ -681,7 +715,13 @@ pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSett
         true => PixelRect { x: 0..0, y: 0..0 },
         false => camera.box_pixels(grid.min + lo * grid.h, grid.min + hi * grid.h),
     };
-    render_pixels(camera, settings, rect, |d, keep| cells.trace(o, d, keep, solver))
+    let settles = Settles {
+        caps: Some(&grid),
+        curvature: true,
+    };
+    render_traced(camera, settings, rect, settles, |d, keep, asked| {
+        cells.trace_asked(o, d, keep, solver, asked)
+    })
 }
 
 #[cfg(test)]

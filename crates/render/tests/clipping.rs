@@ -7,7 +7,7 @@ mod common;
 use cellmarch_field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_closure};
 use cellmarch_render::{
     Camera, Clip, ClipPlane, CpuScene, GpuPath, GpuRenderer, HitFields, Layout, Method, RenderError, RenderOutput,
-    RenderSettings, SparseCells, dense_cells, render_antialiased, render_cpu, render_sparse,
+    RenderSettings, SparseCells, cap_cuts, dense_cells, render_antialiased, render_cpu, render_sparse,
 };
 use common::{Shell, camera, compare, gpu, scene};
 use glam::DVec3;
@@ -174,6 +174,44 @@ fn agree_with_the_cpu(frames: &[(String, RenderOutput)]) {
     }
 }
 
+/// The caps the sparse traversals (the CPU's, and the GPU's where a device
+/// runs) settle themselves, from the side of f where each ray first meets an
+/// active cell, are all of the CPU's frame's caps here (every cap ray leaves
+/// the solid through its surface), within `rim` pixels on the GPU (f32), and
+/// they are drawn before the host's pass, which adds none.
+fn the_traversals_settle_the_caps(spline: &Spline, active: &ActiveCells, cam: &Camera, caps: usize, rim: usize) {
+    let exact = clipped(Method::Exact, Layout::Compact, GpuPath::Traversal);
+    let mut raw = vec![(
+        "CPU sparse",
+        render_sparse(&SparseCells::new(active).unwrap(), cam, &exact),
+    )];
+    if let Some(ctx) = gpu() {
+        let mut r = GpuRenderer::new(&ctx, spline, active, exact, cam).unwrap();
+        raw.push(("GPU traversal", r.render(cam, 1).unwrap().0));
+    }
+    let cpu_colors = raw[0].1.color.clone();
+    for (name, mut frame) in raw {
+        let drawn = (0..frame.depth.len()).filter(|&n| frame.is_cap(n)).count();
+        // Lit as the host lights them, within a code (f32 on the device).
+        let off = (0..frame.depth.len())
+            .filter(|&n| frame.is_cap(n))
+            .flat_map(|n| frame.color[n].iter().zip(&cpu_colors[n]).map(|(a, b)| a.abs_diff(*b)))
+            .max();
+        assert!(off <= Some(1), "{name}: cap colours {off:?} codes from the CPU's");
+        println!("{name}: drew {drawn} caps itself");
+        assert!(
+            drawn.abs_diff(caps) <= rim,
+            "{name}: drew {drawn} caps against the CPU frame's {caps}"
+        );
+        assert_eq!(frame.caps.len(), frame.depth.len(), "{name}: each pixel's cap recorded");
+        assert_eq!(
+            cap_cuts(&mut frame, cam, &exact, spline),
+            0,
+            "{name}: the host's pass adds no cap"
+        );
+    }
+}
+
 /// The world size of a pixel on the plane, seen from above.
 fn pixel_on_plane(cam: &Camera) -> f64 {
     let c = cam.width / 2;
@@ -193,9 +231,12 @@ fn a_ball_cut_by_a_plane_shows_a_cap_disc_of_radius_sqrt_r2_minus_d2() {
     let rim = (2.0 * std::f64::consts::PI * rho / pixel_on_plane(&cam)) as usize;
     let all = frames(&spline, &active, &cam);
     agree_with_the_cpu(&all);
-    for (name, out) in all {
+    for (n, (name, out)) in all.into_iter().enumerate() {
         let (caps, expected) = check_cap(&name, &cam, &out, -1.0, rho, edge);
         assert!(caps.abs_diff(expected) < rim / 4, "{name}: {caps} against {expected}");
+        if n == 0 {
+            the_traversals_settle_the_caps(&spline, &active, &cam, caps, rim / 8);
+        }
     }
 }
 
@@ -213,9 +254,12 @@ fn a_shell_cut_by_a_plane_shows_a_ring() {
     let rims = (2.0 * std::f64::consts::PI * (inner + outer) / pixel_on_plane(&cam)) as usize;
     let all = frames(&spline, &active, &cam);
     agree_with_the_cpu(&all);
-    for (name, out) in all {
+    for (n, (name, out)) in all.into_iter().enumerate() {
         let (caps, expected) = check_cap(&name, &cam, &out, inner, outer, edge);
         assert!(caps.abs_diff(expected) < rims / 4, "{name}: {caps} against {expected}");
+        if n == 0 {
+            the_traversals_settle_the_caps(&spline, &active, &cam, caps, rims / 8);
+        }
         let centre = seen(&cam, &out, cam.width / 2, cam.height / 2);
         assert!(
             matches!(centre, Seen::Surface(x) if (x.z + 0.55).abs() < 0.01),

@@ -349,3 +349,83 @@ fn a_second_field_colours_each_hit_by_its_value_there() {
         })
     ));
 }
+
+/// The sparse traversals (the CPU's, and the GPU's where a device runs) find
+/// the curvature in the hit's cell itself (from its f32 Bernstein form) when
+/// the frame is coloured by curvature: on
+/// the torus, each kind within 1e-3 of the host's from the field (relative to
+/// the kind's largest value) at 99 % of the hits, and the coloured pictures
+/// within 2 codes of each other but for 1 % of them. The rest are hits on a
+/// cell face, where the Hessian of the quadratic pieces jumps: the traversal
+/// takes the cell it found the root in, the host the cell its rounded hit
+/// point falls in.
+#[test]
+fn the_traversal_finds_the_hits_curvature_as_the_host_does() {
+    let (spline, active) = scene(Scene::Torus, 48);
+    let cam = camera(&spline, 128, 128);
+    let fields = HitFields {
+        shape: &spline,
+        values: None,
+    };
+    for kind in [Curvature::Mean, Curvature::Gaussian, Curvature::Max] {
+        let settings = RenderSettings {
+            shading: Shading {
+                color_by: ColorBy::Curvature(kind),
+                ..Default::default()
+            },
+            ..exact()
+        };
+        let mut frames = vec![("CPU", on_cpu(&active, &cam, &settings))];
+        frames.extend(on_gpu(&spline, &active, &cam, &settings).map(|f| ("GPU", f)));
+        for (name, frame) in frames {
+            traversal_curvature_is_the_hosts(name, kind, frame, &cam, &settings, fields);
+        }
+    }
+}
+
+/// The check of [`the_traversal_finds_the_hits_curvature_as_the_host_does`]
+/// on one renderer's frame.
+fn traversal_curvature_is_the_hosts(
+    name: &str,
+    kind: Curvature,
+    frame: RenderOutput,
+    cam: &Camera,
+    settings: &RenderSettings,
+    fields: HitFields<'_>,
+) {
+    let spline = fields.shape;
+    let found = frame.quantities.as_ref().expect("the traversal's curvature");
+    assert_eq!(found.of, ColorBy::Curvature(kind));
+    let host = curvatures(&frame, cam, spline, kind);
+    let scale = host.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (mut compared, mut close) = (0, 0);
+    for (n, (&got, want)) in found.values.iter().zip(&host).enumerate() {
+        match want {
+            Some(w) => {
+                compared += 1;
+                close += usize::from((f64::from(got) - w).abs() < 1e-3 * scale);
+            }
+            None => assert!(
+                got.is_nan() || !frame.is_hit(n),
+                "{kind:?} pixel {n}: {got} without a hit"
+            ),
+        }
+    }
+    println!("{name} {kind:?}: {close} of {compared} hits within 1e-3 of {scale}");
+    assert!(compared > 1000, "{compared} hits compared");
+    assert!(close * 100 >= compared * 99, "{kind:?}: {close} of {compared} close");
+    // The picture from the traversal's values and from the host's.
+    let mut theirs = frame.clone();
+    theirs.quantities = None;
+    let (mut ours, mut host_coloured) = (frame, theirs);
+    cellmarch_render::color_hits(&mut ours, cam, settings, fields).unwrap();
+    cellmarch_render::color_hits(&mut host_coloured, cam, settings, fields).unwrap();
+    let differing = ours
+        .color
+        .iter()
+        .zip(&host_coloured.color)
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 2))
+        .count();
+    println!("{name} {kind:?}: {differing} pixels' colours differ by more than 2 codes");
+    assert!(differing * 100 <= compared, "{kind:?}: {differing} pixels differ");
+}

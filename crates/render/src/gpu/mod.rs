@@ -36,7 +36,7 @@ use proposed_paper::ProposedPaper;
 use targets::Targets;
 use timing::Timestamps;
 pub use traversal::StoreReport;
-use traversal::Traversal;
+use traversal::{Traversal, TraversalAsks};
 pub use traversal_store::StoreLayout;
 use uniforms::{FrameUniforms, PassParameters};
 
@@ -381,14 +381,20 @@ impl GpuRenderer {
         Ok(ms)
     }
 
-    /// Reads the last frame back (colour, depth, normals).
+    /// Reads the last frame back (colour, depth, normals), with what the
+    /// traversal settled itself: the caps and the curvature at the hits
+    /// ([`RenderOutput::caps`], [`RenderOutput::quantities`]).
     pub fn read_frame(&self) -> Result<RenderOutput, RenderError> {
         let targets = self.targets.as_ref().ok_or_else(|| RenderError::BadSetting {
             what: "frame",
             message: "no frame drawn yet".into(),
         })?;
         self.ctx.check_alive()?;
-        self.ctx.blame_loss(targets.read(&self.ctx.device, &self.ctx.queue))
+        let (mut frame, extra) = self.ctx.blame_loss(targets.read(&self.ctx.device, &self.ctx.queue))?;
+        if let Pass::Traversal(_) = &self.pass {
+            TraversalAsks::of(&self.settings).finish(&mut frame, &extra);
+        }
+        Ok(frame)
     }
 
     /// The colour of the last frame (`Rgba8UnormSrgb`, sampleable), `None`
@@ -488,7 +494,7 @@ impl GpuRenderer {
         let u = FrameUniforms::new(&self.grid, camera, &self.settings, pass);
         self.ctx.queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
         if let Pass::Traversal(p) = &mut self.pass {
-            p.prepare(&self.ctx, &self.uniforms, camera)?;
+            p.prepare(&self.ctx, &self.uniforms, camera, TraversalAsks::of(&self.settings))?;
         }
         Ok(())
     }
@@ -735,9 +741,9 @@ mod tests {
             eye_frac_pad,
             clip,
             clip_count,
-            clip_pad0,
-            clip_pad1,
-            clip_pad2,
+            cap_r,
+            cap_g,
+            cap_b,
         })
     }
 
@@ -764,6 +770,10 @@ mod tests {
             half_floats,
             brick_budget,
             active_cells,
+            settle_caps,
+            curvature,
+            walk_pad0,
+            walk_pad1,
         });
         assert_buffer_layout(&source, "Walk", rust);
     }

@@ -6,12 +6,14 @@ use std::fmt::Write as _;
 
 use super::CUBE;
 use super::proposed_compact::{BOX_WORDS, CELL_WORDS, INDEX_BITS_IJK, INDEX_BITS_PACKED, INDEX_BITS_WORD};
+use super::traversal::{CAP_MARK, NO_QUANTITY, curvature_code};
 use super::traversal_store::{
     BRICK_EDGE, EMPTY_BRICK, RECORD_FIRST_SUB, RECORD_HI, RECORD_LO, RECORD_OCCUPANCY, RECORD_WORDS, SUB_EDGE_CELLS,
     SUB_EDGE_COEFFICIENTS,
 };
 use crate::clip::MAX_HALF_SPACES;
 use crate::exact::{FACE_OVERLAP_CELLS, MAX_DEPTH, MAX_PIECES, MAX_REFINE};
+use crate::settings::Curvature;
 
 const COMMON: &str = include_str!("../../../../shaders/common.wgsl");
 const COMPACT_CELLS: &str = include_str!("../../../../shaders/compact_cells.wgsl");
@@ -71,12 +73,17 @@ pub fn prelude() -> String {
         ("SUB_EDGE_CELLS", SUB_EDGE_CELLS),
         ("SUB_EDGE_COEFFICIENTS", SUB_EDGE_COEFFICIENTS),
         ("MAX_HALF_SPACES", MAX_HALF_SPACES as u32),
+        ("CURVATURE_MEAN", curvature_code(Curvature::Mean)),
+        ("CURVATURE_GAUSSIAN", curvature_code(Curvature::Gaussian)),
+        ("CURVATURE_MAX", curvature_code(Curvature::Max)),
     ];
     for (name, value) in u32s {
         let _ = writeln!(s, "const {name}: u32 = {value}u;");
     }
     let _ = writeln!(s, "const BRICK_EDGE: i32 = {BRICK_EDGE};");
     let _ = writeln!(s, "const FACE_OVERLAP_CELLS: f32 = {:?};", FACE_OVERLAP_CELLS as f32);
+    let _ = writeln!(s, "const CAP_MARK: f32 = {CAP_MARK:?};");
+    let _ = writeln!(s, "const NO_QUANTITY: f32 = {NO_QUANTITY:?};");
     s += &samples_to_bernstein_range();
     let cube: Vec<String> = CUBE.iter().map(|c| format!("{c}u")).collect();
     let _ = writeln!(s, "const CUBE: array<u32, 36> = array<u32, 36>({});\n", cube.join(", "));

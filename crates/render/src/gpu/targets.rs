@@ -157,13 +157,15 @@ impl Targets {
             .forget_lifetime()
     }
 
-    /// Copies the three outputs back to the host.
-    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<RenderOutput, RenderError> {
+    /// Copies the three outputs back to the host, with each pixel's fourth
+    /// normal channel (what a pass wrote beside its normal).
+    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<(RenderOutput, Vec<f32>), RenderError> {
         let color = self.read_texture(device, queue, &self.color, 4)?;
         let z = self.read_texture(device, queue, &self.z, 4)?;
         let normal = self.read_texture(device, queue, &self.normal, 16)?;
         let n = (self.width * self.height) as usize;
         let mut out = RenderOutput::empty(self.width, self.height, [0; 4]);
+        let mut extra = vec![0.0; n];
         for i in 0..n {
             out.color[i] = color[4 * i..4 * i + 4].try_into().expect("4 bytes");
             let depth = f32::from_le_bytes(z[4 * i..4 * i + 4].try_into().expect("4 bytes"));
@@ -174,8 +176,9 @@ impl Targets {
             } else {
                 [0.0; 3]
             };
+            extra[i] = v[3];
         }
-        Ok(out)
+        Ok((out, extra))
     }
 
     fn read_texture(

@@ -14,7 +14,9 @@ use super::shaders;
 use super::traversal_resolve::TraversalResolve;
 use super::traversal_store::{StoreLayout, TraversalStore};
 use crate::camera::PixelRect;
-use crate::{Camera, GpuContext, Precision, RenderError};
+use crate::output::{CapState, HitQuantities};
+use crate::settings::{ColorBy, Curvature};
+use crate::{Camera, GpuContext, Precision, RenderError, RenderOutput, RenderSettings};
 use cellmarch_field::{ActiveCells, Grid};
 
 /// Pixels per side of the compute pass's tiles (`@workgroup_size` of `cs_main`).
@@ -24,8 +26,9 @@ pub const TILE_PIXELS: u32 = 8;
 /// walk uniforms and the two hit textures.
 const FIRST_CHUNK_BINDING: u32 = 4;
 
-/// The hit textures: distance, and gradient with work.
-const HIT_FORMATS: [wgpu::TextureFormat; 2] = [wgpu::TextureFormat::R32Float, wgpu::TextureFormat::Rgba32Float];
+/// The hit textures: distance with what the walk settled there
+/// ([`TraversalAsks`]), and gradient with work.
+const HIT_FORMATS: [wgpu::TextureFormat; 2] = [wgpu::TextureFormat::Rg32Float, wgpu::TextureFormat::Rgba32Float];
 
 /// The traversal's own uniforms. Must be kept in sync with `Walk` in
 /// `shaders/traversal.wgsl` (`tests::walk_uniforms_match_the_wgsl_struct`).
@@ -56,6 +59,84 @@ pub struct WalkUniforms {
     pub brick_budget: u32,
     /// Active cells.
     pub active_cells: u32,
+    /// 1: settle each ray's cap ([`TraversalAsks::caps`]).
+    pub settle_caps: u32,
+    /// The curvature to find at the hits: 0 none, else [`curvature_code`].
+    pub curvature: u32,
+    /// Padding.
+    pub walk_pad0: u32,
+    /// Padding.
+    pub walk_pad1: u32,
+}
+
+/// What the walk settles besides its hits, written beside each hit's
+/// distance (`hit_distance`'s second channel) and read back in the frame's
+/// normals' fourth ([`TraversalAsks::finish`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TraversalAsks {
+    /// Settle the cap of each ray that enters the kept region through a clip
+    /// face inside the domain, from the side of f where it first meets an
+    /// active cell (as the CPU's sparse traversal does).
+    pub caps: bool,
+    /// The curvature to find at each hit, from the hit cell's polynomial.
+    pub curvature: Option<Curvature>,
+}
+
+/// The code of a curvature in [`WalkUniforms::curvature`] and the shader.
+pub fn curvature_code(kind: Curvature) -> u32 {
+    match kind {
+        Curvature::Mean => 1,
+        Curvature::Gaussian => 2,
+        Curvature::Max => 3,
+    }
+}
+
+/// The second channel of a traced pixel where the pixel shows a cap (as the
+/// shader marks it; beyond any curvature).
+pub const CAP_MARK: f32 = -3.0e38;
+
+/// The second channel of a hit where it has no curvature.
+pub const NO_QUANTITY: f32 = 3.0e38;
+
+impl TraversalAsks {
+    /// What a frame drawn with `settings` asks.
+    pub fn of(settings: &RenderSettings) -> Self {
+        Self {
+            caps: settings.clip.is_active(),
+            curvature: match settings.shading.color_by {
+                ColorBy::Curvature(kind) => Some(kind),
+                _ => None,
+            },
+        }
+    }
+
+    /// Records in `frame` what the walk settled, from each pixel's fourth
+    /// normal channel `extra` as the resolve wrote it.
+    pub fn finish(self, frame: &mut RenderOutput, extra: &[f32]) {
+        if self.caps {
+            frame.caps = (0..extra.len())
+                .map(|n| match (frame.is_hit(n), extra[n] == CAP_MARK) {
+                    (false, _) => CapState::Open,
+                    (true, true) => CapState::Cap,
+                    (true, false) => CapState::NoCap,
+                })
+                .collect();
+        }
+        if let Some(kind) = self.curvature {
+            let values = (0..extra.len())
+                .map(
+                    |n| match frame.is_hit(n) && extra[n] != CAP_MARK && extra[n] != NO_QUANTITY {
+                        true => extra[n],
+                        false => f32::NAN,
+                    },
+                )
+                .collect();
+            frame.quantities = Some(HitQuantities {
+                of: ColorBy::Curvature(kind),
+                values,
+            });
+        }
+    }
 }
 
 /// What the traversal holds on the device, part by part and binding by binding.
@@ -224,9 +305,15 @@ impl Traversal {
         Ok(())
     }
 
-    /// Writes the walk's uniforms for `camera` and sizes the hit textures to
-    /// its image (whose size the frame's targets check first).
-    pub fn prepare(&mut self, ctx: &GpuContext, uniforms: &wgpu::Buffer, camera: &Camera) -> Result<(), RenderError> {
+    /// Writes the walk's uniforms for `camera` and what it `asks`, and sizes
+    /// the hit textures to its image (whose size the frame's targets check first).
+    pub fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        uniforms: &wgpu::Buffer,
+        camera: &Camera,
+        asks: TraversalAsks,
+    ) -> Result<(), RenderError> {
         let size = (camera.width, camera.height);
         if self.frame.as_ref().map(|f| f.size) != Some(size) {
             super::targets::check_image_size(&ctx.device, size.0, size.1)?;
@@ -263,6 +350,10 @@ impl Traversal {
             half_floats: u32::from(l.precision == Precision::F16),
             brick_budget: 2 * l.brick_dims.iter().sum::<u32>() + 2,
             active_cells: l.active_cells.min(u64::from(u32::MAX)) as u32,
+            settle_caps: u32::from(asks.caps),
+            curvature: asks.curvature.map_or(0, curvature_code),
+            walk_pad0: 0,
+            walk_pad1: 0,
         };
         ctx.queue.write_buffer(&self.walk, 0, bytemuck::bytes_of(&walk));
         Ok(())
@@ -317,7 +408,7 @@ impl Traversal {
         }
     }
 
-    /// Bytes on the device, per buffer (the hit textures, 20 bytes per pixel,
+    /// Bytes on the device, per buffer (the hit textures, 24 bytes per pixel,
     /// are the frame's, as its targets are, and not counted).
     pub fn bytes(&self) -> Vec<BufferBytes> {
         let [table, records, coefficients] = self.store_layout.part_bytes();

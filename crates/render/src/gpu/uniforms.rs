@@ -74,12 +74,12 @@ pub struct FrameUniforms {
     pub clip: [[f32; 4]; MAX_HALF_SPACES],
     /// How many of `clip` are in use.
     pub clip_count: u32,
-    /// Padding.
-    pub clip_pad0: u32,
-    /// Padding.
-    pub clip_pad1: u32,
-    /// Padding.
-    pub clip_pad2: u32,
+    /// The caps' colour, linear ([`crate::Clip::cap_color`]): red.
+    pub cap_r: f32,
+    /// Green.
+    pub cap_g: f32,
+    /// Blue.
+    pub cap_b: f32,
 }
 
 /// The uniforms whose values depend on the pass, not on the frame.
@@ -132,9 +132,9 @@ impl FrameUniforms {
             eye_frac_pad: 0.0,
             clip: [[0.0; 4]; MAX_HALF_SPACES],
             clip_count: 0,
-            clip_pad0: 0,
-            clip_pad1: 0,
-            clip_pad2: 0,
+            cap_r: settings.clip.cap_color[0] as f32,
+            cap_g: settings.clip.cap_color[1] as f32,
+            cap_b: settings.clip.cap_color[2] as f32,
         }
         .with_clip(&settings.clip.seen_from(camera.eye))
     }
