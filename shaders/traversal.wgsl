@@ -369,12 +369,15 @@ fn load_found(found: Found) {
 var<private> capped: bool;
 var<private> cap_normal: vec3<f32>;
 
-// Whether the point at distance t along the ray lies in the grid's domain
-// (within a thousandth of a cell), in cells from the eye's cell.
+// Whether the point at distance t along the ray lies in the grid's domain,
+// within a thousandth of a cell or f32's rounding of its distance in cells,
+// whichever is more: measured from the eye's cell, whose offset is exact.
 fn in_domain(t: f32) -> bool {
-    let p = frame.eye_frac + ray_dir_cells * t + vec3<f32>(frame.eye_cell);
-    let slack = 1e-3;
-    return all(p >= vec3<f32>(-slack)) && all(p <= vec3<f32>(frame.dims) + slack);
+    let p = frame.eye_frac + ray_dir_cells * t;
+    let slack = max(1e-3, 1e-6 * max(abs(p.x), max(abs(p.y), abs(p.z))));
+    let lo = -vec3<f32>(frame.eye_cell);
+    let hi = lo + vec3<f32>(frame.dims);
+    return all(p >= lo - slack) && all(p <= hi + slack);
 }
 
 // The first hit of the pixel's ray: its distance, or -1. Leaves the hit cell
@@ -454,8 +457,9 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
 // NO_QUANTITY where the gradient vanishes: the twin of `curvature_of`, with
 // the gradient's direction taken first so that no power of it overflows f32.
 fn curvature_at(g: vec3<f32>, h: mat3x3<f32>, kind: u32) -> f32 {
+    // As the host gives up (|g|^2 <= 1e-24).
     let length = sqrt(dot(g, g));
-    if !(length > 1e-30) || !(length < 1e30) {
+    if !(length > 1e-12) || !(length < 1e30) {
         return NO_QUANTITY;
     }
     let n = g / length;

@@ -395,8 +395,10 @@ const FRAME_BYTES_PER_PIXEL: u64 = 4 + 4 + 12 + 4 + 1 + 4;
 /// Host bytes per pixel that anti-aliasing adds: one sample's frame beside the
 /// centre's, and the linear sum of the colours (4 f64).
 const AA_BYTES_PER_PIXEL: u64 = FRAME_BYTES_PER_PIXEL + 32;
-/// Host bytes per pixel of a mapped colouring's values (an `f32` each).
-const COLORING_BYTES_PER_PIXEL: u64 = 4;
+/// Host bytes per pixel of a mapped colouring's values: the renderer's or
+/// the host's (an `f32` each), and the copy its range is taken from (an `f64`
+/// per hit, at most every pixel).
+const COLORING_BYTES_PER_PIXEL: u64 = 4 + 4 + 8;
 
 /// Refuses an image whose frame would not fit in the host's available memory,
 /// before anything is allocated for it.

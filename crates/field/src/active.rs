@@ -55,11 +55,12 @@ pub struct ActiveCells {
     grid: Grid,
     keys: Vec<u64>,
     cells: Vec<BernsteinCell>,
+    complete: bool,
 }
 
 impl ActiveCells {
     /// Cells from (Morton key, Bernstein form) chunks whose keys ascend across and within chunks.
-    pub(crate) fn from_chunks(grid: Grid, chunks: Vec<Vec<(u64, BernsteinCell)>>) -> Self {
+    pub(crate) fn from_chunks(grid: Grid, chunks: Vec<Vec<(u64, BernsteinCell)>>, complete: bool) -> Self {
         let total = chunks.iter().map(Vec::len).sum();
         let mut keys = Vec::with_capacity(total);
         let mut cells = Vec::with_capacity(total);
@@ -68,7 +69,21 @@ impl ActiveCells {
             cells.push(c);
         }
         debug_assert!(keys.windows(2).all(|w| w[0] < w[1]));
-        Self { grid, keys, cells }
+        Self {
+            grid,
+            keys,
+            cells,
+            complete,
+        }
+    }
+
+    /// Whether these are every cell the surface may cross: found by the exact
+    /// search over a field whose stored bricks are whole
+    /// ([`Spline::stores_whole_bricks`]; a band-limited field's band holds its
+    /// surface). Only then does f keep one sign along a segment that meets
+    /// none of them (the sparse traversals' caps rest on it).
+    pub fn is_complete(&self) -> bool {
+        self.complete
     }
 
     /// The grid the cells belong to.
@@ -199,7 +214,8 @@ pub(crate) fn search_blocks(
         })
         .collect();
     progress.finish();
-    ActiveCells::from_chunks(*spline.grid(), chunks)
+    let complete = sampler.is_none() && spline.stores_whole_bricks();
+    ActiveCells::from_chunks(*spline.grid(), chunks, complete)
 }
 
 /// Active cells of the level f = `iso` in the 8^3 block of cells whose first
@@ -598,6 +614,31 @@ mod tests {
         let m = a.memory();
         assert_eq!(m.keys, 8 * a.len() as u64);
         assert_eq!(m.coefficients, 108 * a.len() as u64);
+    }
+
+    /// The exact search over whole bricks finds every cell that may hold the
+    /// surface; the sampled one may miss some, and a brick with a missing
+    /// coefficient may hide a crossing in the cells it drops.
+    #[test]
+    fn only_the_exact_search_over_whole_bricks_is_complete() {
+        let whole = random_spline([12, 12, 12], 0.0, 3);
+        assert!(whole.stores_whole_bricks());
+        assert!(whole.active_cells(ActiveSearch::Exact, &NoProgress).is_complete());
+        assert!(
+            whole
+                .level_set(0.1)
+                .active_cells(ActiveSearch::Exact, &NoProgress)
+                .is_complete()
+        );
+        let sampled = whole.active_cells(ActiveSearch::Sampled { samples: 4 }, &NoProgress);
+        assert!(!sampled.is_complete());
+        let mut holed = whole.coefficients().clone();
+        let mut brick = holed.brick([0, 0, 0]).unwrap().to_vec();
+        brick[9] = f32::NAN;
+        holed.insert_brick([0, 0, 0], &brick);
+        let holed = Spline::new(*whole.grid(), holed).unwrap();
+        assert!(!holed.stores_whole_bricks());
+        assert!(!holed.active_cells(ActiveSearch::Exact, &NoProgress).is_complete());
     }
 
     #[test]

@@ -16,6 +16,9 @@ pub struct Spline {
     /// Built on the first [`Spline::is_inside`]; `None` where the table does
     /// not fit the host's memory.
     sides: OnceLock<Option<Sides>>,
+    /// Found on the first [`Spline::stores_whole_bricks`] (a level set
+    /// keeps it: shifting leaves the missing coefficients missing).
+    complete: OnceLock<bool>,
 }
 
 impl PartialEq for Spline {
@@ -43,6 +46,7 @@ impl Spline {
             grid,
             coefficients,
             sides: OnceLock::new(),
+            complete: OnceLock::new(),
         })
     }
 
@@ -61,6 +65,17 @@ impl Spline {
         self.coefficients.shift(iso);
         self.sides = OnceLock::new();
         self
+    }
+
+    /// Whether each stored brick stores every one of its coefficients (in the
+    /// extent): a volume's field, or a band-limited fit of whole bricks, but
+    /// not a point cloud's fit, which leaves out coefficients far from its
+    /// points inside a brick. Found once, in one pass.
+    pub fn stores_whole_bricks(&self) -> bool {
+        *self.complete.get_or_init(|| {
+            let stored = rayon::iter::ParallelIterator::count(self.coefficients.par_stored_values());
+            stored as u64 == self.coefficients.stored_coefficients()
+        })
     }
 
     /// The grid.

@@ -1,10 +1,11 @@
 //! Clipping: up to [`MAX_CLIP_PLANES`] half-spaces n . x <= d and a box, whose
 //! intersection (convex) is the part of space that is drawn. Every renderer
 //! clips each ray to the one interval it has in that region before it seeks a
-//! root ([`Clip::span`], `clip_span` in `shaders/common.wgsl`), and
-//! [`cap_cuts`] then shows the cut faces: where a ray enters the region through
-//! a clip plane inside the solid (f >= 0 there), the pixel shows the plane, flat
-//! in the cap colour, at that depth.
+//! root ([`Clip::span`], `clip_span` in `shaders/common.wgsl`), and the cut
+//! faces are shown: where a ray enters the region through a clip plane inside
+//! the solid (f >= 0 there), the pixel shows the plane, flat in the cap colour,
+//! at that depth. The sparse traversals settle that themselves where their
+//! cells are complete ([`RenderOutput::caps`]); [`cap_cuts`] settles the rest.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -250,6 +251,8 @@ pub fn cap_cuts(output: &mut RenderOutput, camera: &Camera, settings: &RenderSet
     let rect = camera.box_pixels(grid.min, grid.max());
     let w = camera.width as usize;
     let band = CAP_TILE * w;
+    // Only a full record of the frame's pixels counts.
+    let full_record = output.caps.len() == output.depth.len();
     output
         .color
         .par_chunks_mut(band)
@@ -260,9 +263,9 @@ pub fn cap_cuts(output: &mut RenderOutput, camera: &Camera, settings: &RenderSet
             let top = (n * CAP_TILE) as u32;
             let rows = top.max(rect.y.start)..(top + (color.len() / w) as u32).min(rect.y.end);
             let start = n * band;
-            let settled = match output.caps.is_empty() {
-                true => &[][..],
-                false => &output.caps[start..start + color.len()],
+            let settled = match full_record {
+                true => &output.caps[start..start + color.len()],
+                false => &[][..],
             };
             let mut pixels = CapPixels {
                 color,

@@ -233,10 +233,11 @@ pub fn color_hits(
         ColorBy::Field => ("field".to_string(), shading.color_map.unwrap_or(ColorMap::Viridis)),
         ColorBy::Surface | ColorBy::Work => return Ok(None),
     };
-    let values = match output.quantities.take() {
+    let found = output.quantities.take();
+    let (values, from_renderer) = match found {
         // Found by the renderer in the hit's cell.
-        Some(q) if q.of == shading.color_by && q.values.len() == output.depth.len() => q.values,
-        _ => quantities(output, camera, shading.color_by, fields)?,
+        Some(q) if q.of == shading.color_by && q.values.len() == output.depth.len() => (q.values, true),
+        _ => (quantities(output, camera, shading.color_by, fields)?, false),
     };
     let range = shading.color_range.unwrap_or_else(|| {
         let found = values.iter().filter(|v| !v.is_nan()).map(|&v| f64::from(v)).collect();
@@ -260,7 +261,8 @@ pub fn color_hits(
                 *pixel = [r, g, b, 255];
             }
         });
-    output.quantities = Some(HitQuantities {
+    // The renderer's values stay with its frame; the host's are not kept.
+    output.quantities = from_renderer.then_some(HitQuantities {
         of: shading.color_by,
         values,
     });
@@ -275,7 +277,9 @@ fn curvature_title(kind: Curvature) -> String {
     }
 }
 
-/// The colouring's quantity at each pixel's hit; `None` where nothing is hit.
+/// The colouring's quantity at each pixel's hit, computed from the field at
+/// the hit point (in f32); `None` where nothing is hit and on the caps a
+/// renderer drew.
 pub fn hit_values(
     output: &RenderOutput,
     camera: &Camera,

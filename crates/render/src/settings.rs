@@ -199,7 +199,8 @@ pub struct RenderSettings {
     /// ([`crate::render_antialiased`]).
     pub aa: u32,
     /// What is drawn: every ray is clipped to it before a root is sought,
-    /// and its cut faces are capped ([`crate::cap_cuts`]).
+    /// and its cut faces are capped (by the sparse traversals themselves
+    /// where they can, else [`crate::cap_cuts`]).
     pub clip: Clip,
 }
 

@@ -224,6 +224,9 @@ pub struct SparseCells {
     cells: Vec<Cell>,
     /// The box around the active cells, in cells from the grid's min corner.
     bounds: (DVec3, DVec3),
+    /// The cells are every cell the surface may cross
+    /// ([`ActiveCells::is_complete`]): the traversal may settle caps.
+    complete: bool,
 }
 
 impl SparseCells {
@@ -331,6 +334,7 @@ impl SparseCells {
             bricks,
             cells,
             bounds: (lo, hi),
+            complete: active.is_complete(),
         })
     }
 
@@ -715,8 +719,9 @@ pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSett
         true => PixelRect { x: 0..0, y: 0..0 },
         false => camera.box_pixels(grid.min + lo * grid.h, grid.min + hi * grid.h),
     };
+    // Caps rest on every crossing being among the cells.
     let settles = Settles {
-        caps: Some(&grid),
+        caps: cells.complete.then_some(&grid),
         curvature: true,
     };
     render_traced(camera, settings, rect, settles, |d, keep, asked| {

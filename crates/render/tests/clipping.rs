@@ -176,11 +176,21 @@ fn agree_with_the_cpu(frames: &[(String, RenderOutput)]) {
 
 /// The caps the sparse traversals (the CPU's, and the GPU's where a device
 /// runs) settle themselves, from the side of f where each ray first meets an
-/// active cell, are all of the CPU's frame's caps here (every cap ray leaves
-/// the solid through its surface), within `rim` pixels on the GPU (f32), and
-/// they are drawn before the host's pass, which adds none.
-fn the_traversals_settle_the_caps(spline: &Spline, active: &ActiveCells, cam: &Camera, caps: usize, rim: usize) {
+/// active cell, are the pixels where the host's pass caps the per-cell CPU
+/// renderer's frame, but for at most `rim` pixels along the rim, lit as the
+/// host lights them within a code; the host's pass then adds none. With the
+/// sampled search's cells, which may miss a crossing, they settle nothing.
+fn the_traversals_settle_the_caps(spline: &Spline, active: &ActiveCells, cam: &Camera, rim: usize) {
     let exact = clipped(Method::Exact, Layout::Compact, GpuPath::Traversal);
+    let mut host = render_cpu(&CpuScene::Active(active), cam, &exact);
+    assert!(
+        host.caps.is_empty(),
+        "the per-cell renderer leaves the caps to the host"
+    );
+    cap_cuts(&mut host, cam, &exact, spline);
+    let host_caps: Vec<bool> = (0..host.depth.len())
+        .map(|n| seen(cam, &host, n as u32 % cam.width, n as u32 / cam.width) == Seen::Cap)
+        .collect();
     let mut raw = vec![(
         "CPU sparse",
         render_sparse(&SparseCells::new(active).unwrap(), cam, &exact),
@@ -189,26 +199,35 @@ fn the_traversals_settle_the_caps(spline: &Spline, active: &ActiveCells, cam: &C
         let mut r = GpuRenderer::new(&ctx, spline, active, exact, cam).unwrap();
         raw.push(("GPU traversal", r.render(cam, 1).unwrap().0));
     }
-    let cpu_colors = raw[0].1.color.clone();
     for (name, mut frame) in raw {
-        let drawn = (0..frame.depth.len()).filter(|&n| frame.is_cap(n)).count();
-        // Lit as the host lights them, within a code (f32 on the device).
-        let off = (0..frame.depth.len())
-            .filter(|&n| frame.is_cap(n))
-            .flat_map(|n| frame.color[n].iter().zip(&cpu_colors[n]).map(|(a, b)| a.abs_diff(*b)))
-            .max();
-        assert!(off <= Some(1), "{name}: cap colours {off:?} codes from the CPU's");
-        println!("{name}: drew {drawn} caps itself");
-        assert!(
-            drawn.abs_diff(caps) <= rim,
-            "{name}: drew {drawn} caps against the CPU frame's {caps}"
-        );
         assert_eq!(frame.caps.len(), frame.depth.len(), "{name}: each pixel's cap recorded");
+        let drawn = (0..frame.depth.len()).filter(|&n| frame.is_cap(n)).count();
+        let differ = (0..frame.depth.len())
+            .filter(|&n| frame.is_cap(n) != host_caps[n])
+            .count();
+        println!("{name}: drew {drawn} caps itself, {differ} pixels unlike the host's");
+        assert!(
+            drawn > 1000 && differ <= rim,
+            "{name}: {differ} pixels' caps unlike the host's"
+        );
+        let off = (0..frame.depth.len())
+            .filter(|&n| frame.is_cap(n) && host_caps[n])
+            .flat_map(|n| frame.color[n].iter().zip(&host.color[n]).map(|(a, b)| a.abs_diff(*b)))
+            .max();
+        assert!(off <= Some(1), "{name}: cap colours {off:?} codes from the host's");
         assert_eq!(
             cap_cuts(&mut frame, cam, &exact, spline),
             0,
             "{name}: the host's pass adds no cap"
         );
+    }
+    let sampled = spline.active_cells(ActiveSearch::Sampled { samples: 4 }, &NoProgress);
+    assert!(!sampled.is_complete());
+    let frame = render_sparse(&SparseCells::new(&sampled).unwrap(), cam, &exact);
+    assert!(frame.caps.is_empty(), "sampled cells settle no cap");
+    if let Some(ctx) = gpu() {
+        let mut r = GpuRenderer::new(&ctx, spline, &sampled, exact, cam).unwrap();
+        assert!(r.render(cam, 1).unwrap().0.caps.is_empty(), "nor on the GPU");
     }
 }
 
@@ -231,13 +250,11 @@ fn a_ball_cut_by_a_plane_shows_a_cap_disc_of_radius_sqrt_r2_minus_d2() {
     let rim = (2.0 * std::f64::consts::PI * rho / pixel_on_plane(&cam)) as usize;
     let all = frames(&spline, &active, &cam);
     agree_with_the_cpu(&all);
-    for (n, (name, out)) in all.into_iter().enumerate() {
+    for (name, out) in all {
         let (caps, expected) = check_cap(&name, &cam, &out, -1.0, rho, edge);
         assert!(caps.abs_diff(expected) < rim / 4, "{name}: {caps} against {expected}");
-        if n == 0 {
-            the_traversals_settle_the_caps(&spline, &active, &cam, caps, rim / 8);
-        }
     }
+    the_traversals_settle_the_caps(&spline, &active, &cam, rim / 8);
 }
 
 /// A shell between radii 0.55 and 0.85 cut at z = 0.2: its cap is the ring
@@ -254,12 +271,10 @@ fn a_shell_cut_by_a_plane_shows_a_ring() {
     let rims = (2.0 * std::f64::consts::PI * (inner + outer) / pixel_on_plane(&cam)) as usize;
     let all = frames(&spline, &active, &cam);
     agree_with_the_cpu(&all);
-    for (n, (name, out)) in all.into_iter().enumerate() {
+    the_traversals_settle_the_caps(&spline, &active, &cam, rims / 8);
+    for (name, out) in all {
         let (caps, expected) = check_cap(&name, &cam, &out, inner, outer, edge);
         assert!(caps.abs_diff(expected) < rims / 4, "{name}: {caps} against {expected}");
-        if n == 0 {
-            the_traversals_settle_the_caps(&spline, &active, &cam, caps, rims / 8);
-        }
         let centre = seen(&cam, &out, cam.width / 2, cam.height / 2);
         assert!(
             matches!(centre, Seen::Surface(x) if (x.z + 0.55).abs() < 0.01),

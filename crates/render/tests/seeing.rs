@@ -358,7 +358,8 @@ fn a_second_field_colours_each_hit_by_its_value_there() {
 /// within 2 codes of each other but for 1 % of them. The rest are hits on a
 /// cell face, where the Hessian of the quadratic pieces jumps: the traversal
 /// takes the cell it found the root in, the host the cell its rounded hit
-/// point falls in.
+/// point falls in. Not from the GPU's f16 coefficients, whose second
+/// differences are too coarse.
 #[test]
 fn the_traversal_finds_the_hits_curvature_as_the_host_does() {
     let (spline, active) = scene(Scene::Torus, 48);
@@ -377,6 +378,14 @@ fn the_traversal_finds_the_hits_curvature_as_the_host_does() {
         };
         let mut frames = vec![("CPU", on_cpu(&active, &cam, &settings))];
         frames.extend(on_gpu(&spline, &active, &cam, &settings).map(|f| ("GPU", f)));
+        // Not from f16 coefficients: the host finds it.
+        let half = RenderSettings {
+            precision: cellmarch_render::Precision::F16,
+            ..settings
+        };
+        if let Some(f16) = on_gpu(&spline, &active, &cam, &half) {
+            assert!(f16.quantities.is_none(), "no curvature from f16 coefficients");
+        }
         for (name, frame) in frames {
             traversal_curvature_is_the_hosts(name, kind, frame, &cam, &settings, fields);
         }

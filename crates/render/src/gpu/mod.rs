@@ -391,8 +391,8 @@ impl GpuRenderer {
         })?;
         self.ctx.check_alive()?;
         let (mut frame, extra) = self.ctx.blame_loss(targets.read(&self.ctx.device, &self.ctx.queue))?;
-        if let Pass::Traversal(_) = &self.pass {
-            TraversalAsks::of(&self.settings).finish(&mut frame, &extra);
+        if let Pass::Traversal(p) = &self.pass {
+            p.asks().finish(&mut frame, &extra);
         }
         Ok(frame)
     }

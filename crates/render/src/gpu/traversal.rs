@@ -99,12 +99,14 @@ pub const CAP_MARK: f32 = -3.0e38;
 pub const NO_QUANTITY: f32 = 3.0e38;
 
 impl TraversalAsks {
-    /// What a frame drawn with `settings` asks.
+    /// What a frame drawn with `settings` asks. No curvature from f16
+    /// coefficients, whose second differences are too coarse: the host's
+    /// pass finds it from the field.
     pub fn of(settings: &RenderSettings) -> Self {
         Self {
             caps: settings.clip.is_active(),
             curvature: match settings.shading.color_by {
-                ColorBy::Curvature(kind) => Some(kind),
+                ColorBy::Curvature(kind) if settings.precision != Precision::F16 => Some(kind),
                 _ => None,
             },
         }
@@ -210,6 +212,11 @@ pub struct Traversal {
     /// The hits buffer and the image size it is for, with the bind groups over it.
     frame: Option<FrameBuffers>,
     rect: PixelRect,
+    /// The cells are every cell the surface may cross
+    /// ([`ActiveCells::is_complete`]): the walk may settle caps.
+    complete: bool,
+    /// What the prepared frame asks, for its read-back ([`Traversal::asks`]).
+    asks: TraversalAsks,
 }
 
 struct FrameBuffers {
@@ -274,6 +281,8 @@ impl Traversal {
             grid: *active.grid(),
             frame: None,
             rect: PixelRect { x: 0..0, y: 0..0 },
+            complete: active.is_complete(),
+            asks: TraversalAsks::default(),
         })
     }
 
@@ -302,6 +311,7 @@ impl Traversal {
         self.store = upload(ctx, &store, plan);
         self.store_layout = store.layout;
         self.frame = None;
+        self.complete = active.is_complete();
         Ok(())
     }
 
@@ -337,6 +347,12 @@ impl Traversal {
             }
         };
         let signed = |c: [u32; 3]| c.map(|v| v as i32);
+        // Caps rest on every crossing being among the cells.
+        self.asks = TraversalAsks {
+            caps: asks.caps && self.complete,
+            ..asks
+        };
+        let asks = self.asks;
         let walk = WalkUniforms {
             brick_dims: l.brick_dims,
             chunk_shift: self.plan.shift,
@@ -377,6 +393,11 @@ impl Traversal {
             layout: &self.layout,
             entries: &entries,
         })
+    }
+
+    /// What the prepared frame asks of the walk: what its read-back finds.
+    pub fn asks(&self) -> TraversalAsks {
+        self.asks
     }
 
     /// Records the walk of the prepared frame's pixels.
