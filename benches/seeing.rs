@@ -29,16 +29,7 @@ fn var(name: &str, default: u32) -> u32 {
 
 /// The median of `runs` timings of `f`, milliseconds, after one warm-up.
 fn median_ms(runs: u32, mut f: impl FnMut()) -> f64 {
-    f();
-    let mut t: Vec<f64> = (0..runs.max(1))
-        .map(|_| {
-            let started = Instant::now();
-            f();
-            started.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    medians(runs, &mut [&mut f])[0]
 }
 
 /// A renderer drawing a frame of a camera with settings.

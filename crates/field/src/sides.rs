@@ -55,11 +55,8 @@ impl Sides {
             extent,
             entries: vec![OUTSIDE; len],
             partial: HashMap::new(),
-            uniform: coefficients
-                .brick_coords()
-                .iter()
-                .enumerate()
-                .map(|(slot, _)| uniform_side(coefficients.slot_values(slot)))
+            uniform: (0..coefficients.brick_count())
+                .map(|slot| uniform_side(coefficients.slot_values(slot)))
                 .collect(),
         };
         let mut known = vec![false; len];

@@ -248,38 +248,15 @@ impl InsideCursor<'_> {
     /// coefficient's sign, else its brick's side; one side too where all 27
     /// coefficients share their sign (the basis is positive).
     fn cell_side(&self, sides: &Sides, cell: [u32; 3]) -> CellSide {
-        if let Some(c) = self.spline.cell_bspline(cell) {
-            // All stored: fetched a brick at a time.
-            return match (c.iter().any(|&v| v >= 0.0), c.iter().any(|&v| v < 0.0)) {
-                (true, true) => CellSide::Coefficients(c),
-                (inside, _) => CellSide::Uniform(inside),
+        let Some(c) = self.spline.cell_bspline(cell) else {
+            // Not all stored: its central coefficient's side.
+            let inside = match sides.coefficient(&self.spline.coefficients, cell.map(|v| v + 1)) {
+                Ok(v) => v >= 0.0,
+                Err(inside) => inside,
             };
-        }
-        let coefficients = &self.spline.coefficients;
-        let mut c = [0.0; 27];
-        let (mut positive, mut negative) = (false, false);
-        for (n, value) in c.iter_mut().enumerate() {
-            let a = [
-                cell[0] + (n / 9) as u32,
-                cell[1] + (n / 3 % 3) as u32,
-                cell[2] + (n % 3) as u32,
-            ];
-            match sides.coefficient(coefficients, a) {
-                Ok(v) if !v.is_nan() => {
-                    *value = f64::from(v);
-                    positive |= v >= 0.0;
-                    negative |= v < 0.0;
-                }
-                _ => {
-                    let inside = match sides.coefficient(coefficients, cell.map(|v| v + 1)) {
-                        Ok(v) => v >= 0.0,
-                        Err(inside) => inside,
-                    };
-                    return CellSide::Uniform(inside);
-                }
-            }
-        }
-        match (positive, negative) {
+            return CellSide::Uniform(inside);
+        };
+        match (c.iter().any(|&v| v >= 0.0), c.iter().any(|&v| v < 0.0)) {
             (true, true) => CellSide::Coefficients(c),
             (inside, _) => CellSide::Uniform(inside),
         }

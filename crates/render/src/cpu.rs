@@ -234,17 +234,14 @@ pub(crate) fn render_traced(
                         cap: faces.is_some_and(|f| f.entry(camera.eye, d, &keep).is_some()),
                         curvature,
                     };
+                    let traced = match keep.is_empty() {
+                        true => Traced::from(None),
+                        false => trace(d, (keep.near, keep.far), asked),
+                    };
                     let at = row + px as usize;
                     if let Some(cap) = band.caps.get_mut(at) {
                         // A ray that enters no clip face in the domain shows no cap.
-                        *cap = CapState::NoCap;
-                    }
-                    if keep.is_empty() {
-                        continue;
-                    }
-                    let traced = trace(d, (keep.near, keep.far), asked);
-                    if let (Some(cap), true) = (band.caps.get_mut(at), asked.cap) {
-                        *cap = traced.cap;
+                        *cap = if asked.cap { traced.cap } else { CapState::NoCap };
                     }
                     if let Some(q) = band.quantities.get_mut(at) {
                         *q = traced.quantity;
