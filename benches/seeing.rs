@@ -8,12 +8,14 @@
 //! caps (the capped frame, drawn by the renderer where it can and finished by
 //! the host's pass, less the clipped frame, and that as a share of the plain
 //! frame); colouring by curvature and by a second field (the coloured frame,
-//! the renderer's part and the host's, less the plain frame, and its share);
+//! the renderer's part and the host's, less the plain frame, and its share;
+//! the renderers hold the second field, as `cellmarch render` has them);
 //! these five timed in turn, run after run, so that the machine's drift falls
-//! on all alike; two levels (0 and 0.02, a thinner shell
-//! inside the wall, at opacities 0.5 and 1: both frames and their composite,
-//! against the plain frame); the anti-aliased picture at N = 2, 3, 4 (N^2
-//! frames, and one more for even N, with their read-backs).
+//! on all alike, each difference the median of the runs' differences; two
+//! levels (0 and 0.02, a thinner shell inside the wall, at opacities 0.5 and
+//! 1: both frames and their composite, against the plain frame); the
+//! anti-aliased picture at N = 2, 3, 4 (N^2 frames, and one more for even N,
+//! with their read-backs).
 
 use std::time::Instant;
 
@@ -29,7 +31,20 @@ fn var(name: &str, default: u32) -> u32 {
 
 /// The median of `runs` timings of `f`, milliseconds, after one warm-up.
 fn median_ms(runs: u32, mut f: impl FnMut()) -> f64 {
-    medians(runs, &mut [&mut f])[0]
+    median(timings(runs, &mut [&mut f]).swap_remove(0))
+}
+
+/// The median of `v` (reordered).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The median over the runs of each run's `a` less its `b`: the difference
+/// of two interleaved timings, run by run, so that the machine's slow drift
+/// cancels.
+fn median_difference(a: &[f64], b: &[f64]) -> f64 {
+    median(a.iter().zip(b).map(|(a, b)| a - b).collect())
 }
 
 /// A renderer drawing a frame of a camera with settings.
@@ -58,8 +73,8 @@ fn main() {
     let gpu = GpuContext::from_env()
         .inspect_err(|e| eprintln!("bench seeing: no GPU rows: {e}"))
         .ok();
-    let mut renderers = drawers(&spline, &active, &settings, &camera, gpu.as_ref());
-    let seconds = drawers(&inner, &inner_active, &settings, &camera, gpu.as_ref());
+    let mut renderers = drawers(&spline, &active, Some(&values), &settings, &camera, gpu.as_ref());
+    let seconds = drawers(&inner, &inner_active, None, &settings, &camera, gpu.as_ref());
     println!("holey sphere {res}^3, exact, {size}x{size}; median of {runs} runs");
     println!();
     println!(
@@ -76,15 +91,22 @@ fn main() {
     }
 }
 
-/// The CPU sparse traversal of `active`, and where there is a device its GPU traversal.
+/// The CPU sparse traversal of `active`, and where there is a device its GPU
+/// traversal, holding the second field `values` where given.
 fn drawers<'a>(
     spline: &'a Spline,
     active: &'a ActiveCells,
+    values: Option<&Spline>,
     settings: &RenderSettings,
     camera: &Camera,
     gpu: Option<&'a GpuContext>,
 ) -> Vec<(String, Draw<'a>)> {
-    let sparse = SparseCells::new(active).expect("the cells fit");
+    let mut sparse = SparseCells::new(active).expect("the cells fit");
+    // As `cellmarch render --clip` keeps them: the caps settled at each ray's entry.
+    sparse.keep_sides(spline).expect("the sides fit");
+    if let Some(values) = values {
+        sparse.keep_values(values).expect("the second field fits");
+    }
     let mut out: Vec<(String, Draw)> = vec![(
         "CPU sparse".into(),
         Box::new(move |c: &Camera, s: &RenderSettings| render_sparse(&sparse, c, s)),
@@ -92,6 +114,9 @@ fn drawers<'a>(
     if let Some(ctx) = gpu {
         let label = format!("GPU traversal ({})", ctx.adapter.name);
         let mut r = GpuRenderer::new(ctx, spline, active, *settings, camera).expect("the renderer");
+        if let Some(values) = values {
+            r.keep_values(active, values).expect("the second field fits");
+        }
         let draw = move |c: &Camera, s: &RenderSettings| {
             r.set_settings(*s).expect("the settings");
             r.render(c, 1).expect("a frame").0
@@ -109,9 +134,9 @@ struct Fields<'a> {
     second: Draw<'a>,
 }
 
-/// The medians of `runs` timings of each of `fs`, milliseconds, after one
-/// warm-up each, run in turn so that the machine's drift falls on all alike.
-fn medians(runs: u32, fs: &mut [&mut dyn FnMut()]) -> Vec<f64> {
+/// `runs` timings of each of `fs`, milliseconds, after one warm-up each, run
+/// in turn so that the machine's drift falls on all alike.
+fn timings(runs: u32, fs: &mut [&mut dyn FnMut()]) -> Vec<Vec<f64>> {
     let mut times = vec![Vec::new(); fs.len()];
     for f in fs.iter_mut() {
         f();
@@ -124,12 +149,6 @@ fn medians(runs: u32, fs: &mut [&mut dyn FnMut()]) -> Vec<f64> {
         }
     }
     times
-        .into_iter()
-        .map(|mut t| {
-            t.sort_by(f64::total_cmp);
-            t[t.len() / 2]
-        })
-        .collect()
 }
 
 fn row(name: &str, draw: &mut Draw, fields_of: Fields<'_>, camera: &Camera, settings: &RenderSettings, runs: u32) {
@@ -164,7 +183,7 @@ fn row(name: &str, draw: &mut Draw, fields_of: Fields<'_>, camera: &Camera, sett
         (coloured(ColorBy::Curvature(Curvature::Mean)), coloured(ColorBy::Field));
     let draw = std::cell::RefCell::new(draw);
     let frame = |s: &RenderSettings| (draw.borrow_mut())(camera, s);
-    let t = medians(
+    let t = timings(
         runs,
         &mut [
             &mut || {
@@ -184,7 +203,8 @@ fn row(name: &str, draw: &mut Draw, fields_of: Fields<'_>, camera: &Camera, sett
             },
         ],
     );
-    let [plain, clipped, capped, curvature, field] = [t[0], t[1], t[2], t[3], t[4]];
+    let (plain, clipped) = (median(t[0].clone()), median(t[1].clone()));
+    let [caps, curvature, field] = [(2, 1), (3, 0), (4, 0)].map(|(a, b)| median_difference(&t[a], &t[b]));
     let levels = median_ms(runs, || {
         let layers = [(frame(settings), 0.5), (second(camera, settings), 1.0)];
         composite_levels(&layers, settings.shading.background).expect("composited");
@@ -197,14 +217,14 @@ fn row(name: &str, draw: &mut Draw, fields_of: Fields<'_>, camera: &Camera, sett
         })
     };
     let share = |ms: f64| format!("{ms:.1} ms ({:.0} %)", 100.0 * ms / plain);
-    let extra = |ms: f64, over: f64| format!("{:+.1} ms ({:+.0} %)", ms - over, 100.0 * (ms - over) / plain);
+    let extra = |ms: f64| format!("{ms:+.1} ms ({:+.0} %)", 100.0 * ms / plain);
     let times = |ms: f64| format!("{ms:.0} ms ({:.1}x)", ms / plain);
     println!(
         "| {name} | {plain:.1} ms | {} | {} | {} | {} | {} | {} | {} | {} |",
         share(clipped),
-        extra(capped, clipped),
-        extra(curvature, plain),
-        extra(field, plain),
+        extra(caps),
+        extra(curvature),
+        extra(field),
         times(levels),
         times(aa(2)),
         times(aa(3)),

@@ -42,13 +42,17 @@ struct Walk {
     settle_caps: u32,
     // The curvature to find at the hits: 0 none, else `CURVATURE_*`.
     curvature: u32,
-    walk_pad0: u32,
-    walk_pad1: u32,
+    // Word address of the second field's coefficients (SUB_COEFFICIENTS f32
+    // per sub-brick, in the sub-bricks' order).
+    values_base: u32,
+    // 1: find the second field's value at the hits.
+    field: u32,
 };
 
 @group(0) @binding(1) var<uniform> walk: Walk;
 // Per traced pixel: the distance of its hit (or -1) with what the walk settled
-// there (the curvature, NO_QUANTITY, or CAP_MARK), and the gradient there with
+// there (the curvature or second field's value, NO_QUANTITY, or CAP_MARK),
+// and the gradient there with
 // the work.
 @group(0) @binding(2) var hit_distance: texture_storage_2d<rg32float, write>;
 @group(0) @binding(3) var hit_gradient: texture_storage_2d<rgba32float, write>;
@@ -352,6 +356,9 @@ fn next_active_cell(w: ptr<function, Walker>, found: ptr<function, Found>, t_end
     return false;
 }
 
+// The word of the loaded cell's first coefficient of the second field.
+var<private> found_values: u32;
+
 // Loads into `coef` the active cell `found`, and sets the ray's cell-local
 // start (from the eye's cell in exact integer offsets).
 fn load_found(found: Found) {
@@ -361,6 +368,8 @@ fn load_found(found: Found) {
     // The sub-bricks stored before the cell's.
     let slot = head_word(found.record + RECORD_FIRST_SUB) + countOneBits(occupied & ((1u << sub) - 1u));
     load_cell(walk.coef_base + slot * walk.sub_words, found.at % SUB_EDGE_CELLS);
+    found_values = walk.values_base + slot * SUB_COEFFICIENTS
+        + dot(found.at % SUB_EDGE_CELLS, vec3<u32>(SUB_EDGE_COEFFICIENTS * SUB_EDGE_COEFFICIENTS, SUB_EDGE_COEFFICIENTS, 1u));
     let cell_rel = vec3<f32>(found.origin + vec3<i32>(found.at) - frame.eye_cell);
     seg_local = (frame.eye_frac + ray_dir_cells * found.t0) - cell_rel;
 }
@@ -446,6 +455,8 @@ fn cs_main(@builtin(global_invocation_id) id: vec3<u32>) {
         gradient = gradient_at(hit_s);
         if walk.curvature != 0u {
             settled = curvature_at(gradient, hessian_at(hit_s), walk.curvature);
+        } else if walk.field != 0u {
+            settled = value_at(local_at(hit_s));
         }
     }
     textureStore(hit_distance, pixel, vec4<f32>(select(-1.0, t, t >= 0.0), settled, 0.0, 0.0));
@@ -479,4 +490,39 @@ fn curvature_at(g: vec3<f32>, h: mat3x3<f32>, kind: u32) -> f32 {
         return NO_QUANTITY;
     }
     return value;
+}
+
+// The quadratic B-spline's three weights at local u (`segment_weights`).
+fn spline_weights(u: f32) -> vec3<f32> {
+    let v = 1.0 - u;
+    return vec3<f32>(0.5 * v * v, 0.5 + u * v, 0.5 * u * u);
+}
+
+// The second field at local point `u` of the loaded cell (`found_values`),
+// from its 27 B-spline coefficients; NO_QUANTITY where the field stores one
+// of them not (VALUE_MISSING, compared as bits) or the value is not finite:
+// the twin of `Spline::local_value`.
+fn value_at(u: vec3<f32>) -> f32 {
+    let e = SUB_EDGE_COEFFICIENTS;
+    let wx = spline_weights(u.x);
+    let wy = spline_weights(u.y);
+    let wz = spline_weights(u.z);
+    var sum = 0.0;
+    var missing = false;
+    for (var i = 0u; i < 3u; i++) {
+        for (var j = 0u; j < 3u; j++) {
+            let row = found_values + (i * e + j) * e;
+            var line = vec3<f32>(0.0);
+            for (var k = 0u; k < 3u; k++) {
+                let word = store_word(row + k);
+                missing = missing || word == VALUE_MISSING;
+                line[k] = bitcast<f32>(word);
+            }
+            sum += wx[i] * wy[j] * dot(line, wz);
+        }
+    }
+    if missing || !(abs(sum) < 1e37) {
+        return NO_QUANTITY;
+    }
+    return sum;
 }

@@ -158,7 +158,8 @@ fn render_levels_of(
             }
         })
         .collect();
-    let (mut drawers, renderer, adapter, reason) = level_drawers(choice, args, &splines, &actives, &camera)?;
+    let (mut drawers, renderer, adapter, reason) =
+        level_drawers(choice, args, &splines, &actives, values.as_ref(), &camera)?;
     let started = Instant::now();
     let mut centre_ms = vec![0.0; levels.len()];
     let mut hits = vec![0; levels.len()];
@@ -225,19 +226,23 @@ impl LevelDrawer {
 }
 
 /// Each level's drawer on `choice`'s renderer (under `auto`, the CPU's where
-/// the device refuses a level), with the renderer's name, adapter and reason.
+/// the device refuses a level; the CPU's hold `values`, the field to colour
+/// by), with the renderer's name, adapter and reason.
 fn level_drawers(
     choice: &RendererChoice,
     args: &RenderArgs,
     splines: &[Spline],
     actives: &[ActiveCells],
+    values: Option<&Spline>,
     camera: &Camera,
 ) -> Result<(Vec<LevelDrawer>, &'static str, String, String)> {
     let on_cpu = |reason: String| -> Result<_> {
         eprintln!("note: renderer cpu: {reason}");
         let drawers = (splines.iter().zip(actives))
             .map(|(spline, active)| {
-                CpuCells::new(settings(args).method, spline, active, Some(args.input.res)).map(LevelDrawer::Cpu)
+                let mut cells = CpuCells::new(settings(args).method, spline, active, Some(args.input.res))?;
+                cells.settle_caps(spline, &settings(args))?;
+                Ok(LevelDrawer::Cpu(cells.with_values(values)?))
             })
             .collect::<Result<_>>()?;
         let adapter = format!("CPU ({} threads)", rayon::current_num_threads());
@@ -248,7 +253,11 @@ fn level_drawers(
     };
     let fall_back = args.renderer_kind() == RendererKind::Auto && args.gpu_only_setting().is_none();
     let made: Result<Vec<LevelDrawer>> = (splines.iter().zip(actives))
-        .map(|(spline, active)| Ok(LevelDrawer::Gpu(gpu_renderer(ctx, spline, active, camera, args)?)))
+        .map(|(spline, active)| {
+            Ok(LevelDrawer::Gpu(gpu_renderer(
+                ctx, spline, active, values, camera, args,
+            )?))
+        })
         .collect();
     match made {
         Ok(drawers) => {
@@ -289,6 +298,27 @@ impl CpuCells {
                 dense: Vec::new(),
             },
         })
+    }
+
+    /// These cells holding the second field `values` of `--color-by field`
+    /// where given, so that the sparse traversal finds its value at each hit.
+    pub(crate) fn with_values(mut self, values: Option<&Spline>) -> Result<Self> {
+        if let (Some(cells), Some(values)) = (&mut self.sparse, values) {
+            cells.keep_values(values)?;
+        }
+        Ok(self)
+    }
+
+    /// Keeps with the sparse traversal's cells the sides of `spline` (whose
+    /// cells these are) outside them where `settings` clip, so that it
+    /// settles each clipped ray's cap where the ray enters the kept region.
+    pub(crate) fn settle_caps(&mut self, spline: &Spline, settings: &RenderSettings) -> Result<()> {
+        if let Some(cells) = &mut self.sparse
+            && settings.clip.is_active()
+        {
+            cells.keep_sides(spline)?;
+        }
+        Ok(())
     }
 
     /// Whether these are the dense cells of `conventional`.
@@ -525,17 +555,22 @@ pub fn camera(args: &RenderArgs, spline: &Spline) -> Camera {
     c
 }
 
-/// A renderer of `args` on `ctx`, uploaded for `camera`, with the outlines where asked.
+/// A renderer of `args` on `ctx`, uploaded for `camera`, with the outlines where asked
+/// and the second field `values` to colour by where given.
 pub fn gpu_renderer(
     ctx: &GpuContext,
     spline: &Spline,
     active: &ActiveCells,
+    values: Option<&Spline>,
     camera: &Camera,
     args: &RenderArgs,
 ) -> Result<GpuRenderer, cellmarch_render::RenderError> {
     let mut renderer = GpuRenderer::new(ctx, spline, active, settings(args), camera)?;
     if args.outlines {
         renderer.set_outlines(Some(active))?;
+    }
+    if let Some(values) = values {
+        renderer.keep_values(active, values)?;
     }
     Ok(renderer)
 }
@@ -548,7 +583,7 @@ fn render_on_gpu(
     args: &RenderArgs,
     reason: String,
 ) -> Result<Rendered> {
-    let mut renderer = gpu_renderer(ctx, fields.shape, active, camera, args)?;
+    let mut renderer = gpu_renderer(ctx, fields.shape, active, fields.values, camera, args)?;
     let started = Instant::now();
     let mut timing = None;
     let (output, legend) = render_antialiased(camera, &settings(args), fields, |cam| {
@@ -587,7 +622,9 @@ fn render_on_cpu(
     args: &RenderArgs,
     reason: String,
 ) -> Result<Rendered> {
-    let cells = CpuCells::new(settings.method, fields.shape, active, Some(args.input.res))?;
+    let mut cells =
+        CpuCells::new(settings.method, fields.shape, active, Some(args.input.res))?.with_values(fields.values)?;
+    cells.settle_caps(fields.shape, settings)?;
     let draw = |cam: &Camera| cells.draw(fields.shape, settings, cam);
     let started = Instant::now();
     let mut times = Vec::new();

@@ -179,20 +179,28 @@ pub fn curvature_of(g: DVec3, h: DMat3, kind: Curvature) -> Option<f64> {
     if g2.is_nan() || g2 <= 1e-24 || g2.is_infinite() {
         return None;
     }
-    let trace = h.x_axis.x + h.y_axis.y + h.z_axis.z;
-    // Goldman 2005, for F = -f (which grows outwards): H = div(n) / 2.
-    let mean = -(g2 * trace - g.dot(h * g)) / (2.0 * g2 * g2.sqrt());
-    // g^T adj(H) g: the rows of the adjugate are cross products of the columns.
-    let adj_g = DVec3::new(
-        h.y_axis.cross(h.z_axis).dot(g),
-        h.z_axis.cross(h.x_axis).dot(g),
-        h.x_axis.cross(h.y_axis).dot(g),
-    );
-    let gaussian = g.dot(adj_g) / (g2 * g2);
+    // Only the kind asked: a frame finds one at every hit.
+    let mean = || {
+        let trace = h.x_axis.x + h.y_axis.y + h.z_axis.z;
+        // Goldman 2005, for F = -f (which grows outwards): H = div(n) / 2.
+        -(g2 * trace - g.dot(h * g)) / (2.0 * g2 * g2.sqrt())
+    };
+    let gaussian = || {
+        // g^T adj(H) g: the rows of the adjugate are cross products of the columns.
+        let adj_g = DVec3::new(
+            h.y_axis.cross(h.z_axis).dot(g),
+            h.z_axis.cross(h.x_axis).dot(g),
+            h.x_axis.cross(h.y_axis).dot(g),
+        );
+        g.dot(adj_g) / (g2 * g2)
+    };
     let value = match kind {
-        Curvature::Mean => mean,
-        Curvature::Gaussian => gaussian,
-        Curvature::Max => mean.abs() + (mean * mean - gaussian).max(0.0).sqrt(),
+        Curvature::Mean => mean(),
+        Curvature::Gaussian => gaussian(),
+        Curvature::Max => {
+            let m = mean();
+            m.abs() + (m * m - gaussian()).max(0.0).sqrt()
+        }
     };
     value.is_finite().then_some(value)
 }
@@ -240,22 +248,28 @@ pub fn color_hits(
         _ => (quantities(output, camera, shading.color_by, fields)?, false),
     };
     let range = shading.color_range.unwrap_or_else(|| {
-        let found = values.iter().filter(|v| !v.is_nan()).map(|&v| f64::from(v)).collect();
-        range_of(found, map.is_diverging())
+        let mut found: Vec<f32> = values.iter().copied().filter(|v| !v.is_nan()).collect();
+        range_of(&mut found, f32::total_cmp, map.is_diverging())
     });
     let light = settings.light_direction(&camera.frame());
     let ambient = shading.ambient;
     let lookup = map.linear_lookup();
     let last = (LOOKUP_STEPS - 1) as f64;
+    // t in 0..1 to the nearest lookup step, from the value.
+    let (lo, scale) = (range[0], last / (range[1] - range[0]));
     output
         .color
-        .par_iter_mut()
-        .zip(&values)
-        .zip(&output.normals)
-        .for_each(|((pixel, &v), normal)| {
-            if !v.is_nan() {
-                let t = ((f64::from(v) - range[0]) / (range[1] - range[0])).clamp(0.0, 1.0);
-                let albedo = lookup[(t * last).round() as usize];
+        .par_chunks_mut(MAP_CHUNK)
+        .zip(values.par_chunks(MAP_CHUNK))
+        .zip(output.normals.par_chunks(MAP_CHUNK))
+        .for_each(|((pixels, values), normals)| {
+            for ((pixel, &v), normal) in pixels.iter_mut().zip(values).zip(normals) {
+                if v.is_nan() {
+                    continue;
+                }
+                // Clamped first, so that the cast rounds a value in 0..=last.
+                let step = ((f64::from(v) - lo) * scale).clamp(0.0, last) + 0.5;
+                let albedo = lookup[step as usize];
                 let lit = shade(DVec3::from(normal.map(f64::from)), light, ambient, albedo);
                 let [r, g, b] = lit.map(to_srgb8);
                 *pixel = [r, g, b, 255];
@@ -352,22 +366,30 @@ fn quantities(
 /// Pixels per side of the tiles [`quantities`] visits in turn.
 const QUANTITY_TILE: usize = 8;
 
+/// Pixels per parallel task of [`color_hits`]' mapping.
+const MAP_CHUNK: usize = 16 * 1024;
+
 /// The 2nd and 98th percentiles of the values (symmetric about 0 when
 /// `symmetric`), widened where they coincide; (-1, 1) when there are none.
 pub fn frame_range(values: &[Option<f64>], symmetric: bool) -> [f64; 2] {
-    range_of(values.iter().flatten().copied().collect(), symmetric)
+    let mut found: Vec<f64> = values.iter().flatten().copied().collect();
+    range_of(&mut found, f64::total_cmp, symmetric)
 }
 
-/// [`frame_range`] of the values `v` (reordered).
-fn range_of(mut v: Vec<f64>, symmetric: bool) -> [f64; 2] {
+/// [`frame_range`] of the values `v` (none NaN; reordered), ordered by `order`.
+fn range_of<T: Copy + Into<f64>>(v: &mut [T], order: fn(&T, &T) -> std::cmp::Ordering, symmetric: bool) -> [f64; 2] {
     if v.is_empty() {
         return [-1.0, 1.0];
     }
-    let mut at = |q: f64| {
-        let k = ((v.len() - 1) as f64 * q).round() as usize;
-        *v.select_nth_unstable_by(k, f64::total_cmp).1
+    let rank = |q: f64| ((v.len() - 1) as f64 * q).round() as usize;
+    let (k_lo, k_hi) = (rank(0.02), rank(0.98));
+    let (_, lo, above) = v.select_nth_unstable_by(k_lo, order);
+    let mut lo: f64 = (*lo).into();
+    // The upper rank among the values above the lower one.
+    let mut hi: f64 = match k_hi.checked_sub(k_lo + 1) {
+        Some(k) => (*above.select_nth_unstable_by(k, order).1).into(),
+        None => lo,
     };
-    let (mut lo, mut hi) = (at(0.02), at(0.98));
     if symmetric {
         let m = lo.abs().max(hi.abs());
         (lo, hi) = (-m, m);

@@ -10,7 +10,7 @@ use crate::clip::{CapFaces, CapLook, ClipSpan};
 use crate::dense::linear_index;
 use crate::march::{march_cell, march_segment, ray_box, shade, to_srgb8};
 use crate::output::{CapState, HitQuantities, RenderOutput};
-use crate::settings::{ColorBy, Curvature, Method, RenderSettings};
+use crate::settings::{ColorBy, Method, RenderSettings};
 
 /// A surface point seen by one pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -139,26 +139,28 @@ pub(crate) struct Asked {
     /// settle its cap, from the side of f where it first meets an active cell
     /// (the cells before it hold no crossing, so f keeps one sign up to it).
     pub cap: bool,
-    /// The curvature to find at the hit.
-    pub curvature: Option<Curvature>,
+    /// The colouring's quantity to find at the hit ([`ColorBy::is_mapped`]).
+    pub quantity: Option<ColorBy>,
 }
 
 impl Asked {
     /// The hit alone.
     pub(crate) const HIT: Asked = Asked {
         cap: false,
-        curvature: None,
+        quantity: None,
     };
 }
 
-/// What a renderer's trace can settle itself: caps, and the curvature at its
-/// hits.
+/// What a renderer's trace can settle itself: caps, and the colouring's
+/// quantity at its hits.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Settles<'a> {
     /// The field's grid, where the trace settles caps.
     pub caps: Option<&'a Grid>,
     /// Whether the trace finds the curvature at its hits.
     pub curvature: bool,
+    /// Whether the trace finds the second field's value at its hits.
+    pub field: bool,
 }
 
 impl Settles<'_> {
@@ -166,11 +168,12 @@ impl Settles<'_> {
     pub(crate) const NOTHING: Settles<'static> = Settles {
         caps: None,
         curvature: false,
+        field: false,
     };
 }
 
 /// [`render_pixels`] with a trace that may settle caps and find the
-/// colouring's curvature itself (`settles`), recorded in
+/// colouring's quantity itself (`settles`), recorded in
 /// [`RenderOutput::caps`] and [`RenderOutput::quantities`].
 pub(crate) fn render_traced(
     camera: &Camera,
@@ -193,13 +196,14 @@ pub(crate) fn render_traced(
     );
     let faces = settles.caps.filter(|_| clipped).map(|grid| CapFaces::new(camera, grid));
     let cap_look = CapLook::new(camera, settings);
-    let curvature = match sh.color_by {
-        ColorBy::Curvature(kind) if settles.curvature => Some(kind),
+    let quantity = match sh.color_by {
+        ColorBy::Curvature(_) if settles.curvature => Some(sh.color_by),
+        ColorBy::Field if settles.field => Some(sh.color_by),
         _ => None,
     };
     let pixels = out.color.len();
     let mut caps = vec![CapState::Open; if faces.is_some() { pixels } else { 0 }];
-    let mut quantities = vec![f32::NAN; if curvature.is_some() { pixels } else { 0 }];
+    let mut quantities = vec![f32::NAN; if quantity.is_some() { pixels } else { 0 }];
     let w = camera.width as usize;
     let band = TILE * w;
     let bands: Vec<Band> = out
@@ -232,7 +236,7 @@ pub(crate) fn render_traced(
                     };
                     let asked = Asked {
                         cap: faces.is_some_and(|f| f.entry(camera.eye, d, &keep).is_some()),
-                        curvature,
+                        quantity,
                     };
                     let traced = match keep.is_empty() {
                         true => Traced::from(None),
@@ -262,10 +266,7 @@ pub(crate) fn render_traced(
         }
     });
     out.caps = caps;
-    out.quantities = curvature.map(|kind| HitQuantities {
-        of: ColorBy::Curvature(kind),
-        values: quantities,
-    });
+    out.quantities = quantity.map(|of| HitQuantities { of, values: quantities });
     out
 }
 

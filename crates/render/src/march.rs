@@ -100,11 +100,10 @@ pub fn to_srgb8(linear: f64) -> u8 {
     let table = srgb8_table();
     let c = linear.clamp(0.0, 1.0);
     // NaN goes to bucket 0 and code 0, as the formula gives it.
-    let mut code = table.bucket_start[((c * SRGB_BUCKETS as f64) as usize).min(SRGB_BUCKETS - 1)];
-    while code < 255 && c >= table.steps[usize::from(code)] {
-        code += 1;
-    }
-    code
+    let code = table.bucket_start[((c * SRGB_BUCKETS as f64) as usize).min(SRGB_BUCKETS - 1)];
+    // At most one step (`SRGB_BUCKETS`), taken without a branch.
+    let up = (code < 255) & (c >= table.steps[usize::from(code.min(254))]);
+    code + u8::from(up)
 }
 
 /// 8-bit sRGB to linear, the inverse of [`to_srgb8`]'s formula (looked up).

@@ -21,7 +21,9 @@
 //! cell's surface box, or the `proposed` march over the whole cell. Tiles of
 //! pixels run in parallel (rayon, [`crate::cpu`]'s `render_pixels`).
 
-use cellmarch_field::{ActiveCells, BernsteinCell, Grid, SurfaceBox};
+mod sides;
+
+use cellmarch_field::{ActiveCells, BernsteinCell, Grid, Spline, SurfaceBox};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::DVec3;
@@ -35,7 +37,7 @@ use crate::cpu::{
 use crate::error::RenderError;
 use crate::march::march_cell;
 use crate::output::{CapState, RenderOutput};
-use crate::settings::{Curvature, RenderSettings};
+use crate::settings::{ColorBy, RenderSettings};
 
 /// Cells along one edge of a brick of the sparse traversal ([`SparseCells`]).
 pub const SPARSE_BRICK_EDGE_CELLS: u32 = 8;
@@ -227,6 +229,12 @@ pub struct SparseCells {
     /// The cells are every cell the surface may cross
     /// ([`ActiveCells::is_complete`]): the traversal may settle caps.
     complete: bool,
+    /// A second field's Bernstein form in each active cell, in the cells'
+    /// order ([`SparseCells::keep_values`]), NaN where it stores none.
+    values: Option<Vec<BernsteinCell>>,
+    /// The side of every point outside the active cells
+    /// ([`SparseCells::keep_sides`]).
+    sides: Option<sides::OutsideSides>,
 }
 
 impl SparseCells {
@@ -335,7 +343,80 @@ impl SparseCells {
             cells,
             bounds: (lo, hi),
             complete: active.is_complete(),
+            values: None,
+            sides: None,
         })
+    }
+
+    /// Keeps the side of f = 0 of every inactive cell and empty brick, from
+    /// the field `spline` these cells are of, so that the traversal settles
+    /// every clipped ray's cap where it enters the kept region, at once (not
+    /// only where it first meets an active cell): f at the entry, from the
+    /// active cell there or the side kept. Only where the cells are every
+    /// cell the surface may cross ([`ActiveCells::is_complete`]): there an
+    /// inactive cell, and a face-connected run of empty bricks, lie wholly on
+    /// one side. Once kept, they stay. Returns whether the sides are kept:
+    /// not for incomplete cells, nor where the field cannot tell a side
+    /// somewhere (beyond its band, where its table of sides did not fit).
+    /// Refused with [`RenderError::BadSetting`] where the grids' cells differ
+    /// and with [`RenderError::HostMemory`] where the sides would not fit.
+    pub fn keep_sides(&mut self, spline: &Spline) -> Result<bool, RenderError> {
+        let (a, b) = (spline.grid().dims, self.grid.dims);
+        if a != b {
+            return Err(RenderError::BadSetting {
+                what: "--clip",
+                message: format!("the field's grid is {a:?} cells; the cells' is {b:?} (expected the same grid)"),
+            });
+        }
+        if !self.complete || self.sides.is_some() {
+            return Ok(self.sides.is_some());
+        }
+        check_host_memory(sides::sides_bytes(self), || {
+            format!("the sides of f outside {} active cells", self.cells.len())
+        })?;
+        self.sides = sides::OutsideSides::new(self, spline);
+        Ok(self.sides.is_some())
+    }
+
+    /// Keeps the second field `values` (on this grid) in each active cell, so
+    /// that the traversal finds its value at its hits ([`ColorBy::Field`])
+    /// from the hit cell's polynomial, with no host pass; NaN where `values`
+    /// stores no coefficients (outside a band-limited field's band). Refused
+    /// with [`RenderError::BadSetting`] where the grids' cells differ and with
+    /// [`RenderError::HostMemory`] where the forms would not fit.
+    pub fn keep_values(&mut self, values: &Spline) -> Result<(), RenderError> {
+        let (a, b) = (values.grid().dims, self.grid.dims);
+        if a != b {
+            return Err(RenderError::BadSetting {
+                what: "--color-by field",
+                message: format!("its grid is {a:?} cells; the rendered field's is {b:?} (expected the same grid)"),
+            });
+        }
+        let needed = (self.cells.len() * (size_of::<BernsteinCell>() + size_of::<[u32; 3]>())) as u64;
+        check_host_memory(needed, || {
+            format!("the second field's polynomials in {} active cells", self.cells.len())
+        })?;
+        let missing = BernsteinCell([f32::NAN; 27]);
+        let forms = (self.cell_indices().par_iter())
+            .map(|&c| values.cell_bernstein(c).unwrap_or(missing))
+            .collect();
+        self.values = Some(forms);
+        Ok(())
+    }
+
+    /// The grid index of each active cell, in the cells' order.
+    fn cell_indices(&self) -> Vec<[u32; 3]> {
+        let mut out = vec![[0; 3]; self.cells.len()];
+        let n = SPARSE_BRICK_EDGE_CELLS;
+        for (b, record) in sides::record_bricks(self).into_iter().zip(&self.bricks) {
+            let origin = b.map(|v| v * n);
+            for bit in 0..n * n * n {
+                if let Some(at) = record.cell(bit) {
+                    out[at] = [origin[0] + bit % n, origin[1] + bit / n % n, origin[2] + bit / (n * n)];
+                }
+            }
+        }
+        out
     }
 
     /// The grid.
@@ -343,11 +424,14 @@ impl SparseCells {
         &self.grid
     }
 
-    /// Bytes held: the brick table, the brick records and the cells.
+    /// Bytes held: the brick table, the brick records, the cells, and any
+    /// second field's forms and sides kept with them.
     pub fn bytes(&self) -> u64 {
         (self.table.len() * size_of::<u32>()
             + self.bricks.len() * size_of::<Brick>()
-            + self.cells.len() * size_of::<Cell>()) as u64
+            + self.cells.len() * size_of::<Cell>()
+            + self.values.as_ref().map_or(0, |v| v.len() * size_of::<BernsteinCell>())) as u64
+            + self.sides.as_ref().map_or(0, sides::OutsideSides::bytes)
     }
 
     /// Bricks with at least one active cell.
@@ -374,14 +458,28 @@ impl SparseCells {
     }
 
     /// [`SparseCells::trace`], settling what `asked` asks: the cap, from f's
-    /// side at the start of the first active cell the ray meets, and the
-    /// curvature at the hit, from the hit cell's polynomial.
+    /// side at the ray's entry where the sides are kept
+    /// ([`SparseCells::keep_sides`]), else at the start of the first active
+    /// cell the ray meets; and the colouring's quantity at the hit, from the
+    /// hit cell's polynomials.
     pub(crate) fn trace_asked(&self, o: DVec3, d: DVec3, keep: RaySpan, solver: SegmentSolver, asked: Asked) -> Traced {
         let mut traced = Traced::from(None);
         if self.cells.is_empty() {
             return traced;
         }
         let ray = Ray::new(o, d, self.grid.h);
+        let mut asked = asked;
+        if asked.cap
+            && let Some(sides) = &self.sides
+        {
+            // f's side where the ray enters the kept region, from the store.
+            let inside = sides.is_inside(self, ray.o + ray.d * keep.0);
+            traced.cap = if inside { CapState::Cap } else { CapState::NoCap };
+            if inside {
+                return traced;
+            }
+            asked.cap = false;
+        }
         let (t0, t1) = ray.box_range(self.bounds.0, self.bounds.1);
         let (t0, t1) = within(keep, t0, t1);
         if !meets(t0, t1) || t0 == t1 || !t1.is_finite() {
@@ -440,11 +538,10 @@ impl SparseCells {
                         return traced;
                     }
                 }
-                if let Some(hit) = self.solve_cell(at, lo, &ray, c.t0, c.t1, solver) {
-                    if let Some(kind) = asked.curvature {
-                        traced.quantity = self.curvature_at(at, lo, &ray, hit.t, kind);
-                    }
+                if let Some(t) = self.cell_root(at, lo, &ray, c.t0, c.t1, solver) {
+                    let (hit, quantity) = self.hit_at(at, ray.o + ray.d * t - lo, &ray, t, asked.quantity);
                     traced.hit = Some(hit);
+                    traced.quantity = quantity;
                     return traced;
                 }
             }
@@ -452,17 +549,33 @@ impl SparseCells {
         traced
     }
 
-    /// The curvature `kind` of the surface in active cell `at` (min corner
-    /// `lo`, in cells) where the ray is at `t`; NaN where it has none.
-    fn curvature_at(&self, at: usize, lo: DVec3, ray: &Ray, t: f64, kind: Curvature) -> f32 {
-        let d = self.cells[at].poly.derivatives(ray.o + ray.d * t - lo, ray.h);
-        curvature_of(d.gradient, d.hessian, kind).map_or(f32::NAN, |v| v as f32)
+    /// The hit at distance `t`, local point `u` of active cell `at`, with the
+    /// colouring's `quantity` there (NaN where none is asked or it has none):
+    /// the normal from the gradient the curvature's derivatives give, where
+    /// they are asked.
+    #[inline(always)]
+    fn hit_at(&self, at: usize, u: DVec3, ray: &Ray, t: f64, quantity: Option<ColorBy>) -> (PixelHit, f32) {
+        let poly = &self.cells[at].poly;
+        let (gradient, value) = match (quantity, &self.values) {
+            (Some(ColorBy::Curvature(kind)), _) => {
+                let d = poly.derivatives(u, ray.h);
+                let k = curvature_of(d.gradient, d.hessian, kind).map_or(f32::NAN, |v| v as f32);
+                (d.gradient, k)
+            }
+            (Some(ColorBy::Field), Some(values)) => (poly.gradient_local(u) / ray.h, values[at].eval(u) as f32),
+            _ => (poly.gradient_local(u) / ray.h, f32::NAN),
+        };
+        let hit = PixelHit {
+            t,
+            normal: outward(gradient, ray.world_d),
+        };
+        (hit, value)
     }
 
-    /// The first crossing in active cell `at`, whose min corner is `lo` (in
-    /// cells), on [t0, t1].
+    /// The distance of the first crossing in active cell `at`, whose min
+    /// corner is `lo` (in cells), on [t0, t1].
     #[inline(always)]
-    fn solve_cell(&self, at: usize, lo: DVec3, ray: &Ray, t0: f64, t1: f64, solver: SegmentSolver) -> Option<PixelHit> {
+    fn cell_root(&self, at: usize, lo: DVec3, ray: &Ray, t0: f64, t1: f64, solver: SegmentSolver) -> Option<f64> {
         let local = |t: f64| ray.o + ray.d * t - lo;
         let overlap = crate::exact::FACE_OVERLAP_CELLS * ray.h.min_element();
         let t = match solver {
@@ -486,10 +599,7 @@ impl SparseCells {
                 start + s * (end - start)
             }
         };
-        Some(PixelHit {
-            t,
-            normal: outward(self.cells[at].poly.gradient_local(local(t)) / ray.h, ray.world_d),
-        })
+        Some(t)
     }
 }
 
@@ -723,6 +833,7 @@ pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSett
     let settles = Settles {
         caps: cells.complete.then_some(&grid),
         curvature: true,
+        field: cells.values.is_some(),
     };
     render_traced(camera, settings, rect, settles, |d, keep, asked| {
         cells.trace_asked(o, d, keep, solver, asked)
@@ -734,6 +845,35 @@ mod tests {
     use super::*;
     use crate::cpu::WHOLE_RAY;
     use cellmarch_field::{ActiveSearch, NoProgress, Scene, fit_scene};
+
+    #[test]
+    fn each_cell_knows_its_grid_index_and_a_second_field_must_share_the_grid() {
+        let spline = fit_scene(Scene::Torus, 20, &NoProgress).unwrap();
+        let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
+        let mut sparse = SparseCells::new(&active).unwrap();
+        let indices = sparse.cell_indices();
+        assert_eq!(indices.len(), active.len());
+        for (at, &c) in indices.iter().enumerate() {
+            assert!(
+                std::ptr::eq(sparse.find(c).expect("active"), &sparse.cells[at].poly),
+                "{c:?}"
+            );
+        }
+        let other = fit_scene(Scene::Torus, 24, &NoProgress).unwrap();
+        assert!(matches!(
+            sparse.keep_values(&other),
+            Err(RenderError::BadSetting {
+                what: "--color-by field",
+                ..
+            })
+        ));
+        let before = sparse.bytes();
+        sparse.keep_values(&spline).unwrap();
+        assert_eq!(
+            sparse.bytes() - before,
+            (active.len() * size_of::<BernsteinCell>()) as u64
+        );
+    }
 
     #[test]
     fn every_active_cell_is_found_in_its_brick() {

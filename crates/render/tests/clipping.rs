@@ -6,8 +6,8 @@ mod common;
 
 use cellmarch_field::{ActiveCells, ActiveSearch, NoProgress, Scene, Spline, fit_closure};
 use cellmarch_render::{
-    Camera, Clip, ClipPlane, CpuScene, GpuPath, GpuRenderer, HitFields, Layout, Method, RenderError, RenderOutput,
-    RenderSettings, SparseCells, cap_cuts, dense_cells, render_antialiased, render_cpu, render_sparse,
+    Camera, CapState, Clip, ClipPlane, CpuScene, GpuPath, GpuRenderer, HitFields, Layout, Method, RenderError,
+    RenderOutput, RenderSettings, SparseCells, cap_cuts, dense_cells, render_antialiased, render_cpu, render_sparse,
 };
 use common::{Shell, camera, compare, gpu, scene};
 use glam::DVec3;
@@ -176,10 +176,12 @@ fn agree_with_the_cpu(frames: &[(String, RenderOutput)]) {
 
 /// The caps the sparse traversals (the CPU's, and the GPU's where a device
 /// runs) settle themselves, from the side of f where each ray first meets an
-/// active cell, are the pixels where the host's pass caps the per-cell CPU
+/// active cell (or, on the CPU with the sides kept, where it enters the kept
+/// region), are the pixels where the host's pass caps the per-cell CPU
 /// renderer's frame, but for at most `rim` pixels along the rim, lit as the
 /// host lights them within a code; the host's pass then adds none. With the
-/// sampled search's cells, which may miss a crossing, they settle nothing.
+/// sides kept the CPU leaves fewer pixels open. With the sampled search's
+/// cells, which may miss a crossing, they settle nothing.
 fn the_traversals_settle_the_caps(spline: &Spline, active: &ActiveCells, cam: &Camera, rim: usize) {
     let exact = clipped(Method::Exact, Layout::Compact, GpuPath::Traversal);
     let mut host = render_cpu(&CpuScene::Active(active), cam, &exact);
@@ -191,10 +193,19 @@ fn the_traversals_settle_the_caps(spline: &Spline, active: &ActiveCells, cam: &C
     let host_caps: Vec<bool> = (0..host.depth.len())
         .map(|n| seen(cam, &host, n as u32 % cam.width, n as u32 / cam.width) == Seen::Cap)
         .collect();
-    let mut raw = vec![(
-        "CPU sparse",
-        render_sparse(&SparseCells::new(active).unwrap(), cam, &exact),
-    )];
+    let mut with_sides = SparseCells::new(active).unwrap();
+    assert!(with_sides.keep_sides(spline).unwrap(), "the sides are kept");
+    let mut raw = vec![
+        (
+            "CPU sparse",
+            render_sparse(&SparseCells::new(active).unwrap(), cam, &exact),
+        ),
+        ("CPU sparse, sides kept", render_sparse(&with_sides, cam, &exact)),
+    ];
+    let open = |f: &RenderOutput| f.caps.iter().filter(|&&c| c == CapState::Open).count();
+    let (before, after) = (open(&raw[0].1), open(&raw[1].1));
+    println!("open pixels: {before} at the first active cell, {after} with the sides kept");
+    assert!(after < before, "{after} open with the sides, {before} without");
     if let Some(ctx) = gpu() {
         let mut r = GpuRenderer::new(&ctx, spline, active, exact, cam).unwrap();
         raw.push(("GPU traversal", r.render(cam, 1).unwrap().0));
@@ -223,6 +234,10 @@ fn the_traversals_settle_the_caps(spline: &Spline, active: &ActiveCells, cam: &C
     }
     let sampled = spline.active_cells(ActiveSearch::Sampled { samples: 4 }, &NoProgress);
     assert!(!sampled.is_complete());
+    assert!(
+        !SparseCells::new(&sampled).unwrap().keep_sides(spline).unwrap(),
+        "no sides"
+    );
     let frame = render_sparse(&SparseCells::new(&sampled).unwrap(), cam, &exact);
     assert!(frame.caps.is_empty(), "sampled cells settle no cap");
     if let Some(ctx) = gpu() {

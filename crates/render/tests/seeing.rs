@@ -29,6 +29,27 @@ fn on_gpu(spline: &Spline, active: &ActiveCells, cam: &Camera, settings: &Render
     Some(r.render(cam, 1).unwrap().0)
 }
 
+/// The frame of the CPU traversal holding the second field `values`.
+fn on_cpu_holding(active: &ActiveCells, values: &Spline, cam: &Camera, settings: &RenderSettings) -> RenderOutput {
+    let mut cells = SparseCells::new(active).unwrap();
+    cells.keep_values(values).unwrap();
+    render_sparse(&cells, cam, settings)
+}
+
+/// The frame of the GPU traversal holding the second field `values`, where a device runs.
+fn on_gpu_holding(
+    spline: &Spline,
+    active: &ActiveCells,
+    values: &Spline,
+    cam: &Camera,
+    settings: &RenderSettings,
+) -> Option<RenderOutput> {
+    let ctx = gpu()?;
+    let mut r = GpuRenderer::new(&ctx, spline, active, *settings, cam).unwrap();
+    r.keep_values(active, values).unwrap();
+    Some(r.render(cam, 1).unwrap().0)
+}
+
 /// The world point of pixel `n`'s hit: its ray at its view-axis depth.
 fn hit_world(cam: &Camera, out: &RenderOutput, n: usize) -> DVec3 {
     let w = cam.width as usize;
@@ -280,7 +301,10 @@ fn anti_aliasing_gives_each_edge_pixel_the_discs_area_fraction() {
 /// The ball coloured by a second field on its grid, x + y + z sampled at the
 /// cell centres and fitted (the quadratic spline reproduces a linear function):
 /// unlit (ambient 1), each hit pixel shows viridis at the value of x + y + z at
-/// its hit, within 2 codes of 255, on the CPU and the GPU.
+/// its hit, within 2 codes of 255, on the CPU and the GPU: the host's pass,
+/// and the traversals holding the field (`keep_values`), whose values at the
+/// hits are x + y + z within 1e-5 (the CPU's, from f32 Bernstein forms) and
+/// 1e-4 (the GPU's, in f32 from the eye's cell).
 #[test]
 fn a_second_field_colours_each_hit_by_its_value_there() {
     use cellmarch_field::{Volume, fit_volume};
@@ -312,11 +336,26 @@ fn a_second_field_colours_each_hit_by_its_value_there() {
         shape: &spline,
         values: Some(&values),
     };
+    let kept = on_cpu_holding(&active, &values, &cam, &settings);
+    values_are_the_fields("CPU traversal", &kept, &cam, 1e-5);
+    let gpu_kept = on_gpu_holding(&spline, &active, &values, &cam, &settings);
+    // From f16 coefficients of the shape too: the second field's are f32.
+    let half = RenderSettings {
+        precision: cellmarch_render::Precision::F16,
+        ..settings
+    };
+    if let (Some(full), Some(halved)) = (&gpu_kept, on_gpu_holding(&spline, &active, &values, &cam, &half)) {
+        values_are_the_fields("GPU traversal", full, &cam, 1e-4);
+        values_are_the_fields("GPU traversal, f16 shape", &halved, &cam, 1e-4);
+    }
     let frames = [
         Some(on_cpu(&active, &cam, &settings)),
+        Some(kept),
         on_gpu(&spline, &active, &cam, &settings),
+        gpu_kept,
     ];
-    for (what, frame) in ["CPU", "GPU"].iter().zip(frames) {
+    let names = ["CPU, host pass", "CPU traversal", "GPU, host pass", "GPU traversal"];
+    for (what, frame) in names.iter().zip(frames) {
         let Some(mut out) = frame else { continue };
         let legend = color_hits(&mut out, &cam, &settings, fields)
             .unwrap()
@@ -348,6 +387,65 @@ fn a_second_field_colours_each_hit_by_its_value_there() {
             ..
         })
     ));
+}
+
+/// A second field fitted only in a band (the torus's, on the ball's grid)
+/// has no value where it stores no coefficients: the traversals holding it
+/// find none (NaN) at the hits where the host's pass finds none, and the
+/// host's value where it finds one (within 1e-4 of the field's range), but
+/// for 1 % of the hits (on a cell face, where the traversal takes the cell it
+/// found the root in and the host the cell its rounded hit point falls in).
+#[test]
+fn a_band_limited_second_field_has_no_value_beyond_its_band() {
+    let (spline, active) = scene(Scene::Sphere, 96);
+    let (values, _) = scene(Scene::Torus, 96);
+    assert_eq!(values.grid().dims, spline.grid().dims);
+    let cam = camera(&spline, 96, 96);
+    let settings = RenderSettings {
+        shading: Shading {
+            color_by: ColorBy::Field,
+            ..Shading::default()
+        },
+        ..exact()
+    };
+    let fields = HitFields {
+        shape: &spline,
+        values: Some(&values),
+    };
+    let mut frames = vec![("CPU", on_cpu_holding(&active, &values, &cam, &settings))];
+    frames.extend(on_gpu_holding(&spline, &active, &values, &cam, &settings).map(|f| ("GPU", f)));
+    for (what, frame) in frames {
+        let host = hit_values(&frame, &cam, ColorBy::Field, fields).unwrap();
+        let found = &frame.quantities.as_ref().expect("the traversal's values").values;
+        let scale = host.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let (mut none, mut some, mut differ) = (0, 0, 0);
+        for (n, want) in host.iter().enumerate().filter(|&(n, _)| frame.is_hit(n)) {
+            let got = found[n];
+            match want {
+                None if got.is_nan() => none += 1,
+                Some(w) if (f64::from(got) - w).abs() <= 1e-4 * scale => some += 1,
+                _ => differ += 1,
+            }
+        }
+        println!("{what}: {none} hits without a value, {some} with the host's, {differ} differ");
+        assert!(none > 100 && some > 100, "{what}: both kinds of hit");
+        assert!(differ * 100 <= none + some, "{what}: {differ} differ");
+    }
+}
+
+/// Checks that a traversal found the second field x + y + z at each hit of
+/// `frame` within `tolerance`.
+fn values_are_the_fields(what: &str, frame: &RenderOutput, cam: &Camera, tolerance: f64) {
+    let found = frame.quantities.as_ref().expect("the traversal's values");
+    assert_eq!(found.of, ColorBy::Field);
+    let mut worst = 0.0f64;
+    let hits: Vec<usize> = (0..frame.depth.len()).filter(|&n| frame.is_hit(n)).collect();
+    for &n in &hits {
+        let want = hit_world(cam, frame, n).element_sum();
+        worst = worst.max((f64::from(found.values[n]) - want).abs());
+    }
+    println!("{what}: {} hits, values within {worst:e} of x + y + z", hits.len());
+    assert!(hits.len() > 1000 && worst < tolerance, "{what}: {worst}");
 }
 
 /// The sparse traversals (the CPU's, and the GPU's where a device runs) find

@@ -199,6 +199,11 @@ fn draw(cells: &mut Vec<CpuCells>, job: &CpuJob) -> Result<CpuFrame, String> {
             cells.push(CpuCells::new(job, layer.fields.shape, active)?);
         }
     }
+    for (c, (layer, _)) in cells.iter_mut().zip(&levels) {
+        c.cells
+            .settle_caps(layer.fields.shape, &layer.settings)
+            .map_err(|e| format!("{e:#}"))?;
+    }
     let started = Instant::now();
     let mut centre_ms = 0.0;
     let layers: Vec<LevelLayer> = levels.iter().map(|(layer, _)| *layer).collect();

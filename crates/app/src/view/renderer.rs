@@ -360,7 +360,7 @@ impl ViewRenderer {
             *made = wanted;
         } else if stale {
             self.device_renderer = None;
-            let renderer = gpu_renderer(gpu, &scene.spline, &scene.active, camera, args)?;
+            let renderer = gpu_renderer(gpu, &scene.spline, &scene.active, None, camera, args)?;
             self.renderers_made += 1;
             self.device_renderer = Some((renderer, wanted));
         }

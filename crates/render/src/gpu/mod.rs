@@ -169,7 +169,7 @@ impl GpuRenderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let traversal = |shader| -> Result<Pass, RenderError> {
-            let pass = Traversal::new(ctx, active, shader, settings.precision)?;
+            let pass = Traversal::new(ctx, active, shader, settings.precision, None)?;
             Ok(Pass::Traversal(Box::new(pass)))
         };
         let pass = match settings.method {
@@ -261,7 +261,8 @@ impl GpuRenderer {
     /// (where they need more bindings the pass is made anew, and a host's
     /// [`HostDrawing`] must be made again). Writes the uniforms for `camera`.
     /// `conventional` draws every cell of its spline, not the active ones, and
-    /// needs a new renderer for a new field.
+    /// needs a new renderer for a new field. The traversal lets go of any
+    /// second field ([`GpuRenderer::keep_values`]).
     pub fn set_active_cells(&mut self, active: &ActiveCells, camera: &Camera) -> Result<(), RenderError> {
         if *active.grid() != self.grid {
             return Err(RenderError::BadSetting {
@@ -277,7 +278,7 @@ impl GpuRenderer {
         let order = draw_order(active, camera, self.settings.order);
         let scope = ErrorScope::push(&self.ctx.device);
         match &mut self.pass {
-            Pass::Traversal(p) => p.replace_cells(&self.ctx, active)?,
+            Pass::Traversal(p) => p.replace_cells(&self.ctx, active, None)?,
             Pass::Compact(p) => p.replace_cells(&self.ctx, &self.uniforms, (active, &order), self.settings.depth)?,
             Pass::Paper(p) => *p = ProposedPaper::new(&self.ctx, &self.uniforms, active, &order)?,
             Pass::Conventional(_) => {
@@ -289,6 +290,24 @@ impl GpuRenderer {
         }
         scope.pop()?;
         self.prepare(camera)
+    }
+
+    /// Uploads the second field `values` (on the renderer's grid) beside the
+    /// traversal's cells `active` (those it draws), so that the walk finds
+    /// its value at each hit ([`crate::ColorBy::Field`], in
+    /// [`RenderOutput::quantities`]) with no host pass: its coefficients over
+    /// the store's sub-bricks, f32, [`StoreReport`]'s coefficients part.
+    /// The raster paths leave the values to the host's pass
+    /// ([`crate::color_hits`]), so for them this does nothing.
+    pub fn keep_values(&mut self, active: &ActiveCells, values: &Spline) -> Result<(), RenderError> {
+        let Pass::Traversal(p) = &mut self.pass else {
+            return Ok(());
+        };
+        self.ctx.check_alive()?;
+        let scope = ErrorScope::push(&self.ctx.device);
+        p.replace_cells(&self.ctx, active, Some(values))?;
+        scope.pop()?;
+        Ok(())
     }
 
     /// The settings.
@@ -772,8 +791,8 @@ mod tests {
             active_cells,
             settle_caps,
             curvature,
-            walk_pad0,
-            walk_pad1,
+            values_base,
+            field,
         });
         assert_buffer_layout(&source, "Walk", rust);
     }

@@ -17,7 +17,7 @@ use crate::camera::PixelRect;
 use crate::output::{CapState, HitQuantities};
 use crate::settings::{ColorBy, Curvature};
 use crate::{Camera, GpuContext, Precision, RenderError, RenderOutput, RenderSettings};
-use cellmarch_field::{ActiveCells, Grid};
+use cellmarch_field::{ActiveCells, Grid, Spline};
 
 /// Pixels per side of the compute pass's tiles (`@workgroup_size` of `cs_main`).
 pub const TILE_PIXELS: u32 = 8;
@@ -63,10 +63,10 @@ pub struct WalkUniforms {
     pub settle_caps: u32,
     /// The curvature to find at the hits: 0 none, else [`curvature_code`].
     pub curvature: u32,
-    /// Padding.
-    pub walk_pad0: u32,
-    /// Padding.
-    pub walk_pad1: u32,
+    /// Word address of the second field's coefficients ([`StoreLayout::values_base`]).
+    pub values_base: u32,
+    /// 1: find the second field's value at the hits ([`TraversalAsks::field`]).
+    pub field: u32,
 }
 
 /// What the walk settles besides its hits, written beside each hit's
@@ -80,6 +80,9 @@ pub struct TraversalAsks {
     pub caps: bool,
     /// The curvature to find at each hit, from the hit cell's polynomial.
     pub curvature: Option<Curvature>,
+    /// Find the second field's value at each hit, from the hit cell's
+    /// coefficients of it (where the store holds them).
+    pub field: bool,
 }
 
 /// The code of a curvature in [`WalkUniforms::curvature`] and the shader.
@@ -95,7 +98,7 @@ pub fn curvature_code(kind: Curvature) -> u32 {
 /// shader marks it; beyond any curvature).
 pub const CAP_MARK: f32 = -3.0e38;
 
-/// The second channel of a hit where it has no curvature.
+/// The second channel of a hit where it has no quantity.
 pub const NO_QUANTITY: f32 = 3.0e38;
 
 impl TraversalAsks {
@@ -109,7 +112,15 @@ impl TraversalAsks {
                 ColorBy::Curvature(kind) if settings.precision != Precision::F16 => Some(kind),
                 _ => None,
             },
+            field: settings.shading.color_by == ColorBy::Field,
         }
+    }
+
+    /// The colouring quantity the walk finds at its hits, if any.
+    fn quantity(self) -> Option<ColorBy> {
+        self.curvature
+            .map(ColorBy::Curvature)
+            .or(self.field.then_some(ColorBy::Field))
     }
 
     /// Records in `frame` what the walk settled, from each pixel's fourth
@@ -124,7 +135,7 @@ impl TraversalAsks {
                 })
                 .collect();
         }
-        if let Some(kind) = self.curvature {
+        if let Some(of) = self.quantity() {
             let values = (0..extra.len())
                 .map(
                     |n| match frame.is_hit(n) && extra[n] != CAP_MARK && extra[n] != NO_QUANTITY {
@@ -133,10 +144,7 @@ impl TraversalAsks {
                     },
                 )
                 .collect();
-            frame.quantities = Some(HitQuantities {
-                of: ColorBy::Curvature(kind),
-                values,
-            });
+            frame.quantities = Some(HitQuantities { of, values });
         }
     }
 }
@@ -245,14 +253,16 @@ fn hit_texture(device: &wgpu::Device, (width, height): (u32, u32), format: wgpu:
 }
 
 impl Traversal {
-    /// Uploads the store of `active` in `precision`, to be solved per cell by `solver`.
+    /// Uploads the store of `active` in `precision` (with the second field
+    /// `values` where given), to be solved per cell by `solver`.
     pub fn new(
         ctx: &GpuContext,
         active: &ActiveCells,
         solver: CellShader,
         precision: Precision,
+        values: Option<&Spline>,
     ) -> Result<Self, RenderError> {
-        let store = TraversalStore::new(active, precision)?;
+        let store = TraversalStore::new(active, precision, values)?;
         let plan = Self::plan(ctx, &store.layout)?;
         let buffers = upload(ctx, &store, plan);
         let layout = compute_layout(&ctx.device, plan.chunks);
@@ -297,15 +307,21 @@ impl Traversal {
         ChunkPlan::new(layout.words(), layout.coef_base, max_bytes, max_chunks)
     }
 
-    /// Replaces the cells by those of `active` (a new isovalue), keeping the
-    /// pipeline where the store needs as many bindings.
-    pub fn replace_cells(&mut self, ctx: &GpuContext, active: &ActiveCells) -> Result<(), RenderError> {
+    /// Replaces the cells by those of `active` (a new isovalue), with the
+    /// second field `values` to find at the hits where given (else none),
+    /// keeping the pipeline where the store needs as many bindings.
+    pub fn replace_cells(
+        &mut self,
+        ctx: &GpuContext,
+        active: &ActiveCells,
+        values: Option<&Spline>,
+    ) -> Result<(), RenderError> {
         let precision = self.store_layout.precision;
-        let store = TraversalStore::new(active, precision)?;
+        let store = TraversalStore::new(active, precision, values)?;
         let plan = Self::plan(ctx, &store.layout)?;
         if plan != self.plan {
             drop(store);
-            *self = Self::new(ctx, active, self.solver, precision)?;
+            *self = Self::new(ctx, active, self.solver, precision, values)?;
             return Ok(());
         }
         self.store = upload(ctx, &store, plan);
@@ -350,6 +366,7 @@ impl Traversal {
         // Caps rest on every crossing being among the cells.
         self.asks = TraversalAsks {
             caps: asks.caps && self.complete,
+            field: asks.field && l.values_base.is_some(),
             ..asks
         };
         let asks = self.asks;
@@ -368,8 +385,8 @@ impl Traversal {
             active_cells: l.active_cells.min(u64::from(u32::MAX)) as u32,
             settle_caps: u32::from(asks.caps),
             curvature: asks.curvature.map_or(0, curvature_code),
-            walk_pad0: 0,
-            walk_pad1: 0,
+            values_base: l.values_base.unwrap_or(0) as u32,
+            field: u32::from(asks.field),
         };
         ctx.queue.write_buffer(&self.walk, 0, bytemuck::bytes_of(&walk));
         Ok(())

@@ -3,7 +3,7 @@
 //! [`BRICK_EDGE`]^3 cells, their polynomials as the B-spline coefficients that
 //! neighbouring cells share.
 //!
-//! One array of 32-bit words, in three parts:
+//! One array of 32-bit words, in three parts and an optional fourth:
 //! - the **brick table**, one word per brick of the grid (z, y, x order): the
 //!   index of the brick's record, or for an empty brick `EMPTY + d`, d its
 //!   Chebyshev distance in bricks to the nearest occupied one (as
@@ -15,7 +15,10 @@
 //!   cells;
 //! - the **coefficients** of each sub-brick holding an active cell: the
 //!   [`SUB_EDGE_COEFFICIENTS`]^3 B-spline coefficients its cells read (index
-//!   (x * 6 + y) * 6 + z), f32 or f16 pairs.
+//!   (x * 6 + y) * 6 + z), f32 or f16 pairs;
+//! - where the store holds a second field to colour by, **its coefficients**
+//!   over the same sub-bricks in the same order and layout, always f32, a
+//!   coefficient the field does not store as [`VALUE_MISSING`].
 //!
 //! A cell's 27 Bernstein values are a fixed linear map of the 27 coefficients
 //! around it ([`cellmarch_field::BernsteinCell::from_bspline`]); the shader
@@ -23,7 +26,7 @@
 //! cells' Bernstein values by the inverse map (exact up to rounding), so that
 //! the store needs only [`ActiveCells`], whatever level they were found at.
 
-use cellmarch_field::ActiveCells;
+use cellmarch_field::{ActiveCells, Spline};
 use rayon::prelude::*;
 
 use crate::sparse::{EMPTY, mark_distances};
@@ -50,6 +53,9 @@ pub const RECORD_LO: u32 = 18;
 pub const RECORD_HI: u32 = 19;
 /// Table entries from here up are empty bricks.
 pub const EMPTY_BRICK: u32 = EMPTY;
+/// The bits of a second field's coefficient that the field does not store
+/// (a quiet NaN, compared as bits).
+pub const VALUE_MISSING: u32 = 0x7fc0_0000;
 
 /// Where the parts of the traversal's store lie and how large they are.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -66,6 +72,9 @@ pub struct StoreLayout {
     pub sub_bricks: u64,
     /// Words per sub-brick.
     pub sub_words: u32,
+    /// Word address of the second field's coefficients
+    /// (`SUB_COEFFICIENTS` f32 per sub-brick), where the store holds one.
+    pub values_base: Option<u64>,
     /// The coefficients' precision.
     pub precision: Precision,
     /// The box of the active cells, in cells from the grid's min corner (lo, hi).
@@ -77,10 +86,14 @@ pub struct StoreLayout {
 impl StoreLayout {
     /// Words of the whole store.
     pub fn words(&self) -> u64 {
-        self.coef_base + self.sub_bricks * u64::from(self.sub_words)
+        let values = self
+            .values_base
+            .map_or(0, |_| self.sub_bricks * u64::from(SUB_COEFFICIENTS));
+        self.coef_base + self.sub_bricks * u64::from(self.sub_words) + values
     }
 
-    /// Bytes of the brick table, the records and the coefficients.
+    /// Bytes of the brick table, the records and the coefficients (the
+    /// field's, and any second field's).
     pub fn part_bytes(&self) -> [u64; 3] {
         [
             self.records_base * 4,
@@ -109,10 +122,24 @@ struct Place {
 }
 
 impl TraversalStore {
-    /// The store of `active` in `precision`; refused where its words would
-    /// not be addressable in 32 bits or would not fit the host's memory.
-    pub fn new(active: &ActiveCells, precision: Precision) -> Result<Self, RenderError> {
+    /// The store of `active` in `precision`, with the coefficients of the
+    /// second field `values` (on the same grid) where given; refused where its
+    /// words would not be addressable in 32 bits or would not fit the host's
+    /// memory, or where the grids differ.
+    pub fn new(active: &ActiveCells, precision: Precision, values: Option<&Spline>) -> Result<Self, RenderError> {
         let grid = active.grid();
+        if let Some(v) = values
+            && v.grid().dims != grid.dims
+        {
+            return Err(RenderError::BadSetting {
+                what: "--color-by field",
+                message: format!(
+                    "its grid is {:?} cells; the rendered field's is {:?} (expected the same grid)",
+                    v.grid().dims,
+                    grid.dims
+                ),
+            });
+        }
         let brick_dims = grid.dims.map(|n| n.div_ceil(BRICK_EDGE));
         let table_len = crate::sparse::brick_table_entries(brick_dims)?;
         let places = places(active, brick_dims);
@@ -124,6 +151,7 @@ impl TraversalStore {
         };
         let records_base = table_len as u64;
         let coef_base = records_base + records as u64 * u64::from(RECORD_WORDS);
+        let values_base = values.map(|_| coef_base + sub_bricks as u64 * u64::from(sub_words));
         let layout = StoreLayout {
             brick_dims,
             records_base,
@@ -131,6 +159,7 @@ impl TraversalStore {
             coef_base,
             sub_bricks: sub_bricks as u64,
             sub_words,
+            values_base,
             precision,
             bounds: bounds(active),
             active_cells: active.len() as u64,
@@ -158,9 +187,13 @@ impl TraversalStore {
         let mut all = vec![0u32; words as usize];
         let (table, rest) = all.split_at_mut(table_len);
         let (record_words, coefficients) = rest.split_at_mut(records * RECORD_WORDS as usize);
+        let (coefficients, second) = coefficients.split_at_mut(sub_bricks * sub_words as usize);
         fill_records(&places, table, record_words);
         mark_distances(table, brick_dims);
         fill_coefficients(active, &places, coefficients, precision);
+        if let Some(values) = values {
+            fill_values(active, &places, values, second);
+        }
         Ok(Self { words: all, layout })
     }
 }
@@ -263,10 +296,7 @@ fn unpack_bytes(w: u32) -> [u32; 3] {
 /// Each stored sub-brick's coefficients, from the Bernstein values of its
 /// active cells (a coefficient read by several cells takes the last one's).
 fn fill_coefficients(active: &ActiveCells, places: &[Place], out: &mut [u32], precision: Precision) {
-    let starts: Vec<usize> = (0..places.len())
-        .filter(|&i| i == 0 || (places[i - 1].brick, places[i - 1].sub) != (places[i].brick, places[i].sub))
-        .chain(std::iter::once(places.len()))
-        .collect();
+    let starts = sub_brick_starts(places);
     let sub_words = out.len() / (starts.len() - 1).max(1);
     out.par_chunks_mut(sub_words.max(1))
         .zip(starts.par_windows(2))
@@ -287,6 +317,33 @@ fn fill_coefficients(active: &ActiveCells, places: &[Place], out: &mut [u32], pr
                 }
             }
             encode(&values, precision, words);
+        });
+}
+
+/// The first place of each stored sub-brick, and the end.
+fn sub_brick_starts(places: &[Place]) -> Vec<usize> {
+    (0..places.len())
+        .filter(|&i| i == 0 || (places[i - 1].brick, places[i - 1].sub) != (places[i].brick, places[i].sub))
+        .chain(std::iter::once(places.len()))
+        .collect()
+}
+
+/// Each stored sub-brick's coefficients of the second field `values`, f32
+/// ([`VALUE_MISSING`] where it stores none).
+fn fill_values(active: &ActiveCells, places: &[Place], values: &Spline, out: &mut [u32]) {
+    let starts = sub_brick_starts(places);
+    let e = SUB_EDGE_COEFFICIENTS as usize;
+    out.par_chunks_mut(SUB_COEFFICIENTS as usize)
+        .zip(starts.par_windows(2))
+        .for_each(|(words, run)| {
+            // The sub-brick's first cell, whose first coefficient has its index.
+            let cell = active.cell_index(places[run[0]].n as usize);
+            let origin = cell.map(|v| i64::from(v - v % SUB_EDGE_CELLS));
+            let mut block = [0.0f32; SUB_COEFFICIENTS as usize];
+            values.coefficients().gather(origin, e, &mut block);
+            for (w, v) in words.iter_mut().zip(block) {
+                *w = if v.is_nan() { VALUE_MISSING } else { v.to_bits() };
+            }
         });
 }
 
@@ -377,7 +434,7 @@ mod tests {
         let spline = fit_scene(Scene::Torus, 21, &NoProgress).unwrap();
         let active = spline.active_cells(ActiveSearch::Exact, &NoProgress);
         for (precision, tolerance) in [(Precision::F32, 1e-6), (Precision::F16, 2e-3)] {
-            let store = TraversalStore::new(&active, precision).unwrap();
+            let store = TraversalStore::new(&active, precision, None).unwrap();
             let scale = active
                 .cells()
                 .iter()
@@ -418,7 +475,7 @@ mod tests {
         let spline = fit_scene(Scene::Sphere, 12, &NoProgress).unwrap();
         let active = spline.level_set(100.0).active_cells(ActiveSearch::Exact, &NoProgress);
         assert!(active.is_empty());
-        let store = TraversalStore::new(&active, Precision::F32).unwrap();
+        let store = TraversalStore::new(&active, Precision::F32, None).unwrap();
         assert_eq!((store.layout.records, store.layout.sub_bricks), (0, 0));
         assert!(store.words.iter().all(|&w| w >= EMPTY_BRICK));
     }
