@@ -304,7 +304,13 @@ impl CpuCells {
     /// where given, so that the sparse traversal finds its value at each hit.
     pub(crate) fn with_values(mut self, values: Option<&Spline>) -> Result<Self> {
         if let (Some(cells), Some(values)) = (&mut self.sparse, values) {
-            cells.keep_values(values)?;
+            match cells.keep_values(values) {
+                // Only faster: the host's pass colours the hits instead.
+                Err(e @ RenderError::HostMemory { .. }) => {
+                    eprintln!("note: the second field is evaluated by the host's pass: {e}");
+                }
+                kept => kept?,
+            }
         }
         Ok(self)
     }
@@ -316,7 +322,15 @@ impl CpuCells {
         if let Some(cells) = &mut self.sparse
             && settings.clip.is_active()
         {
-            cells.keep_sides(spline)?;
+            match cells.keep_sides(spline) {
+                // Only faster: the host's pass settles the caps instead.
+                Err(e @ RenderError::HostMemory { .. }) => {
+                    eprintln!("note: the caps are settled by the host's pass: {e}");
+                }
+                kept => {
+                    kept?;
+                }
+            }
         }
         Ok(())
     }
@@ -570,7 +584,13 @@ pub fn gpu_renderer(
         renderer.set_outlines(Some(active))?;
     }
     if let Some(values) = values {
-        renderer.keep_values(active, values)?;
+        match renderer.keep_values(active, values) {
+            // Only faster: the host's pass colours the hits instead.
+            Err(e @ (RenderError::TooLarge { .. } | RenderError::HostMemory { .. })) => {
+                eprintln!("note: the second field is evaluated by the host's pass: {e}");
+            }
+            kept => kept?,
+        }
     }
     Ok(renderer)
 }

@@ -136,8 +136,9 @@ impl From<Option<PixelHit>> for Traced {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Asked {
     /// The ray enters the kept region through a clip face inside the domain:
-    /// settle its cap, from the side of f where it first meets an active cell
-    /// (the cells before it hold no crossing, so f keeps one sign up to it).
+    /// settle its cap, from the side of f at that entry (where the trace
+    /// knows it) or where the ray first meets an active cell (the cells
+    /// before it hold no crossing, so f keeps one sign up to it).
     pub cap: bool,
     /// The colouring's quantity to find at the hit ([`ColorBy::is_mapped`]).
     pub quantity: Option<ColorBy>,

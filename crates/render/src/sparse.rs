@@ -235,6 +235,8 @@ pub struct SparseCells {
     /// The side of every point outside the active cells
     /// ([`SparseCells::keep_sides`]).
     sides: Option<sides::OutsideSides>,
+    /// Whether [`SparseCells::keep_sides`] was tried (it is not retried).
+    sides_tried: bool,
 }
 
 impl SparseCells {
@@ -345,21 +347,23 @@ impl SparseCells {
             complete: active.is_complete(),
             values: None,
             sides: None,
+            sides_tried: false,
         })
     }
 
     /// Keeps the side of f = 0 of every inactive cell and empty brick, from
     /// the field `spline` these cells are of, so that the traversal settles
-    /// every clipped ray's cap where it enters the kept region, at once (not
+    /// each clipped ray's cap where it enters the kept region, at once (not
     /// only where it first meets an active cell): f at the entry, from the
     /// active cell there or the side kept. Only where the cells are every
     /// cell the surface may cross ([`ActiveCells::is_complete`]): there an
     /// inactive cell, and a face-connected run of empty bricks, lie wholly on
-    /// one side. Once kept, they stay. Returns whether the sides are kept:
-    /// not for incomplete cells, nor where the field cannot tell a side
-    /// somewhere (beyond its band, where its table of sides did not fit).
-    /// Refused with [`RenderError::BadSetting`] where the grids' cells differ
-    /// and with [`RenderError::HostMemory`] where the sides would not fit.
+    /// one side. Made once: later calls return the first one's answer.
+    /// Returns whether the sides are kept: not for incomplete cells, nor where
+    /// the field cannot tell a side somewhere (beyond its band, where its table
+    /// of sides did not fit). Refused with [`RenderError::BadSetting`] where
+    /// the grids' dimensions differ and with [`RenderError::HostMemory`] where
+    /// the sides would not fit.
     pub fn keep_sides(&mut self, spline: &Spline) -> Result<bool, RenderError> {
         let (a, b) = (spline.grid().dims, self.grid.dims);
         if a != b {
@@ -368,9 +372,10 @@ impl SparseCells {
                 message: format!("the field's grid is {a:?} cells; the cells' is {b:?} (expected the same grid)"),
             });
         }
-        if !self.complete || self.sides.is_some() {
+        if !self.complete || self.sides_tried {
             return Ok(self.sides.is_some());
         }
+        self.sides_tried = true;
         check_host_memory(sides::sides_bytes(self), || {
             format!("the sides of f outside {} active cells", self.cells.len())
         })?;
@@ -382,8 +387,8 @@ impl SparseCells {
     /// that the traversal finds its value at its hits ([`ColorBy::Field`])
     /// from the hit cell's polynomial, with no host pass; NaN where `values`
     /// stores no coefficients (outside a band-limited field's band). Refused
-    /// with [`RenderError::BadSetting`] where the grids' cells differ and with
-    /// [`RenderError::HostMemory`] where the forms would not fit.
+    /// with [`RenderError::BadSetting`] where the grids' dimensions differ and
+    /// with [`RenderError::HostMemory`] where the forms would not fit.
     pub fn keep_values(&mut self, values: &Spline) -> Result<(), RenderError> {
         let (a, b) = (values.grid().dims, self.grid.dims);
         if a != b {
@@ -562,7 +567,10 @@ impl SparseCells {
                 let k = curvature_of(d.gradient, d.hessian, kind).map_or(f32::NAN, |v| v as f32);
                 (d.gradient, k)
             }
-            (Some(ColorBy::Field), Some(values)) => (poly.gradient_local(u) / ray.h, values[at].eval(u) as f32),
+            (Some(ColorBy::Field), Some(values)) => {
+                let v = values[at].eval(u) as f32;
+                (poly.gradient_local(u) / ray.h, if v.is_finite() { v } else { f32::NAN })
+            }
             _ => (poly.gradient_local(u) / ray.h, f32::NAN),
         };
         let hit = PixelHit {

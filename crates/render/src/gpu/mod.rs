@@ -264,16 +264,7 @@ impl GpuRenderer {
     /// needs a new renderer for a new field. The traversal lets go of any
     /// second field ([`GpuRenderer::keep_values`]).
     pub fn set_active_cells(&mut self, active: &ActiveCells, camera: &Camera) -> Result<(), RenderError> {
-        if *active.grid() != self.grid {
-            return Err(RenderError::BadSetting {
-                what: "active cells",
-                message: format!(
-                    "grid {:?} is not the renderer's {:?}: make a new renderer",
-                    active.grid().dims,
-                    self.grid.dims
-                ),
-            });
-        }
+        self.check_grid(active)?;
         self.ctx.check_alive()?;
         let order = draw_order(active, camera, self.settings.order);
         let scope = ErrorScope::push(&self.ctx.device);
@@ -292,6 +283,21 @@ impl GpuRenderer {
         self.prepare(camera)
     }
 
+    /// Refuses cells of another grid than the renderer's.
+    fn check_grid(&self, active: &ActiveCells) -> Result<(), RenderError> {
+        if *active.grid() != self.grid {
+            return Err(RenderError::BadSetting {
+                what: "active cells",
+                message: format!(
+                    "grid {:?} is not the renderer's {:?}: make a new renderer",
+                    active.grid().dims,
+                    self.grid.dims
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Uploads the second field `values` (on the renderer's grid) beside the
     /// traversal's cells `active` (those it draws), so that the walk finds
     /// its value at each hit ([`crate::ColorBy::Field`], in
@@ -300,6 +306,7 @@ impl GpuRenderer {
     /// The raster paths leave the values to the host's pass
     /// ([`crate::color_hits`]), so for them this does nothing.
     pub fn keep_values(&mut self, active: &ActiveCells, values: &Spline) -> Result<(), RenderError> {
+        self.check_grid(active)?;
         let Pass::Traversal(p) = &mut self.pass else {
             return Ok(());
         };

@@ -125,7 +125,7 @@ impl TraversalStore {
     /// The store of `active` in `precision`, with the coefficients of the
     /// second field `values` (on the same grid) where given; refused where its
     /// words would not be addressable in 32 bits or would not fit the host's
-    /// memory, or where the grids differ.
+    /// memory, or where the grids' dimensions differ.
     pub fn new(active: &ActiveCells, precision: Precision, values: Option<&Spline>) -> Result<Self, RenderError> {
         let grid = active.grid();
         if let Some(v) = values
@@ -336,7 +336,7 @@ fn fill_values(active: &ActiveCells, places: &[Place], values: &Spline, out: &mu
     out.par_chunks_mut(SUB_COEFFICIENTS as usize)
         .zip(starts.par_windows(2))
         .for_each(|(words, run)| {
-            // The sub-brick's first cell, whose first coefficient has its index.
+            // The sub-brick's min corner cell, whose first coefficient has its index.
             let cell = active.cell_index(places[run[0]].n as usize);
             let origin = cell.map(|v| i64::from(v - v % SUB_EDGE_CELLS));
             let mut block = [0.0f32; SUB_COEFFICIENTS as usize];
