@@ -113,10 +113,7 @@ fn drawers<'a>(
     )];
     if let Some(ctx) = gpu {
         let label = format!("GPU traversal ({})", ctx.adapter.name);
-        let mut r = GpuRenderer::new(ctx, spline, active, *settings, camera).expect("the renderer");
-        if let Some(values) = values {
-            r.keep_values(active, values).expect("the second field fits");
-        }
+        let mut r = GpuRenderer::holding(ctx, spline, active, values, *settings, camera).expect("the renderer");
         let draw = move |c: &Camera, s: &RenderSettings| {
             r.set_settings(*s).expect("the settings");
             r.render(c, 1).expect("a frame").0

@@ -579,18 +579,17 @@ pub fn gpu_renderer(
     camera: &Camera,
     args: &RenderArgs,
 ) -> Result<GpuRenderer, cellmarch_render::RenderError> {
-    let mut renderer = GpuRenderer::new(ctx, spline, active, settings(args), camera)?;
+    let made = GpuRenderer::holding(ctx, spline, active, values, settings(args), camera);
+    let mut renderer = match made {
+        // Only faster: the host's pass colours the hits instead.
+        Err(e @ (RenderError::TooLarge { .. } | RenderError::HostMemory { .. })) if values.is_some() => {
+            eprintln!("note: the second field is evaluated by the host's pass: {e}");
+            GpuRenderer::new(ctx, spline, active, settings(args), camera)?
+        }
+        made => made?,
+    };
     if args.outlines {
         renderer.set_outlines(Some(active))?;
-    }
-    if let Some(values) = values {
-        match renderer.keep_values(active, values) {
-            // Only faster: the host's pass colours the hits instead.
-            Err(e @ (RenderError::TooLarge { .. } | RenderError::HostMemory { .. })) => {
-                eprintln!("note: the second field is evaluated by the host's pass: {e}");
-            }
-            kept => kept?,
-        }
     }
     Ok(renderer)
 }

@@ -91,6 +91,19 @@ pub(crate) fn brick_table_entries(brick_dims: [u32; 3]) -> Result<usize, RenderE
     }
 }
 
+/// Refuses the field `spline` that `what` gives where its grid's cells are
+/// not those of `grid`, the cells' grid.
+pub(crate) fn same_grid(what: &'static str, spline: &Spline, grid: &Grid) -> Result<(), RenderError> {
+    let (a, b) = (spline.grid().dims, grid.dims);
+    if a != b {
+        return Err(RenderError::BadSetting {
+            what,
+            message: format!("its grid is {a:?} cells; the rendered field's is {b:?} (expected the same grid)"),
+        });
+    }
+    Ok(())
+}
+
 /// Refuses `what` where `needed` bytes exceed the host's available memory.
 fn check_host_memory(needed: u64, what: impl FnOnce() -> String) -> Result<(), RenderError> {
     let available = cellmarch_field::available_memory();
@@ -365,13 +378,7 @@ impl SparseCells {
     /// the grids' dimensions differ and with [`RenderError::HostMemory`] where
     /// the sides would not fit.
     pub fn keep_sides(&mut self, spline: &Spline) -> Result<bool, RenderError> {
-        let (a, b) = (spline.grid().dims, self.grid.dims);
-        if a != b {
-            return Err(RenderError::BadSetting {
-                what: "--clip",
-                message: format!("the field's grid is {a:?} cells; the cells' is {b:?} (expected the same grid)"),
-            });
-        }
+        same_grid("--clip", spline, &self.grid)?;
         if !self.complete || self.sides_tried {
             return Ok(self.sides.is_some());
         }
@@ -390,13 +397,7 @@ impl SparseCells {
     /// with [`RenderError::BadSetting`] where the grids' dimensions differ and
     /// with [`RenderError::HostMemory`] where the forms would not fit.
     pub fn keep_values(&mut self, values: &Spline) -> Result<(), RenderError> {
-        let (a, b) = (values.grid().dims, self.grid.dims);
-        if a != b {
-            return Err(RenderError::BadSetting {
-                what: "--color-by field",
-                message: format!("its grid is {a:?} cells; the rendered field's is {b:?} (expected the same grid)"),
-            });
-        }
+        same_grid("--color-by field", values, &self.grid)?;
         let needed = (self.cells.len() * (size_of::<BernsteinCell>() + size_of::<[u32; 3]>())) as u64;
         check_host_memory(needed, || {
             format!("the second field's polynomials in {} active cells", self.cells.len())

@@ -45,9 +45,21 @@ fn on_gpu_holding(
     settings: &RenderSettings,
 ) -> Option<RenderOutput> {
     let ctx = gpu()?;
-    let mut r = GpuRenderer::new(&ctx, spline, active, *settings, cam).unwrap();
-    r.keep_values(active, values).unwrap();
-    Some(r.render(cam, 1).unwrap().0)
+    let mut r = GpuRenderer::holding(&ctx, spline, active, Some(values), *settings, cam).unwrap();
+    let frame = r.render(cam, 1).unwrap().0;
+    // The field uploaded later gives the same frame.
+    let mut later = GpuRenderer::new(&ctx, spline, active, *settings, cam).unwrap();
+    later.keep_values(active, values).unwrap();
+    let l = later.render(cam, 1).unwrap().0;
+    // Bit for bit: the values' NaN compare unequal.
+    let bits = |f: &RenderOutput| {
+        f.quantities
+            .as_ref()
+            .map(|q| q.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+    };
+    assert!(l.color == frame.color && l.depth == frame.depth && l.normals == frame.normals && l.caps == frame.caps);
+    assert_eq!(bits(&l), bits(&frame), "keep_values as holding");
+    Some(frame)
 }
 
 /// The world point of pixel `n`'s hit: its ray at its view-axis depth.

@@ -155,6 +155,19 @@ impl GpuRenderer {
         settings: RenderSettings,
         camera: &Camera,
     ) -> Result<Self, RenderError> {
+        Self::holding(ctx, spline, active, None, settings, camera)
+    }
+
+    /// [`GpuRenderer::new`], the traversal's store holding the second field
+    /// `values` where given, built once ([`GpuRenderer::keep_values`]).
+    pub fn holding(
+        ctx: &GpuContext,
+        spline: &Spline,
+        active: &ActiveCells,
+        values: Option<&Spline>,
+        settings: RenderSettings,
+        camera: &Camera,
+    ) -> Result<Self, RenderError> {
         settings.validate()?;
         ctx.check_alive()?;
         let scope = ErrorScope::push(&ctx.device);
@@ -169,7 +182,7 @@ impl GpuRenderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let traversal = |shader| -> Result<Pass, RenderError> {
-            let pass = Traversal::new(ctx, active, shader, settings.precision, None)?;
+            let pass = Traversal::new(ctx, active, shader, settings.precision, values)?;
             Ok(Pass::Traversal(Box::new(pass)))
         };
         let pass = match settings.method {

@@ -128,17 +128,8 @@ impl TraversalStore {
     /// memory, or where the grids' dimensions differ.
     pub fn new(active: &ActiveCells, precision: Precision, values: Option<&Spline>) -> Result<Self, RenderError> {
         let grid = active.grid();
-        if let Some(v) = values
-            && v.grid().dims != grid.dims
-        {
-            return Err(RenderError::BadSetting {
-                what: "--color-by field",
-                message: format!(
-                    "its grid is {:?} cells; the rendered field's is {:?} (expected the same grid)",
-                    v.grid().dims,
-                    grid.dims
-                ),
-            });
+        if let Some(v) = values {
+            crate::sparse::same_grid("--color-by field", v, grid)?;
         }
         let brick_dims = grid.dims.map(|n| n.div_ceil(BRICK_EDGE));
         let table_len = crate::sparse::brick_table_entries(brick_dims)?;

@@ -102,8 +102,6 @@ fn inactive_sides(spline: &Spline, dims: [u32; 3], b: [u32; 3], record: &Brick) 
     let origin = b.map(|v| v * SPARSE_BRICK_EDGE_CELLS);
     let mut block = vec![0.0f32; BLOCK * BLOCK * BLOCK];
     spline.coefficients().gather(origin.map(i64::from), BLOCK, &mut block);
-    // The B-spline weights at a cell's centre.
-    const W: [f64; 3] = [0.125, 0.75, 0.125];
     let mut bits = [0u64; 8];
     for bit in 0..(EDGE * EDGE * EDGE) as u32 {
         let at = [
@@ -115,15 +113,12 @@ fn inactive_sides(spline: &Spline, dims: [u32; 3], b: [u32; 3], record: &Brick) 
         if (0..3).any(|a| cell[a] >= dims[a]) || record.cell(bit).is_some() {
             continue;
         }
-        let mut f = 0.0;
-        for (i, wi) in W.iter().enumerate() {
-            for (j, wj) in W.iter().enumerate() {
-                for (k, wk) in W.iter().enumerate() {
-                    let c = block[((at[0] + i) * BLOCK + at[1] + j) * BLOCK + at[2] + k];
-                    f += wi * wj * wk * f64::from(c);
-                }
-            }
-        }
+        // The cell's 27 coefficients (index 9 x + 3 y + z) from the block.
+        let c: [f64; 27] = std::array::from_fn(|n| {
+            let (i, j, k) = (n / 9, n / 3 % 3, n % 3);
+            f64::from(block[((at[0] + i) * BLOCK + at[1] + j) * BLOCK + at[2] + k])
+        });
+        let f = Spline::local_value(&c, DVec3::splat(0.5));
         let inside = match f.is_nan() {
             false => f >= 0.0,
             true => spline.is_inside(spline.grid().cell_centre(cell.map(i64::from)))?,
