@@ -37,15 +37,20 @@ pub(crate) fn axis_map(t: &mut [f64; 27], stride: usize, map: impl Fn([f64; 3]) 
     }
 }
 
-/// Quadratic Bernstein basis at u.
-fn bernstein3(u: f64) -> [f64; 3] {
-    let v = 1.0 - u;
-    [v * v, 2.0 * u * v, u * u]
+/// The quadratic Bernstein polynomial with control values `a` at `t`: its
+/// value, first and second derivatives, from its power form a0 + 2 t d0 +
+/// t^2 e (d0 = a1 - a0, e = a0 - 2 a1 + a2).
+#[inline(always)]
+fn line_derivatives(a: [f64; 3], t: f64) -> [f64; 3] {
+    let d0 = a[1] - a[0];
+    let e = (a[2] - a[1]) - d0;
+    [a[0] + t * (2.0 * d0 + t * e), 2.0 * (d0 + t * e), 2.0 * e]
 }
 
-/// Derivative of the quadratic Bernstein basis at u.
-fn bernstein3_derivative(u: f64) -> [f64; 3] {
-    [-2.0 * (1.0 - u), 2.0 - 4.0 * u, 2.0 * u]
+/// The value alone of [`line_derivatives`].
+#[inline(always)]
+fn line_value(a: [f64; 3], t: f64) -> f64 {
+    line_derivatives(a, t)[0]
 }
 
 fn contract(values: &[f64; 27], wx: [f64; 3], wy: [f64; 3], wz: [f64; 3]) -> f64 {
@@ -80,9 +85,13 @@ impl BernsteinCell {
         c
     }
 
-    /// f at local coordinates u, in double precision.
+    /// f at local coordinates u, in double precision: one axis at a time,
+    /// each line in power form ([`line_value`]).
     pub fn eval(&self, u: DVec3) -> f64 {
-        contract(&self.to_f64(), bernstein3(u.x), bernstein3(u.y), bernstein3(u.z))
+        let c = self.to_f64();
+        let line = |at: usize| line_value([c[at], c[at + 1], c[at + 2]], u.z);
+        let plane = |at: usize| line_value([line(at), line(at + 3), line(at + 6)], u.y);
+        line_value([plane(0), plane(9), plane(18)], u.x)
     }
 
     /// f at local coordinates u, in single precision as a shader computes it.
@@ -103,26 +112,87 @@ impl BernsteinCell {
 
     /// The gradient of f with respect to the local coordinates u.
     pub fn gradient_local(&self, u: DVec3) -> DVec3 {
-        let c = self.to_f64();
-        let (bx, by, bz) = (bernstein3(u.x), bernstein3(u.y), bernstein3(u.z));
-        let (dx, dy, dz) = (
-            bernstein3_derivative(u.x),
-            bernstein3_derivative(u.y),
-            bernstein3_derivative(u.z),
-        );
+        let lines = self.lines_along_z(u.z);
+        // Each plane across x: f, f_y and f_z there.
+        let plane = |[a, b, c]: [[f64; 3]; 3]| {
+            let [f, fy, _] = line_derivatives([a[0], b[0], c[0]], u.y);
+            [f, fy, line_value([a[1], b[1], c[1]], u.y)]
+        };
+        let [p, q, r] = [
+            plane([lines[0], lines[1], lines[2]]),
+            plane([lines[3], lines[4], lines[5]]),
+            plane([lines[6], lines[7], lines[8]]),
+        ];
         DVec3::new(
-            contract(&c, dx, by, bz),
-            contract(&c, bx, dy, bz),
-            contract(&c, bx, by, dz),
+            line_derivatives([p[0], q[0], r[0]], u.x)[1],
+            line_value([p[1], q[1], r[1]], u.x),
+            line_value([p[2], q[2], r[2]], u.x),
         )
     }
 
     /// f, its gradient and its Hessian at cell-local point `u`, in world units
-    /// for a cell of size `h`.
+    /// for a cell of size `h`: one axis at a time, each line's value, slope
+    /// and curvature in power form.
+    #[inline]
     pub fn derivatives(&self, u: DVec3, h: DVec3) -> crate::Derivatives {
-        // Each basis function's second derivative is (2, -4, 2).
-        let kinds = |u: f64| [bernstein3(u), bernstein3_derivative(u), [2.0, -4.0, 2.0]];
-        crate::Derivatives::of_tensor(&self.to_f64(), [kinds(u.x), kinds(u.y), kinds(u.z)], h)
+        let lines = self.lines_along_z(u.z);
+        // Each plane across x: f, f_y, f_yy, f_z, f_yz and f_zz there.
+        let plane = |[a, b, c]: [[f64; 3]; 3]| {
+            let [f, fy, fyy] = line_derivatives([a[0], b[0], c[0]], u.y);
+            let [fz, fyz, _] = line_derivatives([a[1], b[1], c[1]], u.y);
+            [f, fy, fyy, fz, fyz, line_value([a[2], b[2], c[2]], u.y)]
+        };
+        let [p, q, r] = [
+            plane([lines[0], lines[1], lines[2]]),
+            plane([lines[3], lines[4], lines[5]]),
+            plane([lines[6], lines[7], lines[8]]),
+        ];
+        let along_x = |k: usize| [p[k], q[k], r[k]];
+        let [f, fx, fxx] = line_derivatives(along_x(0), u.x);
+        let [fy, fxy, _] = line_derivatives(along_x(1), u.x);
+        let [fz, fxz, _] = line_derivatives(along_x(3), u.x);
+        let (fyy, fyz, fzz) = (
+            line_value(along_x(2), u.x),
+            line_value(along_x(4), u.x),
+            line_value(along_x(5), u.x),
+        );
+        // Three divisions, not nine: a frame finds these at every hit.
+        let inv = h.recip();
+        let (xy, xz, yz) = (fxy * (inv.x * inv.y), fxz * (inv.x * inv.z), fyz * (inv.y * inv.z));
+        crate::Derivatives {
+            value: f,
+            gradient: DVec3::new(fx, fy, fz) * inv,
+            hessian: glam::DMat3::from_cols_array(&[
+                fxx * (inv.x * inv.x),
+                xy,
+                xz,
+                xy,
+                fyy * (inv.y * inv.y),
+                yz,
+                xz,
+                yz,
+                fzz * (inv.z * inv.z),
+            ]),
+        }
+    }
+
+    /// f, f_z and f_zz along each of the nine lines along z at height `z`, line
+    /// (x, y) at 3 x + y ([`line_derivatives`]).
+    #[inline(always)]
+    fn lines_along_z(&self, z: f64) -> [[f64; 3]; 9] {
+        let c = self.to_f64();
+        let line = |at: usize| line_derivatives([c[at], c[at + 1], c[at + 2]], z);
+        [
+            line(0),
+            line(3),
+            line(6),
+            line(9),
+            line(12),
+            line(15),
+            line(18),
+            line(21),
+            line(24),
+        ]
     }
 
     /// The smallest and largest control value: a conservative range of f over the cell.
@@ -180,6 +250,12 @@ mod tests {
         contract(c, segment_weights(u.x), segment_weights(u.y), segment_weights(u.z))
     }
 
+    /// Quadratic Bernstein basis at u.
+    fn bernstein3(u: f64) -> [f64; 3] {
+        let v = 1.0 - u;
+        [v * v, 2.0 * u * v, u * u]
+    }
+
     proptest! {
         #[test]
         fn forms_agree_with_the_spline(
@@ -193,6 +269,19 @@ mod tests {
             prop_assert!((bern.to_monomial().eval(u) - want).abs() < 1e-5);
             prop_assert!((f64::from(bern.eval_f32(u.as_vec3().to_array())) - want).abs() < 1e-5);
             prop_assert!((f64::from(bern.to_monomial().eval_f32(u.as_vec3().to_array())) - want).abs() < 1e-4);
+        }
+
+        /// The power form along each axis is the Bernstein sum, to rounding.
+        #[test]
+        fn the_value_is_the_bernstein_sum(
+            c in proptest::array::uniform27(-3.0f32..3.0),
+            u in proptest::array::uniform3(0.0f64..=1.0),
+        ) {
+            let cell = BernsteinCell(c);
+            let u = DVec3::from_array(u);
+            let want = contract(&cell.to_f64(), bernstein3(u.x), bernstein3(u.y), bernstein3(u.z));
+            prop_assert!((cell.eval(u) - want).abs() < 1e-13, "{} {}", cell.eval(u), want);
+            prop_assert!((cell.derivatives(u, DVec3::ONE).value - want).abs() < 1e-13);
         }
 
         #[test]

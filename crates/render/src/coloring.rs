@@ -6,6 +6,8 @@
 //! frame's depth (the hit on each pixel's ray), so every renderer colours
 //! alike; the range and map come back as a [`Legend`].
 
+use std::sync::OnceLock;
+
 use cellmarch_field::{Derivatives, Spline};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
@@ -102,11 +104,17 @@ impl ColorMap {
         [c.r, c.g, c.b]
     }
 
-    /// The map's linear RGB at `LOOKUP_STEPS` evenly spaced points of 0..1.
-    fn linear_lookup(self) -> Vec<[f64; 3]> {
-        (0..LOOKUP_STEPS)
-            .map(|k| self.srgb8(k as f64 / (LOOKUP_STEPS - 1) as f64).map(from_srgb8))
-            .collect()
+    /// The map's linear RGB at `LOOKUP_STEPS` evenly spaced points of 0..1,
+    /// made once per map.
+    fn linear_lookup(self) -> &'static [[f64; 3]] {
+        static LOOKUPS: [OnceLock<Vec<[f64; 3]>>; ColorMap::ALL.len()] =
+            [const { OnceLock::new() }; ColorMap::ALL.len()];
+        let at = Self::ALL.iter().position(|&m| m == self).expect("every map is in ALL");
+        LOOKUPS[at].get_or_init(|| {
+            (0..LOOKUP_STEPS)
+                .map(|k| self.srgb8(k as f64 / (LOOKUP_STEPS - 1) as f64).map(from_srgb8))
+                .collect()
+        })
     }
 }
 
@@ -228,7 +236,8 @@ fn hit_point(camera: &Camera, rays: &crate::camera::LinearRays, n: usize, depth:
 /// is not mapped. A hit where the quantity has no value (a vanishing gradient)
 /// stays as the renderer drew it, as do the caps it drew. The quantity is the
 /// renderer's where it found it ([`RenderOutput::quantities`]), else computed
-/// here from the hits' depths.
+/// here from the hits' depths. A frame the renderer coloured itself with the
+/// same map and range ([`HitQuantities::legend`]) is left as it is.
 pub fn color_hits(
     output: &mut RenderOutput,
     camera: &Camera,
@@ -236,27 +245,23 @@ pub fn color_hits(
     fields: HitFields<'_>,
 ) -> Result<Option<Legend>, RenderError> {
     let shading = &settings.shading;
-    let (title, map) = match shading.color_by {
-        ColorBy::Curvature(kind) => (curvature_title(kind), shading.color_map.unwrap_or(ColorMap::RedBlue)),
-        ColorBy::Field => ("field".to_string(), shading.color_map.unwrap_or(ColorMap::Viridis)),
-        ColorBy::Surface | ColorBy::Work => return Ok(None),
+    let Some((title, map)) = mapping(settings) else {
+        return Ok(None);
     };
     let found = output.quantities.take();
     let (values, from_renderer) = match found {
+        // Coloured by the renderer as asked.
+        Some(q) if q.of == shading.color_by && q.legend.as_ref().is_some_and(|l| l.shows(map, shading.color_range)) => {
+            let legend = q.legend.clone();
+            output.quantities = Some(q);
+            return Ok(legend);
+        }
         // Found by the renderer in the hit's cell.
         Some(q) if q.of == shading.color_by && q.values.len() == output.depth.len() => (q.values, true),
         _ => (quantities(output, camera, shading.color_by, fields)?, false),
     };
-    let range = shading.color_range.unwrap_or_else(|| {
-        let mut found: Vec<f32> = values.iter().copied().filter(|v| !v.is_nan()).collect();
-        range_of(&mut found, f32::total_cmp, map.is_diverging())
-    });
-    let light = settings.light_direction(&camera.frame());
-    let ambient = shading.ambient;
-    let lookup = map.linear_lookup();
-    let last = (LOOKUP_STEPS - 1) as f64;
-    // t in 0..1 to the nearest lookup step, from the value.
-    let (lo, scale) = (range[0], last / (range[1] - range[0]));
+    let range = (shading.color_range).unwrap_or_else(|| range_of_f32(&values, map.is_diverging()));
+    let colors = HitColors::new(map, range, settings.light_direction(&camera.frame()), shading.ambient);
     output
         .color
         .par_chunks_mut(MAP_CHUNK)
@@ -264,23 +269,105 @@ pub fn color_hits(
         .zip(output.normals.par_chunks(MAP_CHUNK))
         .for_each(|((pixels, values), normals)| {
             for ((pixel, &v), normal) in pixels.iter_mut().zip(values).zip(normals) {
-                if v.is_nan() {
-                    continue;
+                if !v.is_nan() {
+                    *pixel = colors.color(v, *normal);
                 }
-                // Clamped first, so that the cast rounds a value in 0..=last.
-                let step = ((f64::from(v) - lo) * scale).clamp(0.0, last) + 0.5;
-                let albedo = lookup[step as usize];
-                let lit = shade(DVec3::from(normal.map(f64::from)), light, ambient, albedo);
-                let [r, g, b] = lit.map(to_srgb8);
-                *pixel = [r, g, b, 255];
             }
         });
+    let legend = Legend { title, map, range };
     // The renderer's values stay with its frame; the host's are not kept.
-    output.quantities = from_renderer.then_some(HitQuantities {
+    output.quantities = from_renderer.then(|| HitQuantities {
         of: shading.color_by,
         values,
+        legend: Some(legend.clone()),
     });
-    Ok(Some(Legend { title, map, range }))
+    Ok(Some(legend))
+}
+
+/// The title and map of `settings`' colouring, where it is mapped.
+fn mapping(settings: &RenderSettings) -> Option<(String, ColorMap)> {
+    let shading = &settings.shading;
+    match shading.color_by {
+        ColorBy::Curvature(kind) => Some((curvature_title(kind), shading.color_map.unwrap_or(ColorMap::RedBlue))),
+        ColorBy::Field => Some(("field".to_string(), shading.color_map.unwrap_or(ColorMap::Viridis))),
+        ColorBy::Surface | ColorBy::Work => None,
+    }
+}
+
+/// A renderer's hits coloured by the quantity it found at them, in bands of
+/// rows ([`color_bands`]).
+pub(crate) struct FoundBand<'a> {
+    /// The band's colours and normals.
+    pub color: &'a mut [[u8; 4]],
+    pub normals: &'a [[f32; 3]],
+    /// Its quantities (NaN where none).
+    pub values: &'a [f32],
+    /// The pixels in the band with a quantity, which the renderer left uncoloured.
+    pub found: &'a [u32],
+}
+
+/// Colours the pixels `found` of each band by the quantity there as
+/// `settings` map it (its range given, or the 2nd and 98th percentiles of
+/// every band's values), lit with the normals; returns the legend, `None`
+/// where `settings` map nothing.
+pub(crate) fn color_bands(bands: Vec<FoundBand<'_>>, camera: &Camera, settings: &RenderSettings) -> Option<Legend> {
+    let (title, map) = mapping(settings)?;
+    let range = settings.shading.color_range.unwrap_or_else(|| {
+        let mut keys = Vec::with_capacity(bands.iter().map(|b| b.found.len()).sum());
+        for b in &bands {
+            keys.extend(b.found.iter().map(|&k| f32_key(b.values[k as usize])));
+        }
+        range_of_keys(&mut keys, map.is_diverging())
+    });
+    let colors = HitColors::new(
+        map,
+        range,
+        settings.light_direction(&camera.frame()),
+        settings.shading.ambient,
+    );
+    bands.into_par_iter().for_each(|b| {
+        for &k in b.found {
+            let k = k as usize;
+            b.color[k] = colors.color(b.values[k], b.normals[k]);
+        }
+    });
+    Some(Legend { title, map, range })
+}
+
+/// A colour map's lit colours of values in a range.
+struct HitColors {
+    lookup: &'static [[f64; 3]],
+    /// The lookup step of a value: (v - lo) * scale, clamped to 0..=last.
+    lo: f64,
+    scale: f64,
+    last: f64,
+    light: DVec3,
+    ambient: f64,
+}
+
+impl HitColors {
+    fn new(map: ColorMap, range: [f64; 2], light: DVec3, ambient: f64) -> Self {
+        let last = (LOOKUP_STEPS - 1) as f64;
+        Self {
+            lookup: map.linear_lookup(),
+            lo: range[0],
+            scale: last / (range[1] - range[0]),
+            last,
+            light,
+            ambient,
+        }
+    }
+
+    /// The colour of value `v` (not NaN) lit on a surface of `normal`.
+    #[inline(always)]
+    fn color(&self, v: f32, normal: [f32; 3]) -> [u8; 4] {
+        // Clamped first, so that the cast rounds a value in 0..=last.
+        let step = ((f64::from(v) - self.lo) * self.scale).clamp(0.0, self.last) + 0.5;
+        let albedo = self.lookup[step as usize];
+        let lit = shade(DVec3::from(normal.map(f64::from)), self.light, self.ambient, albedo);
+        let [r, g, b] = lit.map(to_srgb8);
+        [r, g, b, 255]
+    }
 }
 
 fn curvature_title(kind: Curvature) -> String {
@@ -372,23 +459,50 @@ const MAP_CHUNK: usize = 16 * 1024;
 /// The 2nd and 98th percentiles of the values (symmetric about 0 when
 /// `symmetric`), widened where they coincide; (-1, 1) when there are none.
 pub fn frame_range(values: &[Option<f64>], symmetric: bool) -> [f64; 2] {
-    let mut found: Vec<f64> = values.iter().flatten().copied().collect();
-    range_of(&mut found, f64::total_cmp, symmetric)
+    let mut keys: Vec<u64> = values.iter().flatten().map(|&v| f64_key(v)).collect();
+    let [lo, hi] = percentile_keys(&mut keys).map(|k| k.map(f64_of_key));
+    finish_range(lo, hi, symmetric)
 }
 
-/// [`frame_range`] of the values `v` (none NaN; reordered), ordered by `order`.
-fn range_of<T: Copy + Into<f64>>(v: &mut [T], order: fn(&T, &T) -> std::cmp::Ordering, symmetric: bool) -> [f64; 2] {
-    if v.is_empty() {
-        return [-1.0, 1.0];
+/// [`frame_range`] of the values `v` that are not NaN.
+fn range_of_f32(v: &[f32], symmetric: bool) -> [f64; 2] {
+    let mut keys: Vec<u32> = v.par_iter().filter(|v| !v.is_nan()).map(|&v| f32_key(v)).collect();
+    range_of_keys(&mut keys, symmetric)
+}
+
+/// [`frame_range`] of the values whose [`f32_key`]s are `keys` (reordered).
+fn range_of_keys(keys: &mut [u32], symmetric: bool) -> [f64; 2] {
+    let [lo, hi] = percentile_keys(keys).map(|k| k.map(|k| f64::from(f32_of_key(k))));
+    finish_range(lo, hi, symmetric)
+}
+
+/// The ranks of the 2nd and 98th percentiles among `n` values.
+fn percentile_ranks(n: usize) -> [usize; 2] {
+    let rank = |q: f64| (n.saturating_sub(1) as f64 * q).round() as usize;
+    [rank(0.02), rank(0.98)]
+}
+
+/// The keys of the 2nd and 98th percentiles of `keys` (reordered), `None`
+/// when there are none.
+fn percentile_keys<K: Ord + Copy>(keys: &mut [K]) -> [Option<K>; 2] {
+    if keys.is_empty() {
+        return [None, None];
     }
-    let rank = |q: f64| ((v.len() - 1) as f64 * q).round() as usize;
-    let (k_lo, k_hi) = (rank(0.02), rank(0.98));
-    let (_, lo, above) = v.select_nth_unstable_by(k_lo, order);
-    let mut lo: f64 = (*lo).into();
-    // The upper rank among the values above the lower one.
-    let mut hi: f64 = match k_hi.checked_sub(k_lo + 1) {
-        Some(k) => (*above.select_nth_unstable_by(k, order).1).into(),
+    let [k_lo, k_hi] = percentile_ranks(keys.len());
+    let (_, &mut lo, above) = keys.select_nth_unstable(k_lo);
+    // The upper rank among the keys above the lower one.
+    let hi = match k_hi.checked_sub(k_lo + 1) {
+        Some(k) => *above.select_nth_unstable(k).1,
         None => lo,
+    };
+    [Some(lo), Some(hi)]
+}
+
+/// The range from the percentiles `lo` and `hi`: symmetric about 0 when
+/// `symmetric`, widened where they coincide, (-1, 1) when there are none.
+fn finish_range(lo: Option<f64>, hi: Option<f64>, symmetric: bool) -> [f64; 2] {
+    let (Some(mut lo), Some(mut hi)) = (lo, hi) else {
+        return [-1.0, 1.0];
     };
     if symmetric {
         let m = lo.abs().max(hi.abs());
@@ -399,6 +513,33 @@ fn range_of<T: Copy + Into<f64>>(v: &mut [T], order: fn(&T, &T) -> std::cmp::Ord
         (lo, hi) = (lo - pad, hi + pad);
     }
     [lo, hi]
+}
+
+/// An integer ordered as `f32::total_cmp` orders the floats: integer
+/// comparisons select faster than float ones.
+fn f32_key(v: f32) -> u32 {
+    let bits = v.to_bits();
+    // Negative floats order backwards: flip all their bits; positive ones
+    // move above them.
+    bits ^ (((bits as i32 >> 31) as u32) | 1 << 31)
+}
+
+/// The float of an [`f32_key`].
+fn f32_of_key(k: u32) -> f32 {
+    let bits = if k & 1 << 31 != 0 { k ^ 1 << 31 } else { !k };
+    f32::from_bits(bits)
+}
+
+/// [`f32_key`] for f64.
+fn f64_key(v: f64) -> u64 {
+    let bits = v.to_bits();
+    bits ^ (((bits as i64 >> 63) as u64) | 1 << 63)
+}
+
+/// The float of an [`f64_key`].
+fn f64_of_key(k: u64) -> f64 {
+    let bits = if k & 1 << 63 != 0 { k ^ 1 << 63 } else { !k };
+    f64::from_bits(bits)
 }
 
 #[cfg(test)]
@@ -440,6 +581,39 @@ mod tests {
         let [lo, hi] = frame_range(&flat, false);
         assert!(lo < 2.0 && hi > 2.0);
         assert_eq!(frame_range(&[None], false), [-1.0, 1.0]);
+    }
+
+    #[test]
+    fn float_keys_order_as_the_floats_do() {
+        let floats = [f64::NEG_INFINITY, -3.5, -1e-300, -0.0, 0.0, 1e-300, 2.0, f64::INFINITY];
+        for pair in floats.windows(2) {
+            assert!(f64_key(pair[0]) < f64_key(pair[1]), "{pair:?}");
+            assert!(f32_key(pair[0] as f32) <= f32_key(pair[1] as f32), "{pair:?}");
+        }
+        for v in floats {
+            assert_eq!(f64_of_key(f64_key(v)).to_bits(), v.to_bits());
+            assert_eq!(f32_of_key(f32_key(v as f32)).to_bits(), (v as f32).to_bits());
+        }
+        let v: Vec<f32> = (0..=100).rev().map(|k| k as f32 - 50.0).chain([f32::NAN]).collect();
+        assert_eq!(range_of_f32(&v, false), [-48.0, 48.0]);
+        assert_eq!(range_of_f32(&[f32::NAN], true), [-1.0, 1.0]);
+    }
+
+    proptest::proptest! {
+        /// The percentiles are those of the sorted keys.
+        #[test]
+        fn the_percentile_keys_are_the_sorted_ones(
+            values in proptest::collection::vec(proptest::prop_oneof![
+                proptest::num::f32::NORMAL | proptest::num::f32::SUBNORMAL | proptest::num::f32::ZERO | proptest::num::f32::INFINITE,
+                proptest::strategy::Just(-0.01f32),
+            ], 1..500),
+        ) {
+            let mut keys: Vec<u32> = values.iter().map(|&v| f32_key(v)).collect();
+            let mut sorted = keys.clone();
+            sorted.sort_unstable();
+            let [k_lo, k_hi] = percentile_ranks(keys.len());
+            proptest::prop_assert_eq!(percentile_keys(&mut keys), [Some(sorted[k_lo]), Some(sorted[k_hi])]);
+        }
     }
 
     #[test]

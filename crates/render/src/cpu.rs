@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
 use crate::clip::{CapFaces, CapLook, ClipSpan};
+use crate::coloring::{FoundBand, color_bands};
 use crate::dense::linear_index;
 use crate::march::{march_cell, march_segment, ray_box, shade, to_srgb8};
 use crate::output::{CapState, HitQuantities, RenderOutput};
@@ -175,7 +176,9 @@ impl Settles<'_> {
 
 /// [`render_pixels`] with a trace that may settle caps and find the
 /// colouring's quantity itself (`settles`), recorded in
-/// [`RenderOutput::caps`] and [`RenderOutput::quantities`].
+/// [`RenderOutput::caps`] and [`RenderOutput::quantities`]. The hits with a
+/// quantity are coloured by it once every band is traced (the range may be
+/// the frame's), so the trace leaves them unshaded.
 pub(crate) fn render_traced(
     camera: &Camera,
     settings: &RenderSettings,
@@ -222,52 +225,82 @@ pub(crate) fn render_traced(
             quantities,
         })
         .collect();
-    bands.into_par_iter().enumerate().for_each(|(n, band)| {
-        let rows = (n * TILE) as u32..(n * TILE) as u32 + (band.color.len() / w) as u32;
-        let rows = rows.start.max(rect.y.start)..rows.end.min(rect.y.end);
-        // Tile by tile, so that neighbouring rays meet cells still in the cache.
-        for x0 in (rect.x.start..rect.x.end).step_by(TILE) {
-            for py in rows.clone() {
-                let row = (py as usize - n * TILE) * w;
-                for px in x0..(x0 + TILE as u32).min(rect.x.end) {
-                    let d = rays.ray(px, py);
-                    let keep = match clipped {
-                        true => clip.span(d),
-                        false => ClipSpan::WHOLE,
-                    };
-                    let asked = Asked {
-                        cap: faces.is_some_and(|f| f.entry(camera.eye, d, &keep).is_some()),
-                        quantity,
-                    };
-                    let traced = match keep.is_empty() {
-                        true => Traced::from(None),
-                        false => trace(d, (keep.near, keep.far), asked),
-                    };
-                    let at = row + px as usize;
-                    if let Some(cap) = band.caps.get_mut(at) {
-                        // A ray that enters no clip face in the domain shows no cap.
-                        *cap = if asked.cap { traced.cap } else { CapState::NoCap };
+    // Per band, the pixels with a quantity: coloured once it is mapped.
+    let found: Vec<Vec<u32>> = bands
+        .into_par_iter()
+        .enumerate()
+        .map(|(n, band)| {
+            let mut found = Vec::new();
+            let rows = (n * TILE) as u32..(n * TILE) as u32 + (band.color.len() / w) as u32;
+            let rows = rows.start.max(rect.y.start)..rows.end.min(rect.y.end);
+            // Tile by tile, so that neighbouring rays meet cells still in the cache.
+            for x0 in (rect.x.start..rect.x.end).step_by(TILE) {
+                for py in rows.clone() {
+                    let row = (py as usize - n * TILE) * w;
+                    for px in x0..(x0 + TILE as u32).min(rect.x.end) {
+                        let d = rays.ray(px, py);
+                        let keep = match clipped {
+                            true => clip.span(d),
+                            false => ClipSpan::WHOLE,
+                        };
+                        let asked = Asked {
+                            cap: faces.is_some_and(|f| f.entry(camera.eye, d, &keep).is_some()),
+                            quantity,
+                        };
+                        let traced = match keep.is_empty() {
+                            true => Traced::from(None),
+                            false => trace(d, (keep.near, keep.far), asked),
+                        };
+                        let at = row + px as usize;
+                        if let Some(cap) = band.caps.get_mut(at) {
+                            // A ray that enters no clip face in the domain shows no cap.
+                            *cap = if asked.cap { traced.cap } else { CapState::NoCap };
+                        }
+                        if let Some(q) = band.quantities.get_mut(at) {
+                            *q = traced.quantity;
+                        }
+                        if let (CapState::Cap, Some(normal)) = (traced.cap, keep.entered) {
+                            (band.color[at], band.depth[at], band.normals[at]) = cap_look.pixel(d, keep.near, normal);
+                            continue;
+                        }
+                        let Some(hit) = traced.hit else {
+                            continue;
+                        };
+                        band.depth[at] = (hit.t * d.dot(frame.forward)) as f32;
+                        band.normals[at] = hit.normal.as_vec3().to_array();
+                        if !traced.quantity.is_nan() {
+                            // Coloured by its quantity below.
+                            found.push(at as u32);
+                            continue;
+                        }
+                        let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
+                        band.color[at] = [c[0], c[1], c[2], 255];
                     }
-                    if let Some(q) = band.quantities.get_mut(at) {
-                        *q = traced.quantity;
-                    }
-                    if let (CapState::Cap, Some(normal)) = (traced.cap, keep.entered) {
-                        (band.color[at], band.depth[at], band.normals[at]) = cap_look.pixel(d, keep.near, normal);
-                        continue;
-                    }
-                    let Some(hit) = traced.hit else {
-                        continue;
-                    };
-                    band.depth[at] = (hit.t * d.dot(frame.forward)) as f32;
-                    band.normals[at] = hit.normal.as_vec3().to_array();
-                    let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
-                    band.color[at] = [c[0], c[1], c[2], 255];
                 }
             }
+            found
+        })
+        .collect();
+    out.caps = caps;
+    out.quantities = quantity.map(|of| {
+        let found_bands = (out.color.chunks_mut(band))
+            .zip(out.normals.chunks(band))
+            .zip(quantities.chunks(band))
+            .zip(&found)
+            .map(|(((color, normals), values), found)| FoundBand {
+                color,
+                normals,
+                values,
+                found,
+            })
+            .collect();
+        let legend = color_bands(found_bands, camera, settings);
+        HitQuantities {
+            of,
+            values: quantities,
+            legend,
         }
     });
-    out.caps = caps;
-    out.quantities = quantity.map(|of| HitQuantities { of, values: quantities });
     out
 }
 

@@ -50,6 +50,10 @@ pub struct HitQuantities {
     pub of: ColorBy,
     /// Per pixel; NaN where nothing is hit or the quantity has no value.
     pub values: Vec<f32>,
+    /// How the hits with a value are coloured where they are
+    /// ([`crate::color_hits`], or the renderer itself); `None` where they
+    /// are not yet.
+    pub legend: Option<crate::Legend>,
 }
 
 impl RenderOutput {

@@ -193,6 +193,11 @@ impl Cell {
     }
 }
 
+/// A second field's form in one active cell, in two cache lines of their own.
+#[derive(Debug, Clone)]
+#[repr(C, align(128))]
+struct ValueForm(BernsteinCell);
+
 /// The one-word code of a cell's surface box: 0 before clipping, else a flag
 /// bit with the six bytes below it, or the flag of a cell without a zero.
 struct LazyBox;
@@ -237,14 +242,14 @@ pub struct SparseCells {
     bricks: Vec<Brick>,
     /// The active cells' polynomials and surface boxes, in brick and mask order.
     cells: Vec<Cell>,
+    /// A second field's Bernstein form in each active cell, in the cells'
+    /// order ([`SparseCells::keep_values`]), NaN where it stores none.
+    values: Option<Vec<ValueForm>>,
     /// The box around the active cells, in cells from the grid's min corner.
     bounds: (DVec3, DVec3),
     /// The cells are every cell the surface may cross
     /// ([`ActiveCells::is_complete`]): the traversal may settle caps.
     complete: bool,
-    /// A second field's Bernstein form in each active cell, in the cells'
-    /// order ([`SparseCells::keep_values`]), NaN where it stores none.
-    values: Option<Vec<BernsteinCell>>,
     /// The side of every point outside the active cells
     /// ([`SparseCells::keep_sides`]).
     sides: Option<sides::OutsideSides>,
@@ -398,13 +403,13 @@ impl SparseCells {
     /// with [`RenderError::HostMemory`] where the forms would not fit.
     pub fn keep_values(&mut self, values: &Spline) -> Result<(), RenderError> {
         same_grid("--color-by field", values, &self.grid)?;
-        let needed = (self.cells.len() * (size_of::<BernsteinCell>() + size_of::<[u32; 3]>())) as u64;
+        let needed = (self.cells.len() * (size_of::<ValueForm>() + size_of::<[u32; 3]>())) as u64;
         check_host_memory(needed, || {
             format!("the second field's polynomials in {} active cells", self.cells.len())
         })?;
         let missing = BernsteinCell([f32::NAN; 27]);
         let forms = (self.cell_indices().par_iter())
-            .map(|&c| values.cell_bernstein(c).unwrap_or(missing))
+            .map(|&c| ValueForm(values.cell_bernstein(c).unwrap_or(missing)))
             .collect();
         self.values = Some(forms);
         Ok(())
@@ -425,6 +430,12 @@ impl SparseCells {
         out
     }
 
+    /// The second field's form in the active cell at `at`, where one is kept.
+    #[inline(always)]
+    fn value_form(&self, at: usize) -> Option<&BernsteinCell> {
+        self.values.as_ref().map(|v| &v[at].0)
+    }
+
     /// The grid.
     pub fn grid(&self) -> &Grid {
         &self.grid
@@ -436,7 +447,7 @@ impl SparseCells {
         (self.table.len() * size_of::<u32>()
             + self.bricks.len() * size_of::<Brick>()
             + self.cells.len() * size_of::<Cell>()
-            + self.values.as_ref().map_or(0, |v| v.len() * size_of::<BernsteinCell>())) as u64
+            + self.values.as_ref().map_or(0, |v| v.len() * size_of::<ValueForm>())) as u64
             + self.sides.as_ref().map_or(0, sides::OutsideSides::bytes)
     }
 
@@ -562,14 +573,14 @@ impl SparseCells {
     #[inline(always)]
     fn hit_at(&self, at: usize, u: DVec3, ray: &Ray, t: f64, quantity: Option<ColorBy>) -> (PixelHit, f32) {
         let poly = &self.cells[at].poly;
-        let (gradient, value) = match (quantity, &self.values) {
+        let (gradient, value) = match (quantity, self.value_form(at)) {
             (Some(ColorBy::Curvature(kind)), _) => {
                 let d = poly.derivatives(u, ray.h);
                 let k = curvature_of(d.gradient, d.hessian, kind).map_or(f32::NAN, |v| v as f32);
                 (d.gradient, k)
             }
             (Some(ColorBy::Field), Some(values)) => {
-                let v = values[at].eval(u) as f32;
+                let v = values.eval(u) as f32;
                 (poly.gradient_local(u) / ray.h, if v.is_finite() { v } else { f32::NAN })
             }
             _ => (poly.gradient_local(u) / ray.h, f32::NAN),
@@ -602,6 +613,11 @@ impl SparseCells {
                 let (b0, b1) = (b0.max(t0), b1.min(t1));
                 if !meets(b0, b1) {
                     return None;
+                }
+                if let Some(form) = self.value_form(at) {
+                    // The second field's form is read at a hit: its load
+                    // starts here, while the root is sought.
+                    std::hint::black_box(form.0[0] + form.0[26]);
                 }
                 let (start, end) = (b0 - overlap, b1 + overlap);
                 let s = exact_segment(&self.cells[at].poly, local(start), local(end), tolerance)?;
@@ -828,6 +844,10 @@ impl Dda {
 
 /// Renders `cells` with `settings` (`proposed` or `exact`; `conventional` is
 /// rendered as `proposed`, the same march restricted to the active cells).
+/// A colouring by curvature, or by a second field the cells keep
+/// ([`SparseCells::keep_values`]), is applied to the frame's hits
+/// ([`crate::HitQuantities::legend`]); caps are settled where the cells are
+/// complete, the rest left to [`crate::cap_cuts`].
 pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSettings) -> RenderOutput {
     let grid = *cells.grid();
     let solver = SegmentSolver::of(settings, &grid);
@@ -878,10 +898,14 @@ mod tests {
         ));
         let before = sparse.bytes();
         sparse.keep_values(&spline).unwrap();
-        assert_eq!(
-            sparse.bytes() - before,
-            (active.len() * size_of::<BernsteinCell>()) as u64
-        );
+        assert_eq!(sparse.bytes() - before, (active.len() * size_of::<ValueForm>()) as u64);
+        // Kept again (another field): still one form per cell.
+        sparse.keep_values(&spline).unwrap();
+        assert_eq!(sparse.bytes() - before, (active.len() * size_of::<ValueForm>()) as u64);
+        for (at, &c) in indices.iter().enumerate() {
+            assert_eq!(sparse.value_form(at), spline.cell_bernstein(c).as_ref(), "{c:?}");
+            assert!(std::ptr::eq(sparse.find(c).expect("active"), &sparse.cells[at].poly));
+        }
     }
 
     #[test]

@@ -502,6 +502,68 @@ fn the_traversal_finds_the_hits_curvature_as_the_host_does() {
     }
 }
 
+/// The CPU traversal colours its hits itself, from the frame's percentiles
+/// or a range given, as `color_hits` colours the same values: `color_hits`
+/// leaves such a frame as it is when asked for the same map and range, and
+/// recolours it, to the same pixels the traversal gives with that range, when
+/// asked for another (as later anti-aliasing samples are).
+#[test]
+fn the_cpu_traversal_colours_its_hits_as_color_hits_does() {
+    let (spline, active) = scene(Scene::Torus, 32);
+    let cam = camera(&spline, 96, 96);
+    let fields = HitFields {
+        shape: &spline,
+        values: None,
+    };
+    let settings = RenderSettings {
+        shading: Shading {
+            color_by: ColorBy::Curvature(Curvature::Mean),
+            ..Default::default()
+        },
+        ..exact()
+    };
+    let coloured = on_cpu(&active, &cam, &settings);
+    let found = coloured.quantities.as_ref().expect("the traversal's curvature");
+    let legend = found.legend.clone().expect("coloured by the traversal");
+    let hits = found.values.iter().filter(|v| !v.is_nan()).count();
+    assert!(hits > 500, "{hits} hits");
+    // The host's pass over the same values colours the same pixels.
+    let mut by_host = coloured.clone();
+    by_host.quantities.as_mut().unwrap().legend = None;
+    by_host.color.fill([0, 0, 0, 0]);
+    let host_legend = cellmarch_render::color_hits(&mut by_host, &cam, &settings, fields).unwrap();
+    assert_eq!(host_legend.as_ref(), Some(&legend));
+    let plain = on_cpu(&active, &cam, &exact());
+    for (n, v) in found.values.iter().enumerate() {
+        match v.is_nan() {
+            true => assert_eq!(coloured.color[n], plain.color[n], "pixel {n} without a value"),
+            false => assert_eq!(coloured.color[n], by_host.color[n], "pixel {n}"),
+        }
+    }
+    // Asked again alike: left as it is.
+    let mut again = coloured.clone();
+    assert_eq!(
+        cellmarch_render::color_hits(&mut again, &cam, &settings, fields).unwrap(),
+        Some(legend.clone())
+    );
+    assert_eq!(again.color, coloured.color);
+    // Asked for another range: recoloured as the traversal colours with it.
+    let narrow = [legend.range[0] / 2.0, legend.range[1] / 2.0];
+    let given = RenderSettings {
+        shading: Shading {
+            color_range: Some(narrow),
+            ..settings.shading
+        },
+        ..settings
+    };
+    let mut recoloured = coloured.clone();
+    let l = cellmarch_render::color_hits(&mut recoloured, &cam, &given, fields).unwrap();
+    assert_eq!(l.map(|l| l.range), Some(narrow));
+    let direct = on_cpu(&active, &cam, &given);
+    assert_eq!(recoloured.color, direct.color);
+    assert_ne!(recoloured.color, coloured.color, "the range changed the colours");
+}
+
 /// The check of [`the_traversal_finds_the_hits_curvature_as_the_host_does`]
 /// on one renderer's frame.
 fn traversal_curvature_is_the_hosts(

@@ -144,7 +144,11 @@ impl TraversalAsks {
                     },
                 )
                 .collect();
-            frame.quantities = Some(HitQuantities { of, values });
+            frame.quantities = Some(HitQuantities {
+                of,
+                values,
+                legend: None,
+            });
         }
     }
 }
