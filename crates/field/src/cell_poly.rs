@@ -3,7 +3,7 @@
 //! Both forms store 27 values at index `p * 9 + q * 3 + r`, p along x, q along
 //! y, r along z.
 
-use glam::DVec3;
+use glam::{DVec3, Mat4, Vec4};
 
 use crate::basis::{bernstein_to_monomial, bspline_to_bernstein};
 
@@ -45,6 +45,15 @@ fn line_derivatives(a: [f64; 3], t: f64) -> [f64; 3] {
     let d0 = a[1] - a[0];
     let e = (a[2] - a[1]) - d0;
     [a[0] + t * (2.0 * d0 + t * e), 2.0 * (d0 + t * e), 2.0 * e]
+}
+
+/// [`line_derivatives`] of four lines at once, one per lane.
+#[inline(always)]
+fn lanes_derivatives([a0, a1, a2]: [Vec4; 3], t: f32) -> [Vec4; 3] {
+    let d0 = a1 - a0;
+    let e = (a2 - a1) - d0;
+    let te = e * t;
+    [a0 + (d0 * 2.0 + te) * t, (d0 + te) * 2.0, e * 2.0]
 }
 
 /// The value alone of [`line_derivatives`].
@@ -94,20 +103,18 @@ impl BernsteinCell {
         line_value([plane(0), plane(9), plane(18)], u.x)
     }
 
-    /// f at local coordinates u, in single precision as a shader computes it.
+    /// f at local coordinates u, in single precision: one axis at a time,
+    /// each line in power form, the three lines along x side by side in the
+    /// lanes of one vector ([`BernsteinCell::derivatives`]).
+    #[inline]
     pub fn eval_f32(&self, u: [f32; 3]) -> f32 {
-        let b = |t: f32| {
-            let s = 1.0 - t;
-            [s * s, 2.0 * t * s, t * t]
-        };
-        let (wx, wy, wz) = (b(u[0]), b(u[1]), b(u[2]));
-        let mut sum = 0.0f32;
-        for (x, plane) in wx.iter().zip(self.0.chunks_exact(9)) {
-            for (y, row) in wy.iter().zip(plane.chunks_exact(3)) {
-                sum += x * y * (wz[0] * row[0] + wz[1] * row[1] + wz[2] * row[2]);
-            }
-        }
-        sum
+        let c = &self.0;
+        let across_x = |at: usize| Vec4::new(c[at], c[9 + at], c[18 + at], 0.0);
+        let along_z = |y: usize| lanes_derivatives([across_x(y), across_x(y + 1), across_x(y + 2)], u[2])[0];
+        let f = lanes_derivatives([along_z(0), along_z(3), along_z(6)], u[1])[0];
+        let d0 = f.y - f.x;
+        let e = (f.z - f.y) - d0;
+        f.x + u[0] * (2.0 * d0 + u[0] * e)
     }
 
     /// The gradient of f with respect to the local coordinates u.
@@ -131,47 +138,47 @@ impl BernsteinCell {
     }
 
     /// f, its gradient and its Hessian at cell-local point `u`, in world units
-    /// for a cell of size `h`: one axis at a time, each line's value, slope
-    /// and curvature in power form.
+    /// for a cell of size `h`, in single precision as a shader computes them
+    /// (a frame finds them at every hit): one axis at a time, each line's
+    /// value, slope and curvature from its power form, the three lines along
+    /// x side by side in the lanes of one vector.
     #[inline]
     pub fn derivatives(&self, u: DVec3, h: DVec3) -> crate::Derivatives {
-        let lines = self.lines_along_z(u.z);
-        // Each plane across x: f, f_y, f_yy, f_z, f_yz and f_zz there.
-        let plane = |[a, b, c]: [[f64; 3]; 3]| {
-            let [f, fy, fyy] = line_derivatives([a[0], b[0], c[0]], u.y);
-            let [fz, fyz, _] = line_derivatives([a[1], b[1], c[1]], u.y);
-            [f, fy, fyy, fz, fyz, line_value([a[2], b[2], c[2]], u.y)]
-        };
-        let [p, q, r] = [
-            plane([lines[0], lines[1], lines[2]]),
-            plane([lines[3], lines[4], lines[5]]),
-            plane([lines[6], lines[7], lines[8]]),
-        ];
-        let along_x = |k: usize| [p[k], q[k], r[k]];
-        let [f, fx, fxx] = line_derivatives(along_x(0), u.x);
-        let [fy, fxy, _] = line_derivatives(along_x(1), u.x);
-        let [fz, fxz, _] = line_derivatives(along_x(3), u.x);
-        let (fyy, fyz, fzz) = (
-            line_value(along_x(2), u.x),
-            line_value(along_x(4), u.x),
-            line_value(along_x(5), u.x),
-        );
-        // Three divisions, not nine: a frame finds these at every hit.
+        let c = &self.0;
+        let [ux, uy, uz] = [u.x as f32, u.y as f32, u.z as f32];
+        // Lane p holds the coefficient at x = p of the line (y, z) = (at / 3, at % 3).
+        let across_x = |at: usize| Vec4::new(c[at], c[9 + at], c[18 + at], 0.0);
+        // Along z, each y: f, f_z, f_zz.
+        let along_z = |y: usize| lanes_derivatives([across_x(y), across_x(y + 1), across_x(y + 2)], uz);
+        let (v0, v1, v2) = (along_z(0), along_z(3), along_z(6));
+        // Along y: f, f_y, f_yy; f_z, f_yz; f_zz.
+        let [f, fy, fyy] = lanes_derivatives([v0[0], v1[0], v2[0]], uy);
+        let [fz, fyz, _] = lanes_derivatives([v0[1], v1[1], v2[1]], uy);
+        let [fzz, _, _] = lanes_derivatives([v0[2], v1[2], v2[2]], uy);
+        // Along x, the lanes turned into vectors: (f, f_y, f_z, f_yy) and (f_yz, f_zz).
+        let first = Mat4::from_cols(f, fy, fz, fyy).transpose();
+        let [at_x, slope_x, curve_x] = lanes_derivatives([first.x_axis, first.y_axis, first.z_axis], ux);
+        let second = Mat4::from_cols(fyz, fzz, Vec4::ZERO, Vec4::ZERO).transpose();
+        let [mixed, _, _] = lanes_derivatives([second.x_axis, second.y_axis, second.z_axis], ux);
         let inv = h.recip();
-        let (xy, xz, yz) = (fxy * (inv.x * inv.y), fxz * (inv.x * inv.z), fyz * (inv.y * inv.z));
+        let (xy, xz, yz) = (
+            f64::from(slope_x.y) * (inv.x * inv.y),
+            f64::from(slope_x.z) * (inv.x * inv.z),
+            f64::from(mixed.x) * (inv.y * inv.z),
+        );
         crate::Derivatives {
-            value: f,
-            gradient: DVec3::new(fx, fy, fz) * inv,
+            value: f64::from(at_x.x),
+            gradient: DVec3::new(f64::from(slope_x.x), f64::from(at_x.y), f64::from(at_x.z)) * inv,
             hessian: glam::DMat3::from_cols_array(&[
-                fxx * (inv.x * inv.x),
+                f64::from(curve_x.x) * (inv.x * inv.x),
                 xy,
                 xz,
                 xy,
-                fyy * (inv.y * inv.y),
+                f64::from(at_x.w) * (inv.y * inv.y),
                 yz,
                 xz,
                 yz,
-                fzz * (inv.z * inv.z),
+                f64::from(mixed.y) * (inv.z * inv.z),
             ]),
         }
     }
@@ -281,7 +288,8 @@ mod tests {
             let u = DVec3::from_array(u);
             let want = contract(&cell.to_f64(), bernstein3(u.x), bernstein3(u.y), bernstein3(u.z));
             prop_assert!((cell.eval(u) - want).abs() < 1e-13, "{} {}", cell.eval(u), want);
-            prop_assert!((cell.derivatives(u, DVec3::ONE).value - want).abs() < 1e-13);
+            // The derivatives' value, in single precision.
+            prop_assert!((cell.derivatives(u, DVec3::ONE).value - want).abs() < 1e-5);
         }
 
         #[test]
@@ -323,7 +331,8 @@ mod tests {
             for (g, w) in got.hessian.to_cols_array().iter().zip(want.hessian.to_cols_array()) {
                 prop_assert!((g - w).abs() < 1e-3, "{} {}", g, w);
             }
-            prop_assert!((got.gradient * h - BernsteinCell::from_bspline(&c).gradient_local(u)).abs().max_element() < 1e-9);
+            // In single precision, against the double one's.
+            prop_assert!((got.gradient * h - BernsteinCell::from_bspline(&c).gradient_local(u)).abs().max_element() < 1e-5);
         }
 
         #[test]

@@ -484,11 +484,20 @@ fn percentile_ranks(n: usize) -> [usize; 2] {
 
 /// The keys of the 2nd and 98th percentiles of `keys` (reordered), `None`
 /// when there are none.
-fn percentile_keys<K: Ord + Copy>(keys: &mut [K]) -> [Option<K>; 2] {
+fn percentile_keys<K: Ord + Copy + Send>(keys: &mut [K]) -> [Option<K>; 2] {
     if keys.is_empty() {
         return [None, None];
     }
     let [k_lo, k_hi] = percentile_ranks(keys.len());
+    if keys.len() >= SELECT_APART {
+        // Each rank selected in its own copy, the two at once.
+        let mut copy = keys.to_vec();
+        let (lo, hi) = rayon::join(
+            || *keys.select_nth_unstable(k_lo).1,
+            || *copy.select_nth_unstable(k_hi).1,
+        );
+        return [Some(lo), Some(hi)];
+    }
     let (_, &mut lo, above) = keys.select_nth_unstable(k_lo);
     // The upper rank among the keys above the lower one.
     let hi = match k_hi.checked_sub(k_lo + 1) {
@@ -497,6 +506,10 @@ fn percentile_keys<K: Ord + Copy>(keys: &mut [K]) -> [Option<K>; 2] {
     };
     [Some(lo), Some(hi)]
 }
+
+/// Keys from which [`percentile_keys`] selects its two ranks at once, each
+/// in a copy of its own (fewer are selected one after the other).
+const SELECT_APART: usize = 4096;
 
 /// The range from the percentiles `lo` and `hi`: symmetric about 0 when
 /// `symmetric`, widened where they coincide, (-1, 1) when there are none.
@@ -606,7 +619,7 @@ mod tests {
             values in proptest::collection::vec(proptest::prop_oneof![
                 proptest::num::f32::NORMAL | proptest::num::f32::SUBNORMAL | proptest::num::f32::ZERO | proptest::num::f32::INFINITE,
                 proptest::strategy::Just(-0.01f32),
-            ], 1..500),
+            ], 1..6000),
         ) {
             let mut keys: Vec<u32> = values.iter().map(|&v| f32_key(v)).collect();
             let mut sorted = keys.clone();

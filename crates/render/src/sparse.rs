@@ -580,7 +580,7 @@ impl SparseCells {
                 (d.gradient, k)
             }
             (Some(ColorBy::Field), Some(values)) => {
-                let v = values.eval(u) as f32;
+                let v = values.eval_f32(u.as_vec3().to_array());
                 (poly.gradient_local(u) / ray.h, if v.is_finite() { v } else { f32::NAN })
             }
             _ => (poly.gradient_local(u) / ray.h, f32::NAN),
