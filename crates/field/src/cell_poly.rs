@@ -95,7 +95,7 @@ impl BernsteinCell {
     }
 
     /// f at local coordinates u, in double precision: one axis at a time,
-    /// each line in power form ([`line_value`]).
+    /// each line in power form a0 + 2 t (a1 - a0) + t^2 (a0 - 2 a1 + a2).
     pub fn eval(&self, u: DVec3) -> f64 {
         let c = self.to_f64();
         let line = |at: usize| line_value([c[at], c[at + 1], c[at + 2]], u.z);
@@ -138,8 +138,8 @@ impl BernsteinCell {
     }
 
     /// f, its gradient and its Hessian at cell-local point `u`, in world units
-    /// for a cell of size `h`, in single precision as a shader computes them
-    /// (a frame finds them at every hit): one axis at a time, each line's
+    /// for a cell of size `h`, in single precision as the GPU's traversal
+    /// finds them (a frame finds them at every hit): one axis at a time, each line's
     /// value, slope and curvature from its power form, the three lines along
     /// x side by side in the lanes of one vector.
     #[inline]
