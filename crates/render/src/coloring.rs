@@ -315,7 +315,7 @@ pub(crate) fn color_bands(bands: Vec<FoundBand<'_>>, camera: &Camera, settings: 
     let range = settings.shading.color_range.unwrap_or_else(|| {
         let mut keys = Vec::with_capacity(bands.iter().map(|b| b.found.len()).sum());
         for b in &bands {
-            keys.extend(b.found.iter().map(|&k| f32_key(b.values[k as usize])));
+            keys.extend(b.found.iter().map(|&k| float_key(f64::from(b.values[k as usize]))));
         }
         range_of_keys(&mut keys, map.is_diverging())
     });
@@ -459,20 +459,22 @@ const MAP_CHUNK: usize = 16 * 1024;
 /// The 2nd and 98th percentiles of the values (symmetric about 0 when
 /// `symmetric`), widened where they coincide; (-1, 1) when there are none.
 pub fn frame_range(values: &[Option<f64>], symmetric: bool) -> [f64; 2] {
-    let mut keys: Vec<u64> = values.iter().flatten().map(|&v| f64_key(v)).collect();
-    let [lo, hi] = percentile_keys(&mut keys).map(|k| k.map(f64_of_key));
+    let mut keys: Vec<u64> = values.iter().flatten().map(|&v| float_key(v)).collect();
+    let [lo, hi] = percentile_keys(&mut keys).map(|k| k.map(float_of_key));
     finish_range(lo, hi, symmetric)
 }
 
 /// [`frame_range`] of the values `v` that are not NaN.
 fn range_of_f32(v: &[f32], symmetric: bool) -> [f64; 2] {
-    let mut keys: Vec<u32> = v.par_iter().filter(|v| !v.is_nan()).map(|&v| f32_key(v)).collect();
+    let mut keys: Vec<u64> = (v.par_iter().filter(|v| !v.is_nan()))
+        .map(|&v| float_key(f64::from(v)))
+        .collect();
     range_of_keys(&mut keys, symmetric)
 }
 
-/// [`frame_range`] of the values whose [`f32_key`]s are `keys` (reordered).
-fn range_of_keys(keys: &mut [u32], symmetric: bool) -> [f64; 2] {
-    let [lo, hi] = percentile_keys(keys).map(|k| k.map(|k| f64::from(f32_of_key(k))));
+/// [`frame_range`] of the values whose [`float_key`]s are `keys` (reordered).
+fn range_of_keys(keys: &mut [u64], symmetric: bool) -> [f64; 2] {
+    let [lo, hi] = percentile_keys(keys).map(|k| k.map(float_of_key));
     finish_range(lo, hi, symmetric)
 }
 
@@ -528,29 +530,17 @@ fn finish_range(lo: Option<f64>, hi: Option<f64>, symmetric: bool) -> [f64; 2] {
     [lo, hi]
 }
 
-/// An integer ordered as `f32::total_cmp` orders the floats: integer
+/// An integer ordered as `f64::total_cmp` orders the floats: integer
 /// comparisons select faster than float ones.
-fn f32_key(v: f32) -> u32 {
+fn float_key(v: f64) -> u64 {
     let bits = v.to_bits();
     // Negative floats order backwards: flip all their bits; positive ones
     // move above them.
-    bits ^ (((bits as i32 >> 31) as u32) | 1 << 31)
-}
-
-/// The float of an [`f32_key`].
-fn f32_of_key(k: u32) -> f32 {
-    let bits = if k & 1 << 31 != 0 { k ^ 1 << 31 } else { !k };
-    f32::from_bits(bits)
-}
-
-/// [`f32_key`] for f64.
-fn f64_key(v: f64) -> u64 {
-    let bits = v.to_bits();
     bits ^ (((bits as i64 >> 63) as u64) | 1 << 63)
 }
 
-/// The float of an [`f64_key`].
-fn f64_of_key(k: u64) -> f64 {
+/// The float of a [`float_key`].
+fn float_of_key(k: u64) -> f64 {
     let bits = if k & 1 << 63 != 0 { k ^ 1 << 63 } else { !k };
     f64::from_bits(bits)
 }
@@ -600,12 +590,10 @@ mod tests {
     fn float_keys_order_as_the_floats_do() {
         let floats = [f64::NEG_INFINITY, -3.5, -1e-300, -0.0, 0.0, 1e-300, 2.0, f64::INFINITY];
         for pair in floats.windows(2) {
-            assert!(f64_key(pair[0]) < f64_key(pair[1]), "{pair:?}");
-            assert!(f32_key(pair[0] as f32) <= f32_key(pair[1] as f32), "{pair:?}");
+            assert!(float_key(pair[0]) < float_key(pair[1]), "{pair:?}");
         }
         for v in floats {
-            assert_eq!(f64_of_key(f64_key(v)).to_bits(), v.to_bits());
-            assert_eq!(f32_of_key(f32_key(v as f32)).to_bits(), (v as f32).to_bits());
+            assert_eq!(float_of_key(float_key(v)).to_bits(), v.to_bits());
         }
         let v: Vec<f32> = (0..=100).rev().map(|k| k as f32 - 50.0).chain([f32::NAN]).collect();
         assert_eq!(range_of_f32(&v, false), [-48.0, 48.0]);
@@ -621,7 +609,7 @@ mod tests {
                 proptest::strategy::Just(-0.01f32),
             ], 1..6000),
         ) {
-            let mut keys: Vec<u32> = values.iter().map(|&v| f32_key(v)).collect();
+            let mut keys: Vec<u64> = values.iter().map(|&v| float_key(f64::from(v))).collect();
             let mut sorted = keys.clone();
             sorted.sort_unstable();
             let [k_lo, k_hi] = percentile_ranks(keys.len());
