@@ -138,8 +138,8 @@ impl BernsteinCell {
     }
 
     /// f, its gradient and its Hessian at cell-local point `u`, in world units
-    /// for a cell of size `h`, in single precision as the GPU's traversal
-    /// finds them (a frame finds them at every hit): one axis at a time, each line's
+    /// for a cell of size `h`, in single precision, like the GPU's traversal
+    /// (a frame finds them at every hit): one axis at a time, each line's
     /// value, slope and curvature from its power form, the three lines along
     /// x side by side in the lanes of one vector.
     #[inline]

@@ -2,9 +2,12 @@
 //! from the field's analytic gradient and Hessian, or a second field's value,
 //! through a colour map of the `colorous` crate, lit as the surface is.
 //!
-//! It runs on the host after any renderer has drawn the frame, from the
+//! It runs on the host after any renderer has drawn the frame
+//! ([`color_hits`]), from the renderer's quantities at its hits or from the
 //! frame's depth (the hit on each pixel's ray), so every renderer colours
-//! alike; the range and map come back as a [`Legend`].
+//! alike; the range and map come back as a [`Legend`]. The CPU traversal
+//! colours its own hits the same way as it draws the frame (`color_bands`,
+//! [`HitQuantities::colored`]).
 
 use std::sync::OnceLock;
 
@@ -16,7 +19,7 @@ use crate::RenderError;
 use crate::camera::Camera;
 use crate::legend::Legend;
 use crate::march::{from_srgb8, shade, to_srgb8};
-use crate::output::{HitQuantities, RenderOutput};
+use crate::output::{ColoredHits, HitQuantities, RenderOutput};
 use crate::settings::{ColorBy, Curvature, RenderSettings};
 
 /// A colour map of the `colorous` crate.
@@ -236,8 +239,9 @@ fn hit_point(camera: &Camera, rays: &crate::camera::LinearRays, n: usize, depth:
 /// is not mapped. A hit where the quantity has no value (a vanishing gradient)
 /// stays as the renderer drew it, as do the caps it drew. The quantity is the
 /// renderer's where it found it ([`RenderOutput::quantities`]), else computed
-/// here from the hits' depths. A frame the renderer coloured itself with the
-/// same map and range ([`HitQuantities::legend`]) is left as it is.
+/// here from the hits' depths. A frame whose hits are coloured already with
+/// the same shading ([`HitQuantities::colored`]) is left as it is; where they
+/// are coloured otherwise, they are first shaded as the surface again.
 pub fn color_hits(
     output: &mut RenderOutput,
     camera: &Camera,
@@ -245,17 +249,24 @@ pub fn color_hits(
     fields: HitFields<'_>,
 ) -> Result<Option<Legend>, RenderError> {
     let shading = &settings.shading;
+    let mut found = output.quantities.take();
+    if let Some(q) = &mut found
+        && let Some(colored) = q.colored.take()
+    {
+        if colored.shading == *shading && q.values.len() == output.depth.len() {
+            // Coloured as asked.
+            let legend = colored.legend.clone();
+            q.colored = Some(colored);
+            output.quantities = found;
+            return Ok(Some(legend));
+        }
+        shade_as_surface(output, &q.values, camera, settings);
+    }
     let Some((title, map)) = mapping(settings) else {
+        output.quantities = found;
         return Ok(None);
     };
-    let found = output.quantities.take();
     let (values, from_renderer) = match found {
-        // Coloured by the renderer as asked.
-        Some(q) if q.of == shading.color_by && q.legend.as_ref().is_some_and(|l| l.shows(map, shading.color_range)) => {
-            let legend = q.legend.clone();
-            output.quantities = Some(q);
-            return Ok(legend);
-        }
         // Found by the renderer in the hit's cell.
         Some(q) if q.of == shading.color_by && q.values.len() == output.depth.len() => (q.values, true),
         _ => (quantities(output, camera, shading.color_by, fields)?, false),
@@ -279,9 +290,26 @@ pub fn color_hits(
     output.quantities = from_renderer.then(|| HitQuantities {
         of: shading.color_by,
         values,
-        legend: Some(legend.clone()),
+        colored: Some(ColoredHits {
+            shading: *shading,
+            legend: legend.clone(),
+        }),
     });
     Ok(Some(legend))
+}
+
+/// Shades the hits where `values` has a value as the surface, lit with the
+/// frame's normals: undoes a colouring.
+fn shade_as_surface(output: &mut RenderOutput, values: &[f32], camera: &Camera, settings: &RenderSettings) {
+    let light = settings.light_direction(&camera.frame());
+    let sh = &settings.shading;
+    let (color, normals) = (&mut output.color, &output.normals);
+    for ((pixel, &v), normal) in color.iter_mut().zip(values).zip(normals) {
+        if !v.is_nan() {
+            let c = shade(DVec3::from(normal.map(f64::from)), light, sh.ambient, sh.color).map(to_srgb8);
+            *pixel = [c[0], c[1], c[2], 255];
+        }
+    }
 }
 
 /// The title and map of `settings`' colouring, where it is mapped.
@@ -308,9 +336,13 @@ pub(crate) struct FoundBand<'a> {
 
 /// Colours the pixels `found` of each band by the quantity there as
 /// `settings` map it (its range given, or the 2nd and 98th percentiles of
-/// every band's values), lit with the normals; returns the legend, `None`
-/// where `settings` map nothing.
-pub(crate) fn color_bands(bands: Vec<FoundBand<'_>>, camera: &Camera, settings: &RenderSettings) -> Option<Legend> {
+/// every band's values), lit with the normals; returns how, `None` where
+/// `settings` map nothing.
+pub(crate) fn color_bands(
+    bands: Vec<FoundBand<'_>>,
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> Option<ColoredHits> {
     let (title, map) = mapping(settings)?;
     let range = settings.shading.color_range.unwrap_or_else(|| {
         let mut keys = Vec::with_capacity(bands.iter().map(|b| b.found.len()).sum());
@@ -331,7 +363,10 @@ pub(crate) fn color_bands(bands: Vec<FoundBand<'_>>, camera: &Camera, settings: 
             b.color[k] = colors.color(b.values[k], b.normals[k]);
         }
     });
-    Some(Legend { title, map, range })
+    Some(ColoredHits {
+        shading: settings.shading,
+        legend: Legend { title, map, range },
+    })
 }
 
 /// A colour map's lit colours of values in a range.
@@ -460,8 +495,7 @@ const MAP_CHUNK: usize = 16 * 1024;
 /// `symmetric`), widened where they coincide; (-1, 1) when there are none.
 pub fn frame_range(values: &[Option<f64>], symmetric: bool) -> [f64; 2] {
     let mut keys: Vec<u64> = values.iter().flatten().map(|&v| float_key(v)).collect();
-    let [lo, hi] = percentile_keys(&mut keys).map(|k| k.map(float_of_key));
-    finish_range(lo, hi, symmetric)
+    range_of_keys(&mut keys, symmetric)
 }
 
 /// [`frame_range`] of the values `v` that are not NaN.

@@ -268,7 +268,7 @@ pub(crate) fn render_traced(
                         };
                         band.depth[at] = (hit.t * d.dot(frame.forward)) as f32;
                         band.normals[at] = hit.normal.as_vec3().to_array();
-                        if !traced.quantity.is_nan() {
+                        if quantity.is_some() && !traced.quantity.is_nan() {
                             // Coloured by its quantity below.
                             found.push(at as u32);
                             continue;
@@ -294,11 +294,11 @@ pub(crate) fn render_traced(
                 found,
             })
             .collect();
-        let legend = color_bands(found_bands, camera, settings);
+        let colored = color_bands(found_bands, camera, settings);
         HitQuantities {
             of,
             values: quantities,
-            legend,
+            colored,
         }
     });
     out

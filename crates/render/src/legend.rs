@@ -20,12 +20,6 @@ pub struct Legend {
 const GLYPH: usize = 8;
 
 impl Legend {
-    /// Whether the legend is that of `map` over `range`, or over any range
-    /// where `range` is `None` (one taken from a frame).
-    pub fn shows(&self, map: ColorMap, range: Option<[f64; 2]>) -> bool {
-        self.map == map && range.is_none_or(|r| r == self.range)
-    }
-
     /// The value at `t` in 0..1 along the bar.
     pub fn value_at(&self, t: f64) -> f64 {
         self.range[0] + (self.range[1] - self.range[0]) * t

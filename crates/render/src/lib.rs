@@ -50,7 +50,7 @@ pub use gpu::{
 pub use legend::Legend;
 pub use levels::{Level, MAX_LEVELS, categorical_color, composite_levels};
 pub use march::{from_srgb8, march_segment, to_srgb8};
-pub use output::{CapState, HitQuantities, RenderOutput};
+pub use output::{CapState, ColoredHits, HitQuantities, RenderOutput};
 pub use settings::{
     ColorBy, Curvature, DepthMode, DrawOrder, GpuPath, Layout, MAX_AA, MAX_BISECTION, MAX_STEPS, Method, Precision,
     RenderSettings, Shading,

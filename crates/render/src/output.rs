@@ -50,10 +50,20 @@ pub struct HitQuantities {
     pub of: ColorBy,
     /// Per pixel; NaN where nothing is hit or the quantity has no value.
     pub values: Vec<f32>,
-    /// How the hits with a value are coloured where they are
+    /// How the hits with a value are coloured, where they are
     /// ([`crate::color_hits`], or the renderer itself); `None` where they
     /// are not yet.
-    pub legend: Option<crate::Legend>,
+    pub colored: Option<ColoredHits>,
+}
+
+/// How a frame's hits with a value were coloured ([`HitQuantities::colored`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColoredHits {
+    /// The shading asked: the map, the range given (or none: the frame's),
+    /// the light.
+    pub shading: crate::Shading,
+    /// The legend: the map and the range taken.
+    pub legend: crate::Legend,
 }
 
 impl RenderOutput {

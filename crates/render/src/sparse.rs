@@ -485,6 +485,7 @@ impl SparseCells {
             return traced;
         }
         let ray = Ray::new(o, d, self.grid.h);
+        let field_asked = asked.quantity == Some(ColorBy::Field);
         let mut asked = asked;
         if asked.cap
             && let Some(sides) = &self.sides
@@ -555,7 +556,7 @@ impl SparseCells {
                         return traced;
                     }
                 }
-                if let Some(t) = self.cell_root(at, lo, &ray, c.t0, c.t1, solver) {
+                if let Some(t) = self.cell_root(at, lo, &ray, (c.t0, c.t1), solver, field_asked) {
                     let (hit, quantity) = self.hit_at(at, ray.o + ray.d * t - lo, &ray, t, asked.quantity);
                     traced.hit = Some(hit);
                     traced.quantity = quantity;
@@ -593,9 +594,18 @@ impl SparseCells {
     }
 
     /// The distance of the first crossing in active cell `at`, whose min
-    /// corner is `lo` (in cells), on [t0, t1].
+    /// corner is `lo` (in cells), on [t0, t1]; where `field_asked`, the load
+    /// of the cell's second field's form is started on the way.
     #[inline(always)]
-    fn cell_root(&self, at: usize, lo: DVec3, ray: &Ray, t0: f64, t1: f64, solver: SegmentSolver) -> Option<f64> {
+    fn cell_root(
+        &self,
+        at: usize,
+        lo: DVec3,
+        ray: &Ray,
+        (t0, t1): RaySpan,
+        solver: SegmentSolver,
+        field_asked: bool,
+    ) -> Option<f64> {
         let local = |t: f64| ray.o + ray.d * t - lo;
         let overlap = crate::exact::FACE_OVERLAP_CELLS * ray.h.min_element();
         let t = match solver {
@@ -614,7 +624,7 @@ impl SparseCells {
                 if !meets(b0, b1) {
                     return None;
                 }
-                if let Some(form) = self.value_form(at) {
+                if field_asked && let Some(form) = self.value_form(at) {
                     // The second field's form is read at a hit: its load
                     // starts here, while the root is sought.
                     std::hint::black_box(form.0[0] + form.0[26]);
@@ -846,7 +856,7 @@ impl Dda {
 /// rendered as `proposed`, the same march restricted to the active cells).
 /// A colouring by curvature, or by a second field the cells keep
 /// ([`SparseCells::keep_values`]), is applied to the frame's hits
-/// ([`crate::HitQuantities::legend`]); caps are settled where the cells are
+/// ([`crate::HitQuantities::colored`]); caps are settled where the cells are
 /// complete, the rest left to [`crate::cap_cuts`].
 pub fn render_sparse(cells: &SparseCells, camera: &Camera, settings: &RenderSettings) -> RenderOutput {
     let grid = *cells.grid();
@@ -899,7 +909,7 @@ mod tests {
         let before = sparse.bytes();
         sparse.keep_values(&spline).unwrap();
         assert_eq!(sparse.bytes() - before, (active.len() * size_of::<ValueForm>()) as u64);
-        // Kept again (another field): still one form per cell.
+        // Kept again: the forms replaced, still one per cell.
         sparse.keep_values(&spline).unwrap();
         assert_eq!(sparse.bytes() - before, (active.len() * size_of::<ValueForm>()) as u64);
         for (at, &c) in indices.iter().enumerate() {

@@ -524,12 +524,14 @@ fn the_cpu_traversal_colours_its_hits_as_color_hits_does() {
     };
     let coloured = on_cpu(&active, &cam, &settings);
     let found = coloured.quantities.as_ref().expect("the traversal's curvature");
-    let legend = found.legend.clone().expect("coloured by the traversal");
+    let colored = found.colored.clone().expect("coloured by the traversal");
+    assert_eq!(colored.shading, settings.shading);
+    let legend = colored.legend;
     let hits = found.values.iter().filter(|v| !v.is_nan()).count();
     assert!(hits > 500, "{hits} hits");
     // The host's pass over the same values colours the same pixels.
     let mut by_host = coloured.clone();
-    by_host.quantities.as_mut().unwrap().legend = None;
+    by_host.quantities.as_mut().unwrap().colored = None;
     by_host.color.fill([0, 0, 0, 0]);
     let host_legend = cellmarch_render::color_hits(&mut by_host, &cam, &settings, fields).unwrap();
     assert_eq!(host_legend.as_ref(), Some(&legend));
@@ -562,6 +564,30 @@ fn the_cpu_traversal_colours_its_hits_as_color_hits_does() {
     let direct = on_cpu(&active, &cam, &given);
     assert_eq!(recoloured.color, direct.color);
     assert_ne!(recoloured.color, coloured.color, "the range changed the colours");
+    // A frame coloured with a range given, asked for the frame's own: as the
+    // traversal colours it with the frame's range.
+    let mut own = direct.clone();
+    let l = cellmarch_render::color_hits(&mut own, &cam, &settings, fields).unwrap();
+    assert_eq!(l, Some(legend));
+    assert_eq!(own.color, coloured.color);
+    // Asked for the surface's colour: its hits shaded as the surface again,
+    // from the frame's normals (within a code of the plain frame's).
+    let surface = RenderSettings {
+        shading: Shading {
+            color_by: ColorBy::Surface,
+            ..settings.shading
+        },
+        ..settings
+    };
+    let mut shaded = coloured.clone();
+    assert_eq!(
+        cellmarch_render::color_hits(&mut shaded, &cam, &surface, fields).unwrap(),
+        None
+    );
+    let worst = (shaded.color.iter().zip(&plain.color))
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)))
+        .max();
+    assert!(worst <= Some(1), "{worst:?}");
 }
 
 /// The check of [`the_traversal_finds_the_hits_curvature_as_the_host_does`]

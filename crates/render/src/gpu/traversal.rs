@@ -147,7 +147,7 @@ impl TraversalAsks {
             frame.quantities = Some(HitQuantities {
                 of,
                 values,
-                legend: None,
+                colored: None,
             });
         }
     }
