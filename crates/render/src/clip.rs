@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use crate::RenderError;
 use crate::camera::Camera;
-use crate::march::{shade, to_srgb8};
+use crate::march::lit_pixel;
 use crate::output::{CapState, RenderOutput};
 use crate::settings::RenderSettings;
 use cellmarch_field::Spline;
@@ -342,9 +342,8 @@ impl CapLook {
     /// The colour, view-axis depth and normal of the cap pixel whose ray `d`
     /// enters through the face of normal `normal` at distance `t`.
     pub(crate) fn pixel(&self, d: DVec3, t: f64, normal: DVec3) -> ([u8; 4], f32, [f32; 3]) {
-        let [r, g, b] = shade(normal, self.light, self.ambient, self.color).map(to_srgb8);
         (
-            [r, g, b, 255],
+            lit_pixel(normal, self.light, self.ambient, self.color),
             (t * d.dot(self.forward)) as f32,
             normal.as_vec3().to_array(),
         )

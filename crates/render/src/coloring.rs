@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use crate::RenderError;
 use crate::camera::Camera;
 use crate::legend::Legend;
-use crate::march::{from_srgb8, shade, to_srgb8};
+use crate::march::{from_srgb8, lit_pixel};
 use crate::output::{ColoredHits, HitQuantities, RenderOutput};
 use crate::settings::{ColorBy, Curvature, RenderSettings};
 
@@ -306,8 +306,7 @@ fn shade_as_surface(output: &mut RenderOutput, values: &[f32], camera: &Camera, 
     let (color, normals) = (&mut output.color, &output.normals);
     for ((pixel, &v), normal) in color.iter_mut().zip(values).zip(normals) {
         if !v.is_nan() {
-            let c = shade(DVec3::from(normal.map(f64::from)), light, sh.ambient, sh.color).map(to_srgb8);
-            *pixel = [c[0], c[1], c[2], 255];
+            *pixel = lit_pixel(DVec3::from(normal.map(f64::from)), light, sh.ambient, sh.color);
         }
     }
 }
@@ -399,9 +398,7 @@ impl HitColors {
         // Clamped first, so that the cast rounds a value in 0..=last.
         let step = ((f64::from(v) - self.lo) * self.scale).clamp(0.0, self.last) + 0.5;
         let albedo = self.lookup[step as usize];
-        let lit = shade(DVec3::from(normal.map(f64::from)), self.light, self.ambient, albedo);
-        let [r, g, b] = lit.map(to_srgb8);
-        [r, g, b, 255]
+        lit_pixel(DVec3::from(normal.map(f64::from)), self.light, self.ambient, albedo)
     }
 }
 
@@ -525,27 +522,14 @@ fn percentile_keys<K: Ord + Copy + Send>(keys: &mut [K]) -> [Option<K>; 2] {
         return [None, None];
     }
     let [k_lo, k_hi] = percentile_ranks(keys.len());
-    if keys.len() >= SELECT_APART {
-        // Each rank selected in its own copy, the two at once.
-        let mut copy = keys.to_vec();
-        let (lo, hi) = rayon::join(
-            || *keys.select_nth_unstable(k_lo).1,
-            || *copy.select_nth_unstable(k_hi).1,
-        );
-        return [Some(lo), Some(hi)];
-    }
-    let (_, &mut lo, above) = keys.select_nth_unstable(k_lo);
-    // The upper rank among the keys above the lower one.
-    let hi = match k_hi.checked_sub(k_lo + 1) {
-        Some(k) => *above.select_nth_unstable(k).1,
-        None => lo,
-    };
+    // Each rank selected in its own copy, the two at once.
+    let mut copy = keys.to_vec();
+    let (lo, hi) = rayon::join(
+        || *keys.select_nth_unstable(k_lo).1,
+        || *copy.select_nth_unstable(k_hi).1,
+    );
     [Some(lo), Some(hi)]
 }
-
-/// Keys from which [`percentile_keys`] selects its two ranks at once, each
-/// in a copy of its own (fewer are selected one after the other).
-const SELECT_APART: usize = 4096;
 
 /// The range from the percentiles `lo` and `hi`: symmetric about 0 when
 /// `symmetric`, widened where they coincide, (-1, 1) when there are none.
@@ -641,7 +625,7 @@ mod tests {
             values in proptest::collection::vec(proptest::prop_oneof![
                 proptest::num::f32::NORMAL | proptest::num::f32::SUBNORMAL | proptest::num::f32::ZERO | proptest::num::f32::INFINITE,
                 proptest::strategy::Just(-0.01f32),
-            ], 1..6000),
+            ], 1..500),
         ) {
             let mut keys: Vec<u64> = values.iter().map(|&v| float_key(f64::from(v))).collect();
             let mut sorted = keys.clone();

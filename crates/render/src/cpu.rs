@@ -9,7 +9,7 @@ use crate::camera::{Camera, PixelRect};
 use crate::clip::{CapFaces, CapLook, ClipSpan};
 use crate::coloring::{FoundBand, color_bands};
 use crate::dense::linear_index;
-use crate::march::{march_cell, march_segment, ray_box, shade, to_srgb8};
+use crate::march::{lit_pixel, march_cell, march_segment, ray_box, to_srgb8};
 use crate::output::{CapState, HitQuantities, RenderOutput};
 use crate::settings::{ColorBy, Method, RenderSettings};
 
@@ -273,8 +273,7 @@ pub(crate) fn render_traced(
                             found.push(at as u32);
                             continue;
                         }
-                        let c = shade(hit.normal, light, sh.ambient, sh.color).map(to_srgb8);
-                        band.color[at] = [c[0], c[1], c[2], 255];
+                        band.color[at] = lit_pixel(hit.normal, light, sh.ambient, sh.color);
                     }
                 }
             }

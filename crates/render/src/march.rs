@@ -94,6 +94,13 @@ pub fn shade(normal: DVec3, light: DVec3, ambient: f64, color: [f64; 3]) -> [f64
     color.map(|c| c * k)
 }
 
+/// [`shade`]'s colour as an opaque 8-bit sRGB pixel ([`to_srgb8`]).
+#[inline(always)]
+pub(crate) fn lit_pixel(normal: DVec3, light: DVec3, ambient: f64, color: [f64; 3]) -> [u8; 4] {
+    let [r, g, b] = shade(normal, light, ambient, color).map(to_srgb8);
+    [r, g, b, 255]
+}
+
 /// Linear to 8-bit sRGB, as an `Rgba8UnormSrgb` target stores it: the code
 /// of the sRGB formula, looked up instead of computed.
 pub fn to_srgb8(linear: f64) -> u8 {
