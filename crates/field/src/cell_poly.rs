@@ -103,18 +103,22 @@ impl BernsteinCell {
         line_value([plane(0), plane(9), plane(18)], u.x)
     }
 
-    /// f at local coordinates u, in single precision: one axis at a time,
-    /// each line in power form, the three lines along x side by side in the
-    /// lanes of one vector ([`BernsteinCell::derivatives`]).
+    /// f at local coordinates u, in single precision ([`LanedCell::eval_f32`]).
     #[inline]
     pub fn eval_f32(&self, u: [f32; 3]) -> f32 {
+        self.laned().eval_f32(u)
+    }
+
+    /// The same control values laid out to be evaluated three at a time.
+    pub fn laned(&self) -> LanedCell {
         let c = &self.0;
-        let across_x = |at: usize| Vec4::new(c[at], c[9 + at], c[18 + at], 0.0);
-        let along_z = |y: usize| lanes_derivatives([across_x(y), across_x(y + 1), across_x(y + 2)], u[2])[0];
-        let f = lanes_derivatives([along_z(0), along_z(3), along_z(6)], u[1])[0];
-        let d0 = f.y - f.x;
-        let e = (f.z - f.y) - d0;
-        f.x + u[0] * (2.0 * d0 + u[0] * e)
+        let mut laned = [0.0; 28];
+        for at in 0..9 {
+            for x in 0..3 {
+                laned[3 * at + x] = c[9 * x + at];
+            }
+        }
+        LanedCell(laned)
     }
 
     /// The gradient of f with respect to the local coordinates u.
@@ -219,6 +223,30 @@ impl BernsteinCell {
     /// The monomial form of the same polynomial.
     pub fn to_monomial(&self) -> MonomialCell {
         MonomialCell(tensor_map(&self.to_f64(), bernstein_to_monomial).map(|v| v as f32))
+    }
+}
+
+/// A cell's Bernstein control values, line by line along x: the values at x
+/// = 0, 1, 2 of the line (y, z) at `3 * (3 y + z)`, then one of padding, so
+/// that each line loads as one vector whose first three lanes are the three
+/// lines along x at that (y, z) ([`BernsteinCell::laned`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
+pub struct LanedCell(pub [f32; 28]);
+
+impl LanedCell {
+    /// f at local coordinates u, in single precision: one axis at a time, each
+    /// line in power form ([`BernsteinCell::derivatives`]), the three lines
+    /// along x side by side in the lanes of one vector.
+    #[inline]
+    pub fn eval_f32(&self, u: [f32; 3]) -> f32 {
+        // Lane 3 holds the next line's first value: computed with, never read.
+        let line = |at: usize| Vec4::from_slice(&self.0[3 * at..3 * at + 4]);
+        let along_z = |y: usize| lanes_derivatives([line(y), line(y + 1), line(y + 2)], u[2])[0];
+        let f = lanes_derivatives([along_z(0), along_z(3), along_z(6)], u[1])[0];
+        let d0 = f.y - f.x;
+        let e = (f.z - f.y) - d0;
+        f.x + u[0] * (2.0 * d0 + u[0] * e)
     }
 }
 

@@ -62,7 +62,7 @@ mod test_util;
 pub use active::{ActiveCells, ActiveSearch, MemoryReport};
 pub use basis::{bspline_basis, bspline_basis_derivative};
 pub use bricks::{BRICK_EDGE_COEFFICIENTS, CoefficientBricks};
-pub use cell_poly::{BernsteinCell, MonomialCell};
+pub use cell_poly::{BernsteinCell, LanedCell, MonomialCell};
 pub use error::FieldError;
 pub use fit_band::{BandVolume, LEAF_EDGE_VOXELS, OffBand, WINDOW_MARGIN_VOXELS, band_grid, fit_band};
 pub use fit_scene::{LIPSCHITZ_BAND_CELLS, fit_closure, fit_scene};

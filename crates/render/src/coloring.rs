@@ -18,8 +18,9 @@ use rayon::prelude::*;
 use crate::RenderError;
 use crate::camera::Camera;
 use crate::legend::Legend;
-use crate::march::{from_srgb8, lit_pixel};
+use crate::march::{from_srgb8, light_factor, lit_by, lit_pixel};
 use crate::output::{ColoredHits, HitQuantities, RenderOutput};
+use crate::percentiles::{float_key, range_of_f32, range_of_parts};
 use crate::settings::{ColorBy, Curvature, RenderSettings};
 
 /// A colour map of the `colorous` crate.
@@ -321,22 +322,43 @@ fn mapping(settings: &RenderSettings) -> Option<(String, ColorMap)> {
     }
 }
 
+/// A hit a renderer left for its colouring to colour: its pixel in its band
+/// of rows, the quantity there and its light factor ([`light_factor`] of the
+/// normal the frame keeps), so that the colouring reads them in turn rather
+/// than gathered from the frame.
+#[derive(Clone, Copy)]
+pub(crate) struct FoundHit {
+    pub at: u32,
+    pub value: f32,
+    pub light: f64,
+}
+
+impl FoundHit {
+    /// The hit at pixel `at` of its band, of quantity `value` and normal
+    /// `normal` (as the frame keeps it), lit from `light` with `ambient`.
+    #[inline(always)]
+    pub(crate) fn new(at: usize, value: f32, normal: [f32; 3], light: DVec3, ambient: f64) -> Self {
+        Self {
+            at: at as u32,
+            value,
+            light: light_factor(DVec3::from(normal.map(f64::from)), light, ambient),
+        }
+    }
+}
+
 /// A renderer's hits coloured by the quantity it found at them, in bands of
 /// rows ([`color_bands`]).
 pub(crate) struct FoundBand<'a> {
-    /// The band's colours and normals.
+    /// The band's colours.
     pub color: &'a mut [[u8; 4]],
-    pub normals: &'a [[f32; 3]],
-    /// Its quantities (NaN where none).
-    pub values: &'a [f32],
-    /// The pixels in the band with a quantity, which the renderer left uncoloured.
-    pub found: &'a [u32],
+    /// The hits in the band with a quantity, which the renderer left uncoloured.
+    pub found: &'a [FoundHit],
 }
 
-/// Colours the pixels `found` of each band by the quantity there as
-/// `settings` map it (its range given, or the 2nd and 98th percentiles of
-/// every band's values), lit with the normals; returns how, `None` where
-/// `settings` map nothing.
+/// Colours the hits `found` of each band by the quantity there as `settings`
+/// map it (its range given, or the 2nd and 98th percentiles of every band's
+/// values), lit as the surface; returns how, `None` where `settings` map
+/// nothing.
 pub(crate) fn color_bands(
     bands: Vec<FoundBand<'_>>,
     camera: &Camera,
@@ -344,11 +366,8 @@ pub(crate) fn color_bands(
 ) -> Option<ColoredHits> {
     let (title, map) = mapping(settings)?;
     let range = settings.shading.color_range.unwrap_or_else(|| {
-        let mut keys = Vec::with_capacity(bands.iter().map(|b| b.found.len()).sum());
-        for b in &bands {
-            keys.extend(b.found.iter().map(|&k| float_key(f64::from(b.values[k as usize]))));
-        }
-        range_of_keys(&mut keys, map.is_diverging())
+        let parts: Vec<&[FoundHit]> = bands.iter().map(|b| b.found).collect();
+        range_of_parts(&parts, |hit| float_key(f64::from(hit.value)), map.is_diverging())
     });
     let colors = HitColors::new(
         map,
@@ -357,9 +376,8 @@ pub(crate) fn color_bands(
         settings.shading.ambient,
     );
     bands.into_par_iter().for_each(|b| {
-        for &k in b.found {
-            let k = k as usize;
-            b.color[k] = colors.color(b.values[k], b.normals[k]);
+        for hit in b.found {
+            b.color[hit.at as usize] = colors.lit(hit.value, hit.light);
         }
     });
     Some(ColoredHits {
@@ -395,10 +413,19 @@ impl HitColors {
     /// The colour of value `v` (not NaN) lit on a surface of `normal`.
     #[inline(always)]
     fn color(&self, v: f32, normal: [f32; 3]) -> [u8; 4] {
+        self.lit(
+            v,
+            light_factor(DVec3::from(normal.map(f64::from)), self.light, self.ambient),
+        )
+    }
+
+    /// The colour of value `v` (not NaN) lit by the light factor `k`
+    /// ([`light_factor`]).
+    #[inline(always)]
+    fn lit(&self, v: f32, k: f64) -> [u8; 4] {
         // Clamped first, so that the cast rounds a value in 0..=last.
         let step = ((f64::from(v) - self.lo) * self.scale).clamp(0.0, self.last) + 0.5;
-        let albedo = self.lookup[step as usize];
-        lit_pixel(DVec3::from(normal.map(f64::from)), self.light, self.ambient, albedo)
+        lit_by(k, self.lookup[step as usize])
     }
 }
 
@@ -488,81 +515,6 @@ const QUANTITY_TILE: usize = 8;
 /// Pixels per parallel task of [`color_hits`]' mapping.
 const MAP_CHUNK: usize = 16 * 1024;
 
-/// The 2nd and 98th percentiles of the values (symmetric about 0 when
-/// `symmetric`), widened where they coincide; (-1, 1) when there are none.
-pub fn frame_range(values: &[Option<f64>], symmetric: bool) -> [f64; 2] {
-    let mut keys: Vec<u64> = values.iter().flatten().map(|&v| float_key(v)).collect();
-    range_of_keys(&mut keys, symmetric)
-}
-
-/// [`frame_range`] of the values `v` that are not NaN.
-fn range_of_f32(v: &[f32], symmetric: bool) -> [f64; 2] {
-    let mut keys: Vec<u64> = (v.par_iter().filter(|v| !v.is_nan()))
-        .map(|&v| float_key(f64::from(v)))
-        .collect();
-    range_of_keys(&mut keys, symmetric)
-}
-
-/// [`frame_range`] of the values whose [`float_key`]s are `keys` (reordered).
-fn range_of_keys(keys: &mut [u64], symmetric: bool) -> [f64; 2] {
-    let [lo, hi] = percentile_keys(keys).map(|k| k.map(float_of_key));
-    finish_range(lo, hi, symmetric)
-}
-
-/// The ranks of the 2nd and 98th percentiles among `n` values.
-fn percentile_ranks(n: usize) -> [usize; 2] {
-    let rank = |q: f64| (n.saturating_sub(1) as f64 * q).round() as usize;
-    [rank(0.02), rank(0.98)]
-}
-
-/// The keys of the 2nd and 98th percentiles of `keys` (reordered), `None`
-/// when there are none.
-fn percentile_keys<K: Ord + Copy + Send>(keys: &mut [K]) -> [Option<K>; 2] {
-    if keys.is_empty() {
-        return [None, None];
-    }
-    let [k_lo, k_hi] = percentile_ranks(keys.len());
-    // Each rank selected in its own copy, the two at once.
-    let mut copy = keys.to_vec();
-    let (lo, hi) = rayon::join(
-        || *keys.select_nth_unstable(k_lo).1,
-        || *copy.select_nth_unstable(k_hi).1,
-    );
-    [Some(lo), Some(hi)]
-}
-
-/// The range from the percentiles `lo` and `hi`: symmetric about 0 when
-/// `symmetric`, widened where they coincide, (-1, 1) when there are none.
-fn finish_range(lo: Option<f64>, hi: Option<f64>, symmetric: bool) -> [f64; 2] {
-    let (Some(mut lo), Some(mut hi)) = (lo, hi) else {
-        return [-1.0, 1.0];
-    };
-    if symmetric {
-        let m = lo.abs().max(hi.abs());
-        (lo, hi) = (-m, m);
-    }
-    if hi - lo <= 1e-12 * (1.0 + lo.abs().max(hi.abs())) {
-        let pad = 1e-3 * (1.0 + lo.abs());
-        (lo, hi) = (lo - pad, hi + pad);
-    }
-    [lo, hi]
-}
-
-/// An integer ordered as `f64::total_cmp` orders the floats: integer
-/// comparisons select faster than float ones.
-fn float_key(v: f64) -> u64 {
-    let bits = v.to_bits();
-    // Negative floats order backwards: flip all their bits; positive ones
-    // move above them.
-    bits ^ (((bits as i64 >> 63) as u64) | 1 << 63)
-}
-
-/// The float of a [`float_key`].
-fn float_of_key(k: u64) -> f64 {
-    let bits = if k & 1 << 63 != 0 { k ^ 1 << 63 } else { !k };
-    f64::from_bits(bits)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -591,48 +543,6 @@ mod tests {
         assert!(curvature_of(g, h, Curvature::Mean).unwrap().abs() < 1e-12);
         assert!((curvature_of(g, h, Curvature::Max).unwrap() - 1.0).abs() < 1e-12);
         assert_eq!(curvature_of(DVec3::ZERO, h, Curvature::Mean), None);
-    }
-
-    #[test]
-    fn frame_ranges_are_percentiles_symmetric_on_diverging_maps() {
-        let v: Vec<Option<f64>> = (0..=100).map(|k| Some(f64::from(k))).chain([None]).collect();
-        assert_eq!(frame_range(&v, false), [2.0, 98.0]);
-        assert_eq!(frame_range(&v, true), [-98.0, 98.0]);
-        let flat = [Some(2.0); 5];
-        let [lo, hi] = frame_range(&flat, false);
-        assert!(lo < 2.0 && hi > 2.0);
-        assert_eq!(frame_range(&[None], false), [-1.0, 1.0]);
-    }
-
-    #[test]
-    fn float_keys_order_as_the_floats_do() {
-        let floats = [f64::NEG_INFINITY, -3.5, -1e-300, -0.0, 0.0, 1e-300, 2.0, f64::INFINITY];
-        for pair in floats.windows(2) {
-            assert!(float_key(pair[0]) < float_key(pair[1]), "{pair:?}");
-        }
-        for v in floats {
-            assert_eq!(float_of_key(float_key(v)).to_bits(), v.to_bits());
-        }
-        let v: Vec<f32> = (0..=100).rev().map(|k| k as f32 - 50.0).chain([f32::NAN]).collect();
-        assert_eq!(range_of_f32(&v, false), [-48.0, 48.0]);
-        assert_eq!(range_of_f32(&[f32::NAN], true), [-1.0, 1.0]);
-    }
-
-    proptest::proptest! {
-        /// The percentiles are those of the sorted keys.
-        #[test]
-        fn the_percentile_keys_are_the_sorted_ones(
-            values in proptest::collection::vec(proptest::prop_oneof![
-                proptest::num::f32::NORMAL | proptest::num::f32::SUBNORMAL | proptest::num::f32::ZERO | proptest::num::f32::INFINITE,
-                proptest::strategy::Just(-0.01f32),
-            ], 1..500),
-        ) {
-            let mut keys: Vec<u64> = values.iter().map(|&v| float_key(f64::from(v))).collect();
-            let mut sorted = keys.clone();
-            sorted.sort_unstable();
-            let [k_lo, k_hi] = percentile_ranks(keys.len());
-            proptest::prop_assert_eq!(percentile_keys(&mut keys), [Some(sorted[k_lo]), Some(sorted[k_hi])]);
-        }
     }
 
     #[test]

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
 use crate::clip::{CapFaces, CapLook, ClipSpan};
-use crate::coloring::{FoundBand, color_bands};
+use crate::coloring::{FoundBand, FoundHit, color_bands};
 use crate::dense::linear_index;
 use crate::march::{lit_pixel, march_cell, march_segment, ray_box, to_srgb8};
 use crate::output::{CapState, HitQuantities, RenderOutput};
@@ -207,7 +207,10 @@ pub(crate) fn render_traced(
     };
     let pixels = out.color.len();
     let mut caps = vec![CapState::Open; if faces.is_some() { pixels } else { 0 }];
-    let mut quantities = vec![f32::NAN; if quantity.is_some() { pixels } else { 0 }];
+    // Filled in parallel: a frame's worth of NaN, written serially, is a
+    // few per cent of the colouring's cost.
+    let mut quantities = Vec::new();
+    quantities.par_extend(rayon::iter::repeat_n(f32::NAN, if quantity.is_some() { pixels } else { 0 }));
     let w = camera.width as usize;
     let band = TILE * w;
     let bands: Vec<Band> = out
@@ -226,7 +229,7 @@ pub(crate) fn render_traced(
         })
         .collect();
     // Per band, the pixels with a quantity: coloured once it is mapped.
-    let found: Vec<Vec<u32>> = bands
+    let found: Vec<Vec<FoundHit>> = bands
         .into_par_iter()
         .enumerate()
         .map(|(n, band)| {
@@ -267,10 +270,11 @@ pub(crate) fn render_traced(
                             continue;
                         };
                         band.depth[at] = (hit.t * d.dot(frame.forward)) as f32;
-                        band.normals[at] = hit.normal.as_vec3().to_array();
+                        let normal = hit.normal.as_vec3().to_array();
+                        band.normals[at] = normal;
                         if quantity.is_some() && !traced.quantity.is_nan() {
                             // Coloured by its quantity below.
-                            found.push(at as u32);
+                            found.push(FoundHit::new(at, traced.quantity, normal, light, sh.ambient));
                             continue;
                         }
                         band.color[at] = lit_pixel(hit.normal, light, sh.ambient, sh.color);
@@ -283,15 +287,8 @@ pub(crate) fn render_traced(
     out.caps = caps;
     out.quantities = quantity.map(|of| {
         let found_bands = (out.color.chunks_mut(band))
-            .zip(out.normals.chunks(band))
-            .zip(quantities.chunks(band))
             .zip(&found)
-            .map(|(((color, normals), values), found)| FoundBand {
-                color,
-                normals,
-                values,
-                found,
-            })
+            .map(|(color, found)| FoundBand { color, found })
             .collect();
         let colored = color_bands(found_bands, camera, settings);
         HitQuantities {

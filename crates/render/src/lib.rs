@@ -24,6 +24,7 @@ mod legend;
 mod levels;
 mod march;
 mod output;
+mod percentiles;
 mod settings;
 mod sparse;
 #[cfg(test)]
@@ -35,7 +36,7 @@ pub use camera::{Camera, Frame, HostMatrices, LinearRays, MAX_PIXEL_SPAN, PixelR
 pub use cellmarch_field as field;
 pub use choice::{RendererChoice, RendererKind, choose_renderer};
 pub use clip::{Clip, ClipPlane, ClipSpan, EyeClip, MAX_CLIP_PLANES, MAX_HALF_SPACES, cap_cuts};
-pub use coloring::{ColorMap, HitFields, color_hits, curvature_of, frame_range, hit_values, surface_curvature};
+pub use coloring::{ColorMap, HitFields, color_hits, curvature_of, hit_values, surface_curvature};
 pub use cpu::{
     CpuScene, PixelHit, RaySpan, SegmentSolver, WHOLE_RAY, render_cpu, trace_active, trace_dense, visit_cells,
 };
@@ -51,6 +52,7 @@ pub use legend::Legend;
 pub use levels::{Level, MAX_LEVELS, categorical_color, composite_levels};
 pub use march::{from_srgb8, march_segment, to_srgb8};
 pub use output::{CapState, ColoredHits, HitQuantities, RenderOutput};
+pub use percentiles::frame_range;
 pub use settings::{
     ColorBy, Curvature, DepthMode, DrawOrder, GpuPath, Layout, MAX_AA, MAX_BISECTION, MAX_STEPS, Method, Precision,
     RenderSettings, Shading,

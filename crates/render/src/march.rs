@@ -88,17 +88,31 @@ pub(crate) fn ray_box_inv(o: DVec3, d: DVec3, inv: DVec3, lo: DVec3, hi: DVec3) 
     (near.max_element(), far.min_element())
 }
 
-/// Lambert plus ambient, linear RGB.
-pub fn shade(normal: DVec3, light: DVec3, ambient: f64, color: [f64; 3]) -> [f64; 3] {
-    let k = ambient + (1.0 - ambient) * normal.dot(light).max(0.0);
-    color.map(|c| c * k)
+/// The factor by which Lambert plus ambient light scales a linear colour on
+/// a surface of `normal`.
+#[inline(always)]
+pub(crate) fn light_factor(normal: DVec3, light: DVec3, ambient: f64) -> f64 {
+    ambient + (1.0 - ambient) * normal.dot(light).max(0.0)
 }
 
-/// [`shade`]'s colour as an opaque 8-bit sRGB pixel ([`to_srgb8`]).
+/// A linear colour lit on a surface of `normal` ([`light_factor`]), as an
+/// opaque 8-bit sRGB pixel ([`to_srgb8`]).
 #[inline(always)]
 pub(crate) fn lit_pixel(normal: DVec3, light: DVec3, ambient: f64, color: [f64; 3]) -> [u8; 4] {
-    let [r, g, b] = shade(normal, light, ambient, color).map(to_srgb8);
-    [r, g, b, 255]
+    lit_by(light_factor(normal, light, ambient), color)
+}
+
+/// `color` scaled by the light factor `k` ([`light_factor`]), as an opaque
+/// 8-bit sRGB pixel.
+#[inline(always)]
+pub(crate) fn lit_by(k: f64, color: [f64; 3]) -> [u8; 4] {
+    // Channel by channel, not `map`: it inlines where `map` may stay a call.
+    [
+        to_srgb8(color[0] * k),
+        to_srgb8(color[1] * k),
+        to_srgb8(color[2] * k),
+        255,
+    ]
 }
 
 /// Linear to 8-bit sRGB, as an `Rgba8UnormSrgb` target stores it: the code

@@ -23,7 +23,7 @@
 
 mod sides;
 
-use cellmarch_field::{ActiveCells, BernsteinCell, Grid, Spline, SurfaceBox};
+use cellmarch_field::{ActiveCells, BernsteinCell, Grid, LanedCell, Spline, SurfaceBox};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::DVec3;
@@ -193,10 +193,11 @@ impl Cell {
     }
 }
 
-/// A second field's form in one active cell, in two cache lines of their own.
+/// A second field's form in one active cell, laid out to be evaluated three
+/// lines at a time, in two cache lines of their own.
 #[derive(Debug, Clone)]
 #[repr(C, align(128))]
-struct ValueForm(BernsteinCell);
+struct ValueForm(LanedCell);
 
 /// The one-word code of a cell's surface box: 0 before clipping, else a flag
 /// bit with the six bytes below it, or the flag of a cell without a zero.
@@ -409,7 +410,7 @@ impl SparseCells {
         })?;
         let missing = BernsteinCell([f32::NAN; 27]);
         let forms = (self.cell_indices().par_iter())
-            .map(|&c| ValueForm(values.cell_bernstein(c).unwrap_or(missing)))
+            .map(|&c| ValueForm(values.cell_bernstein(c).unwrap_or(missing).laned()))
             .collect();
         self.values = Some(forms);
         Ok(())
@@ -432,7 +433,7 @@ impl SparseCells {
 
     /// The second field's form in the active cell at `at`, where one is kept.
     #[inline(always)]
-    fn value_form(&self, at: usize) -> Option<&BernsteinCell> {
+    fn value_form(&self, at: usize) -> Option<&LanedCell> {
         self.values.as_ref().map(|v| &v[at].0)
     }
 
@@ -627,7 +628,7 @@ impl SparseCells {
                 if field_asked && let Some(form) = self.value_form(at) {
                     // The second field's form is read at a hit: its load
                     // starts here, while the root is sought.
-                    std::hint::black_box(form.0[0] + form.0[26]);
+                    prefetch(form);
                 }
                 let (start, end) = (b0 - overlap, b1 + overlap);
                 let s = exact_segment(&self.cells[at].poly, local(start), local(end), tolerance)?;
@@ -636,6 +637,26 @@ impl SparseCells {
         };
         Some(t)
     }
+}
+
+/// Starts loading `form` into the cache without waiting for it (on x86-64;
+/// elsewhere a load whose value is discarded): a hit's second-field form is
+/// mostly not in the cache, and its load would otherwise stall the hit.
+#[inline(always)]
+fn prefetch(form: &LanedCell) {
+    #[cfg(target_arch = "x86_64")]
+    #[expect(unsafe_code, reason = "a prefetch reads nothing and cannot fault, at any address")]
+    // SAFETY: `_mm_prefetch` is unsafe only for its target feature, SSE,
+    // which every x86-64 processor has.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let first = std::ptr::from_ref(form).cast::<i8>();
+        // The form's two cache lines (`ValueForm` aligns it to 128 bytes).
+        _mm_prefetch::<_MM_HINT_T0>(first);
+        _mm_prefetch::<_MM_HINT_T0>(first.wrapping_add(64));
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    std::hint::black_box(form.0[0] + form.0[26]);
 }
 
 /// Writes into each empty brick's entry of `table` its Chebyshev distance to
@@ -913,7 +934,11 @@ mod tests {
         sparse.keep_values(&spline).unwrap();
         assert_eq!(sparse.bytes() - before, (active.len() * size_of::<ValueForm>()) as u64);
         for (at, &c) in indices.iter().enumerate() {
-            assert_eq!(sparse.value_form(at), spline.cell_bernstein(c).as_ref(), "{c:?}");
+            assert_eq!(
+                sparse.value_form(at),
+                spline.cell_bernstein(c).map(|b| b.laned()).as_ref(),
+                "{c:?}"
+            );
             assert!(std::ptr::eq(sparse.find(c).expect("active"), &sparse.cells[at].poly));
         }
     }
