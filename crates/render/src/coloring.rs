@@ -12,7 +12,7 @@
 use std::sync::OnceLock;
 
 use cellmarch_field::{Derivatives, Spline};
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DVec3, Mat3A, Vec3A};
 use rayon::prelude::*;
 
 use crate::RenderError;
@@ -185,36 +185,50 @@ impl<'a> CellCache<'a> {
     }
 }
 
+/// The curvature `kind` from f's gradient `g` and Hessian `h` (f grows
+/// inwards), in the precision of their type: one body for both precisions.
+macro_rules! curvature_from {
+    ($g:expr, $h:expr, $kind:expr) => {{
+        let (g, h) = ($g, $h);
+        let g2 = g.length_squared();
+        if g2.is_nan() || g2 <= 1e-24 || g2.is_infinite() {
+            return None;
+        }
+        // Only the kind asked: a frame finds one at every hit.
+        let mean = || {
+            let trace = h.x_axis.x + h.y_axis.y + h.z_axis.z;
+            // Goldman 2005, for F = -f (which grows outwards): H = div(n) / 2.
+            -(g2 * trace - g.dot(h * g)) / (2.0 * g2 * g2.sqrt())
+        };
+        let gaussian = || {
+            // g^T adj(H) g: the rows of the adjugate are cross products of the columns.
+            let adj_g = g.with_x(h.y_axis.cross(h.z_axis).dot(g));
+            let adj_g = adj_g.with_y(h.z_axis.cross(h.x_axis).dot(g));
+            let adj_g = adj_g.with_z(h.x_axis.cross(h.y_axis).dot(g));
+            g.dot(adj_g) / (g2 * g2)
+        };
+        let value = match $kind {
+            Curvature::Mean => mean(),
+            Curvature::Gaussian => gaussian(),
+            Curvature::Max => {
+                let m = mean();
+                m.abs() + (m * m - gaussian()).max(0.0).sqrt()
+            }
+        };
+        value.is_finite().then_some(value)
+    }};
+}
+
 /// [`surface_curvature`] from f's gradient `g` and Hessian `h` (f grows inwards).
 pub fn curvature_of(g: DVec3, h: DMat3, kind: Curvature) -> Option<f64> {
-    let g2 = g.length_squared();
-    if g2.is_nan() || g2 <= 1e-24 || g2.is_infinite() {
-        return None;
-    }
-    // Only the kind asked: a frame finds one at every hit.
-    let mean = || {
-        let trace = h.x_axis.x + h.y_axis.y + h.z_axis.z;
-        // Goldman 2005, for F = -f (which grows outwards): H = div(n) / 2.
-        -(g2 * trace - g.dot(h * g)) / (2.0 * g2 * g2.sqrt())
-    };
-    let gaussian = || {
-        // g^T adj(H) g: the rows of the adjugate are cross products of the columns.
-        let adj_g = DVec3::new(
-            h.y_axis.cross(h.z_axis).dot(g),
-            h.z_axis.cross(h.x_axis).dot(g),
-            h.x_axis.cross(h.y_axis).dot(g),
-        );
-        g.dot(adj_g) / (g2 * g2)
-    };
-    let value = match kind {
-        Curvature::Mean => mean(),
-        Curvature::Gaussian => gaussian(),
-        Curvature::Max => {
-            let m = mean();
-            m.abs() + (m * m - gaussian()).max(0.0).sqrt()
-        }
-    };
-    value.is_finite().then_some(value)
+    curvature_from!(g, h, kind)
+}
+
+/// [`curvature_of`] in single precision, as the sparse traversals find it
+/// at their hits (from single-precision derivatives).
+#[inline]
+pub(crate) fn curvature_of_f32(g: Vec3A, h: Mat3A, kind: Curvature) -> Option<f32> {
+    curvature_from!(g, h, kind)
 }
 
 /// The fields a mapped colouring reads at the hits.

@@ -26,11 +26,11 @@ mod sides;
 use cellmarch_field::{ActiveCells, BernsteinCell, Grid, LanedCell, Spline, SurfaceBox};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use glam::DVec3;
+use glam::{DVec3, Mat3A};
 use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
-use crate::coloring::curvature_of;
+use crate::coloring::curvature_of_f32;
 use crate::cpu::{
     Asked, PixelHit, RaySpan, SegmentSolver, Settles, Traced, exact_segment, outward, render_traced, within,
 };
@@ -578,7 +578,8 @@ impl SparseCells {
         let (gradient, value) = match (quantity, self.value_form(at)) {
             (Some(ColorBy::Curvature(kind)), _) => {
                 let d = poly.derivatives(u, ray.h);
-                let k = curvature_of(d.gradient, d.hessian, kind).map_or(f32::NAN, |v| v as f32);
+                let k = curvature_of_f32(d.gradient.as_vec3a(), Mat3A::from(d.hessian.as_mat3()), kind);
+                let k = k.unwrap_or(f32::NAN);
                 (d.gradient, k)
             }
             (Some(ColorBy::Field), Some(values)) => {
