@@ -560,6 +560,33 @@ mod tests {
     }
 
     #[test]
+    fn the_single_precision_curvature_is_the_double_one() {
+        // A ball of radius 0.8 and a saddle, as in the tests above, and a
+        // general point: every kind agrees to f32's precision.
+        let n = DVec3::new(0.6, 0.0, 0.8);
+        let ball = (
+            -n,
+            -(DMat3::IDENTITY - DMat3::from_cols(n * n.x, n * n.y, n * n.z)) / 0.8,
+        );
+        let saddle = (DVec3::Y, DMat3::from_diagonal(DVec3::new(-1.0, 0.0, 1.0)));
+        let general = (
+            DVec3::new(0.3, -1.2, 0.5),
+            DMat3::from_cols_array(&[0.7, 0.2, -0.1, 0.2, -0.4, 0.3, -0.1, 0.3, 1.1]),
+        );
+        for (g, h) in [ball, saddle, general] {
+            for kind in [Curvature::Mean, Curvature::Gaussian, Curvature::Max] {
+                let double = curvature_of(g, h, kind).expect("a curvature");
+                let single = curvature_of_f32(g.as_vec3a(), Mat3A::from(h.as_mat3()), kind).expect("a curvature");
+                assert!(
+                    (f64::from(single) - double).abs() <= 1e-6 * (1.0 + double.abs()),
+                    "{kind:?}: {single} {double}"
+                );
+            }
+        }
+        assert_eq!(curvature_of_f32(Vec3A::ZERO, Mat3A::IDENTITY, Curvature::Mean), None);
+    }
+
+    #[test]
     fn colour_maps_have_their_names_and_ends() {
         for m in ColorMap::ALL {
             assert_eq!(ColorMap::from_name(m.name()), Some(m));

@@ -207,10 +207,12 @@ pub(crate) fn render_traced(
     };
     let pixels = out.color.len();
     let mut caps = vec![CapState::Open; if faces.is_some() { pixels } else { 0 }];
-    // Filled in parallel: a frame's worth of NaN, written serially, is a
-    // few per cent of the colouring's cost.
+    // Filled in parallel, as the bands are traced.
     let mut quantities = Vec::new();
-    quantities.par_extend(rayon::iter::repeat_n(f32::NAN, if quantity.is_some() { pixels } else { 0 }));
+    quantities.par_extend(rayon::iter::repeat_n(
+        f32::NAN,
+        if quantity.is_some() { pixels } else { 0 },
+    ));
     let w = camera.width as usize;
     let band = TILE * w;
     let bands: Vec<Band> = out

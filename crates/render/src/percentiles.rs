@@ -37,15 +37,15 @@ fn percentile_ranks(n: usize) -> [usize; 2] {
 }
 
 /// The keys of the 2nd and 98th percentiles of the items of `parts`, `None`
-/// when there are none: among the few keys a sample brackets each rank with
-/// ([`bracketed`]), else by selection in them all.
+/// when there are none: each among the keys of its tail, which a sample
+/// bounds ([`from_tails`]), else by selection among them all.
 fn percentile_keys<T>(parts: &[&[T]], key: impl Fn(&T) -> u64) -> [Option<u64>; 2] {
     let n = parts.iter().map(|p| p.len()).sum();
     if n == 0 {
         return [None, None];
     }
     let ranks = percentile_ranks(n);
-    let found = bracketed(parts, n, &key, ranks).unwrap_or_else(|| {
+    let found = from_tails(parts, n, &key, ranks).unwrap_or_else(|| {
         let mut keys: Vec<u64> = parts.iter().flat_map(|p| p.iter().map(&key)).collect();
         selected(&mut keys, ranks)
     });
@@ -63,13 +63,14 @@ fn selected(keys: &mut [u64], [lo, hi]: [usize; 2]) -> [u64; 2] {
     [lo_key, hi_key]
 }
 
-/// Keys in the sorted sample of [`bracketed`].
+/// Keys in the sorted sample of [`from_tails`].
 const SAMPLE_KEYS: usize = 1024;
 
-/// Sample keys past where a percentile's rank falls in the sample that bound
-/// its tail: about 4.7 % of the keys, six times the spread of the sample's
-/// quantile there (sqrt(q (1 - q) / 1024) for q near 0.07), so that a tail
-/// misses its rank about once in 10^9 frames.
+/// How far past a percentile's place in the sorted sample its tail's bound
+/// lies, in sample keys: about 4.7 % of the keys, six times the spread of
+/// the sample's quantile there (sqrt(q (1 - q) / 1024) for q near 0.07), so
+/// that, for a sample as good as a random one, a tail misses its rank about
+/// once in 10^9 frames.
 const TAIL_MARGIN: usize = 48;
 
 /// The keys at ranks `lo <= hi` of the `n` items of `parts`, each selected
@@ -78,7 +79,7 @@ const TAIL_MARGIN: usize = 48;
 /// in one pass over the parts where they are; `None` for fewer than eight
 /// samples' keys, or where a tail misses its rank. Exact either way: a tail
 /// holds every key beyond its bound.
-fn bracketed<T>(parts: &[&[T]], n: usize, key: &impl Fn(&T) -> u64, [lo, hi]: [usize; 2]) -> Option<[u64; 2]> {
+fn from_tails<T>(parts: &[&[T]], n: usize, key: &impl Fn(&T) -> u64, [lo, hi]: [usize; 2]) -> Option<[u64; 2]> {
     if n < 8 * SAMPLE_KEYS {
         return None;
     }
@@ -122,7 +123,8 @@ impl Tail {
             bound,
             above,
             at_bound: 0,
-            beyond: Vec::with_capacity(keys * (TAIL_MARGIN + SAMPLE_KEYS / 50) / SAMPLE_KEYS),
+            // The tail's expected share: the percentile's 2 % and the margin.
+            beyond: Vec::with_capacity(keys * (SAMPLE_KEYS / 50 + TAIL_MARGIN) / SAMPLE_KEYS),
         }
     }
 
@@ -174,7 +176,7 @@ fn sample_keys<T>(parts: &[&[T]], n: usize, key: impl Fn(&T) -> u64) -> Option<V
     Some(sample)
 }
 
-/// The positions of [`bracketed`]'s sample among `n >= SAMPLE_KEYS` keys:
+/// The positions of [`from_tails`]'s sample among `n >= SAMPLE_KEYS` keys:
 /// one in each run of `n / SAMPLE_KEYS`, picked by a hash of the run's number
 /// (SplitMix64's finaliser), so that the sample does not stride in step with
 /// some period of the frame's order.
@@ -254,9 +256,9 @@ mod tests {
         percentile_keys(&[keys], |&k| k)
     }
 
-    /// [`bracketed`] of one part.
-    fn bracketed_of(keys: &[u64], ranks: [usize; 2]) -> Option<[u64; 2]> {
-        bracketed(&[keys], keys.len(), &|&k: &u64| k, ranks)
+    /// [`from_tails`] of one part.
+    fn from_tails_of(keys: &[u64], ranks: [usize; 2]) -> Option<[u64; 2]> {
+        from_tails(&[keys], keys.len(), &|&k: &u64| k, ranks)
     }
 
     /// The keys of the 2nd and 98th percentiles by sorting.
@@ -277,18 +279,18 @@ mod tests {
     }
 
     #[test]
-    fn brackets_find_the_percentiles_of_many_keys_in_any_order() {
-        // Past the size where a sample brackets the ranks: sorted, reversed,
+    fn tails_find_the_percentiles_of_many_keys_in_any_order() {
+        // Past the size where a sample bounds the tails: sorted, reversed,
         // a few values many times, and keys whose sample misleads (the
-        // bracket falls back to selecting them all).
+        // tail falls back to selecting them all).
         let n = 100 * SAMPLE_KEYS;
         let sorted = keys_with_sample(n, None);
         let reversed: Vec<u64> = sorted.iter().rev().copied().collect();
         let few: Vec<u64> = (0..n as u64).map(|k| k % 5).collect();
         let labels: Vec<u64> = (0..n as u64).map(|k| [7, 7, 7, 3, 9][k as usize * 7 % 5]).collect();
         for keys in [&few, &labels] {
-            // Every percentile is a bound of its bracket, counted, not kept.
-            assert!(bracketed_of(keys, percentile_ranks(n)).is_some());
+            // Every percentile is a bound of its tail, counted, not kept.
+            assert!(from_tails_of(keys, percentile_ranks(n)).is_some());
         }
         for keys in [
             sorted,
@@ -304,14 +306,14 @@ mod tests {
     }
 
     #[test]
-    fn a_bracket_that_misses_its_rank_says_so() {
-        // Every sampled key is the least: the low rank's bracket holds only
+    fn a_tail_that_misses_its_rank_says_so() {
+        // Every sampled key is the least: the low tail holds only
         // those, fewer than its rank.
         let n = 100 * SAMPLE_KEYS;
         let ranks = percentile_ranks(n);
         assert!(ranks[0] > SAMPLE_KEYS, "{ranks:?}");
-        assert_eq!(bracketed_of(&keys_with_sample(n, Some(0)), ranks), None);
-        assert!(bracketed_of(&keys_with_sample(n, None), ranks).is_some());
+        assert_eq!(from_tails_of(&keys_with_sample(n, Some(0)), ranks), None);
+        assert!(from_tails_of(&keys_with_sample(n, None), ranks).is_some());
     }
 
     proptest::proptest! {
@@ -328,9 +330,9 @@ mod tests {
         }
 
         /// As many keys as a frame's hits, from a few values to many: the
-        /// bracketed selection gives the sorted percentiles.
+        /// selection from the tails gives the sorted percentiles.
         #[test]
-        fn bracketed_percentiles_are_the_sorted_ones(
+        fn percentiles_from_tails_are_the_sorted_ones(
             seed in 0u64..u64::MAX,
             len in (8 * SAMPLE_KEYS)..(40 * SAMPLE_KEYS),
             distinct in 1u64..100_000,
@@ -339,7 +341,7 @@ mod tests {
                 .map(|k| (k.wrapping_add(seed).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 20) % distinct)
                 .collect();
             let expected = sorted_percentiles(&keys);
-            proptest::prop_assert_eq!(bracketed_of(&keys, percentile_ranks(len)).map(|k| k.map(Some)), Some(expected));
+            proptest::prop_assert_eq!(from_tails_of(&keys, percentile_ranks(len)).map(|k| k.map(Some)), Some(expected));
             proptest::prop_assert_eq!(percentiles_of(&keys), expected);
             // In parts of any lengths, some empty, as a frame's bands hold its hits.
             let mut parts: Vec<&[u64]> = Vec::new();
