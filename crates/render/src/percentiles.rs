@@ -143,19 +143,13 @@ impl Tail {
 
     /// The key at `rank` (from the least) among those taken, where it is one.
     fn key_at(mut self, rank: usize) -> Option<u64> {
-        // In order: the keys beyond and then the bound's, or, above, the
-        // bound's and then the keys beyond.
-        let (first, second) = match self.above {
-            false => (self.beyond.len(), self.at_bound),
-            true => (self.at_bound, self.beyond.len()),
-        };
-        let in_beyond = match (self.above, rank) {
-            (false, r) if r < first => r,
-            (true, r) if r >= first && r < first + second => r - first,
-            (_, r) if r < first + second => return Some(self.bound),
-            _ => return None,
-        };
-        Some(*self.beyond.select_nth_unstable(in_beyond).1)
+        // The keys beyond come before the bound's below it, after them above.
+        let beyond_from = if self.above { self.at_bound } else { 0 };
+        match rank.checked_sub(beyond_from) {
+            Some(at) if at < self.beyond.len() => Some(*self.beyond.select_nth_unstable(at).1),
+            _ if rank < self.keys() => Some(self.bound),
+            _ => None,
+        }
     }
 }
 
