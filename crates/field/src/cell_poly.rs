@@ -145,8 +145,9 @@ impl BernsteinCell {
     /// for a cell of size `h`, in single precision, like the GPU's traversal
     /// (a frame finds them at every hit): one axis at a time, each line's
     /// value, slope and curvature from its power form, the three lines along
-    /// x side by side in the lanes of one vector.
-    #[inline]
+    /// x side by side in the lanes of one vector. Always inlined, so that a
+    /// caller that reads only the gradient computes only that.
+    #[inline(always)]
     pub fn derivatives(&self, u: DVec3, h: DVec3) -> crate::Derivatives {
         let c = &self.0;
         let [ux, uy, uz] = [u.x as f32, u.y as f32, u.z as f32];

@@ -19,7 +19,7 @@ use crate::RenderError;
 use crate::camera::Camera;
 use crate::legend::Legend;
 use crate::march::{from_srgb8, light_factor, lit_by, lit_pixel};
-use crate::output::{ColoredHits, HitQuantities, RenderOutput};
+use crate::output::{ColoredHits, RenderOutput};
 use crate::percentiles::{float_key, range_of_f32, range_of_parts};
 use crate::settings::{ColorBy, Curvature, RenderSettings};
 
@@ -268,25 +268,30 @@ pub fn color_hits(
     if let Some(q) = &mut found
         && let Some(colored) = q.colored.take()
     {
-        if colored.shading == *shading && q.values.len() == output.depth.len() {
+        if colored.shading == *shading && q.pixels() == output.depth.len() {
             // Coloured as asked.
             let legend = colored.legend.clone();
             q.colored = Some(colored);
             output.quantities = found;
             return Ok(Some(legend));
         }
-        shade_as_surface(output, &q.values, camera, settings);
+        shade_as_surface(output, q.values(), camera, settings);
     }
     let Some((title, map)) = mapping(settings) else {
         output.quantities = found;
         return Ok(None);
     };
-    let (values, from_renderer) = match found {
-        // Found by the renderer in the hit's cell.
-        Some(q) if q.of == shading.color_by && q.values.len() == output.depth.len() => (q.values, true),
-        _ => (quantities(output, camera, shading.color_by, fields)?, false),
+    // Found by the renderer in the hit's cell, or else here.
+    let found = found.filter(|q| q.of == shading.color_by && q.pixels() == output.depth.len());
+    let host_values;
+    let values = match &found {
+        Some(q) => q.values(),
+        None => {
+            host_values = quantities(output, camera, shading.color_by, fields)?;
+            &host_values
+        }
     };
-    let range = (shading.color_range).unwrap_or_else(|| range_of_f32(&values, map.is_diverging()));
+    let range = (shading.color_range).unwrap_or_else(|| range_of_f32(values, map.is_diverging()));
     let colors = HitColors::new(map, range, settings.light_direction(&camera.frame()), shading.ambient);
     output
         .color
@@ -302,13 +307,12 @@ pub fn color_hits(
         });
     let legend = Legend { title, map, range };
     // The renderer's values stay with its frame; the host's are not kept.
-    output.quantities = from_renderer.then(|| HitQuantities {
-        of: shading.color_by,
-        values,
-        colored: Some(ColoredHits {
+    output.quantities = found.map(|mut q| {
+        q.colored = Some(ColoredHits {
             shading: *shading,
             legend: legend.clone(),
-        }),
+        });
+        q
     });
     Ok(Some(legend))
 }
@@ -336,28 +340,43 @@ fn mapping(settings: &RenderSettings) -> Option<(String, ColorMap)> {
     }
 }
 
-/// A hit a renderer left for its colouring to colour: its pixel in its band
-/// of rows, the quantity there and its light factor ([`light_factor`] of the
-/// normal the frame keeps), so that the colouring reads them in turn rather
-/// than gathered from the frame.
-#[derive(Clone, Copy)]
-pub(crate) struct FoundHit {
-    pub at: u32,
-    pub value: f32,
-    pub light: f64,
+/// The hits of a band of rows a renderer left for its colouring to colour:
+/// their quantities apart, which the range reads alone, and their pixels and
+/// light factors, so that the colouring reads them in turn rather than
+/// gathered from the frame.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FoundHits {
+    pub values: Vec<f32>,
+    pub hits: Vec<FoundHit>,
 }
 
-impl FoundHit {
-    /// The hit at pixel `at` of its band, of quantity `value` and normal
-    /// `normal` (as the frame keeps it), lit from `light` with `ambient`.
+/// A hit of [`FoundHits`]: its pixel in its band and its light factor
+/// ([`hit_light`] of the normal the frame keeps).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FoundHit {
+    pub at: u32,
+    pub light: f32,
+}
+
+impl FoundHits {
+    /// Lists the hit at pixel `at` of the band, of quantity `value` and
+    /// normal `normal` (as the frame keeps it), lit from `light` with `ambient`.
     #[inline(always)]
-    pub(crate) fn new(at: usize, value: f32, normal: [f32; 3], light: DVec3, ambient: f64) -> Self {
-        Self {
+    pub(crate) fn push(&mut self, at: usize, value: f32, normal: [f32; 3], light: DVec3, ambient: f64) {
+        self.values.push(value);
+        self.hits.push(FoundHit {
             at: at as u32,
-            value,
-            light: light_factor(DVec3::from(normal.map(f64::from)), light, ambient),
-        }
+            light: hit_light(normal, light, ambient),
+        });
     }
+}
+
+/// The light factor ([`light_factor`]) of a frame's `normal`, in single
+/// precision as [`FoundHit`] keeps it, for the host's colouring and the
+/// renderer's alike.
+#[inline(always)]
+fn hit_light(normal: [f32; 3], light: DVec3, ambient: f64) -> f32 {
+    light_factor(DVec3::from(normal.map(f64::from)), light, ambient) as f32
 }
 
 /// A renderer's hits coloured by the quantity it found at them, in bands of
@@ -366,7 +385,7 @@ pub(crate) struct FoundBand<'a> {
     /// The band's colours.
     pub color: &'a mut [[u8; 4]],
     /// The hits in the band with a quantity, which the renderer left uncoloured.
-    pub found: &'a [FoundHit],
+    pub found: &'a FoundHits,
 }
 
 /// Colours the hits `found` of each band by the quantity there as `settings`
@@ -380,8 +399,8 @@ pub(crate) fn color_bands(
 ) -> Option<ColoredHits> {
     let (title, map) = mapping(settings)?;
     let range = settings.shading.color_range.unwrap_or_else(|| {
-        let parts: Vec<&[FoundHit]> = bands.iter().map(|b| b.found).collect();
-        range_of_parts(&parts, |hit| float_key(f64::from(hit.value)), map.is_diverging())
+        let parts: Vec<&[f32]> = bands.iter().map(|b| &b.found.values[..]).collect();
+        range_of_parts(&parts, |&v| float_key(f64::from(v)), map.is_diverging())
     });
     let colors = HitColors::new(
         map,
@@ -390,8 +409,8 @@ pub(crate) fn color_bands(
         settings.shading.ambient,
     );
     bands.into_par_iter().for_each(|b| {
-        for hit in b.found {
-            b.color[hit.at as usize] = colors.lit(hit.value, hit.light);
+        for (hit, &v) in b.found.hits.iter().zip(&b.found.values) {
+            b.color[hit.at as usize] = colors.lit(v, hit.light);
         }
     });
     Some(ColoredHits {
@@ -427,19 +446,16 @@ impl HitColors {
     /// The colour of value `v` (not NaN) lit on a surface of `normal`.
     #[inline(always)]
     fn color(&self, v: f32, normal: [f32; 3]) -> [u8; 4] {
-        self.lit(
-            v,
-            light_factor(DVec3::from(normal.map(f64::from)), self.light, self.ambient),
-        )
+        self.lit(v, hit_light(normal, self.light, self.ambient))
     }
 
     /// The colour of value `v` (not NaN) lit by the light factor `k`
-    /// ([`light_factor`]).
+    /// ([`hit_light`]).
     #[inline(always)]
-    fn lit(&self, v: f32, k: f64) -> [u8; 4] {
+    fn lit(&self, v: f32, k: f32) -> [u8; 4] {
         // Clamped first, so that the cast rounds a value in 0..=last.
         let step = ((f64::from(v) - self.lo) * self.scale).clamp(0.0, self.last) + 0.5;
-        lit_by(k, self.lookup[step as usize])
+        lit_by(f64::from(k), self.lookup[step as u32 as usize])
     }
 }
 

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
 use crate::clip::{CapFaces, CapLook, ClipSpan};
-use crate::coloring::{FoundBand, FoundHit, color_bands};
+use crate::coloring::{FoundBand, FoundHits, color_bands};
 use crate::dense::linear_index;
 use crate::march::{lit_pixel, march_cell, march_segment, ray_box, to_srgb8};
 use crate::output::{CapState, HitQuantities, RenderOutput};
@@ -207,12 +207,6 @@ pub(crate) fn render_traced(
     };
     let pixels = out.color.len();
     let mut caps = vec![CapState::Open; if faces.is_some() { pixels } else { 0 }];
-    // Filled in parallel, as the bands are traced.
-    let mut quantities = Vec::new();
-    quantities.par_extend(rayon::iter::repeat_n(
-        f32::NAN,
-        if quantity.is_some() { pixels } else { 0 },
-    ));
     let w = camera.width as usize;
     let band = TILE * w;
     let bands: Vec<Band> = out
@@ -221,21 +215,19 @@ pub(crate) fn render_traced(
         .zip(out.depth.chunks_mut(band))
         .zip(out.normals.chunks_mut(band))
         .zip(chunks_or_none(&mut caps, band))
-        .zip(chunks_or_none(&mut quantities, band))
-        .map(|((((color, depth), normals), caps), quantities)| Band {
+        .map(|(((color, depth), normals), caps)| Band {
             color,
             depth,
             normals,
             caps,
-            quantities,
         })
         .collect();
     // Per band, the pixels with a quantity: coloured once it is mapped.
-    let found: Vec<Vec<FoundHit>> = bands
+    let found: Vec<FoundHits> = bands
         .into_par_iter()
         .enumerate()
         .map(|(n, band)| {
-            let mut found = Vec::new();
+            let mut found = FoundHits::default();
             let rows = (n * TILE) as u32..(n * TILE) as u32 + (band.color.len() / w) as u32;
             let rows = rows.start.max(rect.y.start)..rows.end.min(rect.y.end);
             // Tile by tile, so that neighbouring rays meet cells still in the cache.
@@ -261,9 +253,6 @@ pub(crate) fn render_traced(
                             // A ray that enters no clip face in the domain shows no cap.
                             *cap = if asked.cap { traced.cap } else { CapState::NoCap };
                         }
-                        if let Some(q) = band.quantities.get_mut(at) {
-                            *q = traced.quantity;
-                        }
                         if let (CapState::Cap, Some(normal)) = (traced.cap, keep.entered) {
                             (band.color[at], band.depth[at], band.normals[at]) = cap_look.pixel(d, keep.near, normal);
                             continue;
@@ -276,7 +265,7 @@ pub(crate) fn render_traced(
                         band.normals[at] = normal;
                         if quantity.is_some() && !traced.quantity.is_nan() {
                             // Coloured by its quantity below.
-                            found.push(FoundHit::new(at, traced.quantity, normal, light, sh.ambient));
+                            found.push(at, traced.quantity, normal, light, sh.ambient);
                             continue;
                         }
                         band.color[at] = lit_pixel(hit.normal, light, sh.ambient, sh.color);
@@ -293,23 +282,18 @@ pub(crate) fn render_traced(
             .map(|(color, found)| FoundBand { color, found })
             .collect();
         let colored = color_bands(found_bands, camera, settings);
-        HitQuantities {
-            of,
-            values: quantities,
-            colored,
-        }
+        HitQuantities::from_bands(of, found, band, pixels, colored)
     });
     out
 }
 
-/// One band of rows of a frame being traced; `caps` and `quantities` are
-/// empty where they are not recorded.
+/// One band of rows of a frame being traced; `caps` is empty where they are
+/// not recorded.
 struct Band<'a> {
     color: &'a mut [[u8; 4]],
     depth: &'a mut [f32],
     normals: &'a mut [[f32; 3]],
     caps: &'a mut [CapState],
-    quantities: &'a mut [f32],
 }
 
 /// `v` in chunks of `size`, or endless empty slices where `v` is empty.

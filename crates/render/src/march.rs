@@ -106,11 +106,12 @@ pub(crate) fn lit_pixel(normal: DVec3, light: DVec3, ambient: f64, color: [f64; 
 /// 8-bit sRGB pixel.
 #[inline(always)]
 pub(crate) fn lit_by(k: f64, color: [f64; 3]) -> [u8; 4] {
+    let table = srgb8_table();
     // Channel by channel, not `map`: it inlines where `map` may stay a call.
     [
-        to_srgb8(color[0] * k),
-        to_srgb8(color[1] * k),
-        to_srgb8(color[2] * k),
+        table.code(color[0] * k),
+        table.code(color[1] * k),
+        table.code(color[2] * k),
         255,
     ]
 }
@@ -118,13 +119,7 @@ pub(crate) fn lit_by(k: f64, color: [f64; 3]) -> [u8; 4] {
 /// Linear to 8-bit sRGB, as an `Rgba8UnormSrgb` target stores it: the code
 /// of the sRGB formula, looked up instead of computed.
 pub fn to_srgb8(linear: f64) -> u8 {
-    let table = srgb8_table();
-    let c = linear.clamp(0.0, 1.0);
-    // NaN goes to bucket 0 and code 0, as the formula gives it.
-    let code = table.bucket_start[((c * SRGB_BUCKETS as f64) as usize).min(SRGB_BUCKETS - 1)];
-    // At most one step (`SRGB_BUCKETS`), taken without a branch.
-    let up = (code < 255) & (c >= table.steps[usize::from(code.min(254))]);
-    code + u8::from(up)
+    srgb8_table().code(linear)
 }
 
 /// 8-bit sRGB to linear, the inverse of [`to_srgb8`]'s formula (looked up).
@@ -152,6 +147,21 @@ struct SrgbTable {
     /// `steps[k]`: the least linear value whose code is above k.
     steps: [f64; 255],
     bucket_start: [u8; SRGB_BUCKETS],
+}
+
+impl SrgbTable {
+    /// [`to_srgb8`] of `linear`.
+    #[inline(always)]
+    fn code(&self, linear: f64) -> u8 {
+        let c = linear.clamp(0.0, 1.0);
+        // NaN goes to bucket 0 and code 0, as the formula gives it; `u32`, a
+        // cheaper cast than `usize`, holds every bucket.
+        let bucket = ((c * SRGB_BUCKETS as f64) as u32).min(SRGB_BUCKETS as u32 - 1);
+        let code = self.bucket_start[bucket as usize];
+        // At most one step (`SRGB_BUCKETS`), taken without a branch.
+        let up = (code < 255) & (c >= self.steps[usize::from(code.min(254))]);
+        code + u8::from(up)
+    }
 }
 
 fn srgb8_table() -> &'static SrgbTable {

@@ -2,10 +2,12 @@
 
 use std::io::Cursor;
 use std::path::Path;
+use std::sync::OnceLock;
 
 use cellmarch_field::io::write_atomically;
 
 use crate::RenderError;
+use crate::coloring::FoundHits;
 use crate::settings::ColorBy;
 
 /// One rendered frame, rows from the top.
@@ -44,16 +46,83 @@ pub enum CapState {
 
 /// The colouring's quantity at each pixel's hit, as a renderer found it in
 /// the hit's cell.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct HitQuantities {
     /// What it is ([`ColorBy::is_mapped`]).
     pub of: ColorBy,
-    /// Per pixel; NaN where nothing is hit or the quantity has no value.
-    pub values: Vec<f32>,
     /// How the hits with a value are coloured, where they are
     /// ([`crate::color_hits`], or the renderer itself); `None` where they
     /// are not yet.
     pub colored: Option<ColoredHits>,
+    /// The pixels of the frame.
+    pixels: usize,
+    /// Per pixel, where made: from `found` when first asked.
+    values: OnceLock<Vec<f32>>,
+    /// The hits with a value in each band of `band_pixels` pixels, as a
+    /// renderer listed them; empty where `values` was given.
+    found: Vec<FoundHits>,
+    band_pixels: usize,
+}
+
+impl HitQuantities {
+    /// The quantity `of`, per pixel `values` (NaN where nothing is hit or
+    /// the quantity has no value), coloured as `colored` says.
+    pub fn new(of: ColorBy, values: Vec<f32>, colored: Option<ColoredHits>) -> Self {
+        Self {
+            of,
+            colored,
+            pixels: values.len(),
+            values: OnceLock::from(values),
+            found: Vec::new(),
+            band_pixels: 0,
+        }
+    }
+
+    /// The quantity `of` at the hits `found` in each band of `band_pixels`
+    /// of a frame's `pixels` (pixel numbers within the band), NaN elsewhere:
+    /// per pixel only when asked ([`Self::values`]), which a frame
+    /// coloured as it is drawn seldom is.
+    pub(crate) fn from_bands(
+        of: ColorBy,
+        found: Vec<FoundHits>,
+        band_pixels: usize,
+        pixels: usize,
+        colored: Option<ColoredHits>,
+    ) -> Self {
+        Self {
+            of,
+            colored,
+            pixels,
+            values: OnceLock::new(),
+            found,
+            band_pixels,
+        }
+    }
+
+    /// Per pixel; NaN where nothing is hit or the quantity has no value.
+    pub fn values(&self) -> &[f32] {
+        self.values.get_or_init(|| {
+            let mut values = vec![f32::NAN; self.pixels];
+            for (band, found) in values.chunks_mut(self.band_pixels.max(1)).zip(&self.found) {
+                for (hit, &v) in found.hits.iter().zip(&found.values) {
+                    band[hit.at as usize] = v;
+                }
+            }
+            values
+        })
+    }
+
+    /// The pixels of the frame the quantity is of.
+    pub fn pixels(&self) -> usize {
+        self.pixels
+    }
+}
+
+impl PartialEq for HitQuantities {
+    /// The same quantity, colouring and values, however they are held.
+    fn eq(&self, other: &Self) -> bool {
+        self.of == other.of && self.colored == other.colored && self.values() == other.values()
+    }
 }
 
 /// How a frame's hits with a value were coloured ([`HitQuantities::colored`]).
@@ -158,6 +227,37 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn listed_quantities_are_the_per_pixel_ones() {
+        // Two bands of 3 pixels, and a third band with no list.
+        let mut bands = vec![FoundHits::default(), FoundHits::default()];
+        let light = glam::DVec3::Z;
+        bands[0].push(2, 0.5, [0.0, 0.0, 1.0], light, 0.2);
+        bands[1].push(0, -1.0, [0.0, 1.0, 0.0], light, 0.2);
+        bands[1].push(1, 4.0, [0.0, 1.0, 0.0], light, 0.2);
+        let listed = HitQuantities::from_bands(ColorBy::Field, bands, 3, 8, None);
+        let nan = f32::NAN;
+        let want = [nan, nan, 0.5, -1.0, 4.0, nan, nan, nan];
+        assert_eq!(listed.pixels(), 8);
+        let bits = |v: &[f32]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(listed.values()), bits(&want));
+        // Equal to the same values given per pixel, where every pixel has one.
+        let mut full = vec![FoundHits::default(); 2];
+        for (n, band) in full.iter_mut().enumerate() {
+            band.push(1, n as f32, [0.0, 0.0, 1.0], light, 0.2);
+            band.push(0, 2.0, [0.0, 0.0, 1.0], light, 0.2);
+        }
+        let listed = HitQuantities::from_bands(ColorBy::Field, full, 2, 4, None);
+        assert_eq!(
+            listed,
+            HitQuantities::new(ColorBy::Field, vec![2.0, 0.0, 2.0, 1.0], None)
+        );
+        assert_ne!(
+            listed,
+            HitQuantities::new(ColorBy::Field, vec![2.0, 0.0, 2.0, 2.0], None)
+        );
+    }
 
     #[test]
     fn exr_files_read_back_with_their_channels() {

@@ -570,8 +570,8 @@ impl SparseCells {
 
     /// The hit at distance `t`, local point `u` of active cell `at`, with the
     /// colouring's `quantity` there (NaN where none is asked or it has none):
-    /// the normal from the gradient the curvature's derivatives give, where
-    /// they are asked.
+    /// the normal from the single-precision gradient of
+    /// [`BernsteinCell::derivatives`], the same whatever is asked.
     #[inline(always)]
     fn hit_at(&self, at: usize, u: DVec3, ray: &Ray, t: f64, quantity: Option<ColorBy>) -> (PixelHit, f32) {
         let poly = &self.cells[at].poly;
@@ -584,9 +584,13 @@ impl SparseCells {
             }
             (Some(ColorBy::Field), Some(values)) => {
                 let v = values.eval_f32(u.as_vec3().to_array());
-                (poly.gradient_local(u) / ray.h, if v.is_finite() { v } else { f32::NAN })
+                (
+                    poly.derivatives(u, ray.h).gradient,
+                    if v.is_finite() { v } else { f32::NAN },
+                )
             }
-            _ => (poly.gradient_local(u) / ray.h, f32::NAN),
+            // The second derivatives, unused, are not computed once inlined.
+            _ => (poly.derivatives(u, ray.h).gradient, f32::NAN),
         };
         let hit = PixelHit {
             t,

@@ -55,7 +55,7 @@ fn on_gpu_holding(
     let bits = |f: &RenderOutput| {
         f.quantities
             .as_ref()
-            .map(|q| q.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+            .map(|q| q.values().iter().map(|v| v.to_bits()).collect::<Vec<_>>())
     };
     assert!(l.color == frame.color && l.depth == frame.depth && l.normals == frame.normals && l.caps == frame.caps);
     assert_eq!(bits(&l), bits(&frame), "keep_values as holding");
@@ -428,7 +428,7 @@ fn a_band_limited_second_field_has_no_value_beyond_its_band() {
     frames.extend(on_gpu_holding(&spline, &active, &values, &cam, &settings).map(|f| ("GPU", f)));
     for (what, frame) in frames {
         let host = hit_values(&frame, &cam, ColorBy::Field, fields).unwrap();
-        let found = &frame.quantities.as_ref().expect("the traversal's values").values;
+        let found = &frame.quantities.as_ref().expect("the traversal's values").values();
         let scale = host.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
         let (mut none, mut some, mut differ) = (0, 0, 0);
         for (n, want) in host.iter().enumerate().filter(|&(n, _)| frame.is_hit(n)) {
@@ -454,7 +454,7 @@ fn values_are_the_fields(what: &str, frame: &RenderOutput, cam: &Camera, toleran
     let hits: Vec<usize> = (0..frame.depth.len()).filter(|&n| frame.is_hit(n)).collect();
     for &n in &hits {
         let want = hit_world(cam, frame, n).element_sum();
-        worst = worst.max((f64::from(found.values[n]) - want).abs());
+        worst = worst.max((f64::from(found.values()[n]) - want).abs());
     }
     println!("{what}: {} hits, values within {worst:e} of x + y + z", hits.len());
     assert!(hits.len() > 1000 && worst < tolerance, "{what}: {worst}");
@@ -527,7 +527,7 @@ fn the_cpu_traversal_colours_its_hits_as_color_hits_does() {
     let colored = found.colored.clone().expect("coloured by the traversal");
     assert_eq!(colored.shading, settings.shading);
     let legend = colored.legend;
-    let hits = found.values.iter().filter(|v| !v.is_nan()).count();
+    let hits = found.values().iter().filter(|v| !v.is_nan()).count();
     assert!(hits > 500, "{hits} hits");
     // The host's pass over the same values colours the same pixels.
     let mut by_host = coloured.clone();
@@ -536,7 +536,7 @@ fn the_cpu_traversal_colours_its_hits_as_color_hits_does() {
     let host_legend = cellmarch_render::color_hits(&mut by_host, &cam, &settings, fields).unwrap();
     assert_eq!(host_legend.as_ref(), Some(&legend));
     let plain = on_cpu(&active, &cam, &exact());
-    for (n, v) in found.values.iter().enumerate() {
+    for (n, v) in found.values().iter().enumerate() {
         match v.is_nan() {
             true => assert_eq!(coloured.color[n], plain.color[n], "pixel {n} without a value"),
             false => assert_eq!(coloured.color[n], by_host.color[n], "pixel {n}"),
@@ -606,7 +606,7 @@ fn traversal_curvature_is_the_hosts(
     let host = curvatures(&frame, cam, spline, kind);
     let scale = host.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     let (mut compared, mut close) = (0, 0);
-    for (n, (&got, want)) in found.values.iter().zip(&host).enumerate() {
+    for (n, (&got, want)) in found.values().iter().zip(&host).enumerate() {
         match want {
             Some(w) => {
                 compared += 1;

@@ -144,11 +144,7 @@ impl TraversalAsks {
                     },
                 )
                 .collect();
-            frame.quantities = Some(HitQuantities {
-                of,
-                values,
-                colored: None,
-            });
+            frame.quantities = Some(HitQuantities::new(of, values, None));
         }
     }
 }
