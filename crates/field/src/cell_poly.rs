@@ -3,7 +3,7 @@
 //! Both forms store 27 values at index `p * 9 + q * 3 + r`, p along x, q along
 //! y, r along z.
 
-use glam::{DVec3, Mat4, Vec4};
+use glam::{DVec3, Mat3A, Mat4, Vec3A, Vec4};
 
 use crate::basis::{bernstein_to_monomial, bspline_to_bernstein};
 
@@ -145,17 +145,60 @@ impl BernsteinCell {
     /// for a cell of size `h`, in single precision, like the GPU's traversal
     /// (a frame finds them at every hit): one axis at a time, each line's
     /// value, slope and curvature from its power form, the three lines along
-    /// x side by side in the lanes of one vector. Always inlined, so that a
-    /// caller that reads only the gradient computes only that.
-    #[inline(always)]
+    /// x side by side in the lanes of one vector.
+    #[inline]
     pub fn derivatives(&self, u: DVec3, h: DVec3) -> crate::Derivatives {
-        let c = &self.0;
-        let [ux, uy, uz] = [u.x as f32, u.y as f32, u.z as f32];
-        // Lane p holds the coefficient at x = p of the line (y, z) = (at / 3, at % 3).
-        let across_x = |at: usize| Vec4::new(c[at], c[9 + at], c[18 + at], 0.0);
+        let l = self.lane_derivatives(u.as_vec3a());
+        let inv = h.recip();
+        let (xy, xz, yz) = (
+            f64::from(l.slope_x.y) * (inv.x * inv.y),
+            f64::from(l.slope_x.z) * (inv.x * inv.z),
+            f64::from(l.mixed.x) * (inv.y * inv.z),
+        );
+        crate::Derivatives {
+            value: f64::from(l.at_x.x),
+            gradient: DVec3::new(f64::from(l.slope_x.x), f64::from(l.at_x.y), f64::from(l.at_x.z)) * inv,
+            hessian: glam::DMat3::from_cols_array(&[
+                f64::from(l.curve_x.x) * (inv.x * inv.x),
+                xy,
+                xz,
+                xy,
+                f64::from(l.at_x.w) * (inv.y * inv.y),
+                yz,
+                xz,
+                yz,
+                f64::from(l.mixed.y) * (inv.z * inv.z),
+            ]),
+        }
+    }
+
+    /// The gradient and Hessian of [`Self::derivatives`] at cell-local point
+    /// `u`, in world units for a cell of size `1 / inv_h`, scaled in single
+    /// precision too. Always inlined, so that a caller that reads only the
+    /// gradient computes only that.
+    #[inline(always)]
+    pub fn gradient_hessian_f32(&self, u: Vec3A, inv_h: Vec3A) -> (Vec3A, Mat3A) {
+        let l = self.lane_derivatives(u);
+        let gradient = Vec3A::new(l.slope_x.x, l.at_x.y, l.at_x.z) * inv_h;
+        // Column a is row a, by symmetry: the second derivatives along a and
+        // each axis, scaled by both cell sizes.
+        let column = |d: [f32; 3], a: f32| Vec3A::from_array(d) * inv_h * a;
+        let hessian = Mat3A::from_cols(
+            column([l.curve_x.x, l.slope_x.y, l.slope_x.z], inv_h.x),
+            column([l.slope_x.y, l.at_x.w, l.mixed.x], inv_h.y),
+            column([l.slope_x.z, l.mixed.x, l.mixed.y], inv_h.z),
+        );
+        (gradient, hessian)
+    }
+
+    /// The derivatives of f along x of its lines at `u` (cell units): lanes
+    /// (f, f_y, f_z, f_yy) of `at_x`, `slope_x` and `curve_x` (their values,
+    /// first and second derivatives along x), and of `mixed` (f_yz, f_zz).
+    #[inline(always)]
+    fn lane_derivatives(&self, u: Vec3A) -> LaneDerivatives {
+        let [ux, uy, uz] = u.to_array();
         // Along z, each y: f, f_z, f_zz.
-        let along_z = |y: usize| lanes_derivatives([across_x(y), across_x(y + 1), across_x(y + 2)], uz);
-        let (v0, v1, v2) = (along_z(0), along_z(3), along_z(6));
+        let (v0, v1, v2) = (self.along_z(0, uz), self.along_z(3, uz), self.along_z(6, uz));
         // Along y: f, f_y, f_yy; f_z, f_yz; f_zz.
         let [f, fy, fyy] = lanes_derivatives([v0[0], v1[0], v2[0]], uy);
         let [fz, fyz, _] = lanes_derivatives([v0[1], v1[1], v2[1]], uy);
@@ -165,27 +208,22 @@ impl BernsteinCell {
         let [at_x, slope_x, curve_x] = lanes_derivatives([first.x_axis, first.y_axis, first.z_axis], ux);
         let second = Mat4::from_cols(fyz, fzz, Vec4::ZERO, Vec4::ZERO).transpose();
         let [mixed, _, _] = lanes_derivatives([second.x_axis, second.y_axis, second.z_axis], ux);
-        let inv = h.recip();
-        let (xy, xz, yz) = (
-            f64::from(slope_x.y) * (inv.x * inv.y),
-            f64::from(slope_x.z) * (inv.x * inv.z),
-            f64::from(mixed.x) * (inv.y * inv.z),
-        );
-        crate::Derivatives {
-            value: f64::from(at_x.x),
-            gradient: DVec3::new(f64::from(slope_x.x), f64::from(at_x.y), f64::from(at_x.z)) * inv,
-            hessian: glam::DMat3::from_cols_array(&[
-                f64::from(curve_x.x) * (inv.x * inv.x),
-                xy,
-                xz,
-                xy,
-                f64::from(at_x.w) * (inv.y * inv.y),
-                yz,
-                xz,
-                yz,
-                f64::from(mixed.y) * (inv.z * inv.z),
-            ]),
+        LaneDerivatives {
+            at_x,
+            slope_x,
+            curve_x,
+            mixed,
         }
+    }
+
+    /// f, f_z and f_zz at height `z` of the three lines along z at y = `y` / 3,
+    /// side by side (lane p: the line at x = p).
+    #[inline(always)]
+    fn along_z(&self, y: usize, z: f32) -> [Vec4; 3] {
+        let c = &self.0;
+        // Lane p holds the coefficient at x = p of the line (y, z) = (at / 3, at % 3).
+        let across_x = |at: usize| Vec4::new(c[at], c[9 + at], c[18 + at], 0.0);
+        lanes_derivatives([across_x(y), across_x(y + 1), across_x(y + 2)], z)
     }
 
     /// f, f_z and f_zz along each of the nine lines along z at height `z`, line
@@ -249,6 +287,14 @@ impl LanedCell {
         let e = (f.z - f.y) - d0;
         f.x + u[0] * (2.0 * d0 + u[0] * e)
     }
+}
+
+/// [`BernsteinCell::lane_derivatives`]' lanes.
+struct LaneDerivatives {
+    at_x: Vec4,
+    slope_x: Vec4,
+    curve_x: Vec4,
+    mixed: Vec4,
 }
 
 /// The monomial coefficients alpha^(p,q,r) of u^p v^q w^r (the paper's eq. (3),
@@ -362,6 +408,17 @@ mod tests {
             }
             // In single precision, against the double one's.
             prop_assert!((got.gradient * h - BernsteinCell::from_bspline(&c).gradient_local(u)).abs().max_element() < 1e-5);
+            // Scaled in single precision: the same derivatives to its rounding.
+            let cell = BernsteinCell::from_bspline(&c);
+            let inv_h = h.recip().as_vec3a();
+            let (gradient, hessian) = cell.gradient_hessian_f32(u.as_vec3a(), inv_h);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * (1.0 + b.abs());
+            for (a, b) in gradient.to_array().iter().zip(got.gradient.to_array()) {
+                prop_assert!(close(f64::from(*a), b), "{} {}", a, b);
+            }
+            for (a, b) in hessian.to_cols_array().iter().zip(got.hessian.to_cols_array()) {
+                prop_assert!(close(f64::from(*a), b), "{} {}", a, b);
+            }
         }
 
         #[test]

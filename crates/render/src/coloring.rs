@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use crate::RenderError;
 use crate::camera::Camera;
 use crate::legend::Legend;
-use crate::march::{from_srgb8, light_factor, lit_by, lit_pixel};
+use crate::march::{from_srgb8, light_factor, lit_pixel, lit_unit_by};
 use crate::output::{ColoredHits, RenderOutput};
 use crate::percentiles::{float_key, range_of_f32, range_of_parts};
 use crate::settings::{ColorBy, Curvature, RenderSettings};
@@ -455,7 +455,8 @@ impl HitColors {
     fn lit(&self, v: f32, k: f32) -> [u8; 4] {
         // Clamped first, so that the cast rounds a value in 0..=last.
         let step = ((f64::from(v) - self.lo) * self.scale).clamp(0.0, self.last) + 0.5;
-        lit_by(f64::from(k), self.lookup[step as u32 as usize])
+        // The map's linear colours are in [0, 1].
+        lit_unit_by(f64::from(k), self.lookup[step as u32 as usize])
     }
 }
 

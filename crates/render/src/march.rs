@@ -116,6 +116,20 @@ pub(crate) fn lit_by(k: f64, color: [f64; 3]) -> [u8; 4] {
     ]
 }
 
+/// [`lit_by`] of a `color` in [0, 1] (each channel), with fewer steps: the
+/// light factor, not each channel, is clamped to [0, 1].
+#[inline(always)]
+pub(crate) fn lit_unit_by(k: f64, color: [f64; 3]) -> [u8; 4] {
+    let table = srgb8_table();
+    let k = k.clamp(0.0, 1.0);
+    [
+        table.unit_code(color[0] * k),
+        table.unit_code(color[1] * k),
+        table.unit_code(color[2] * k),
+        255,
+    ]
+}
+
 /// Linear to 8-bit sRGB, as an `Rgba8UnormSrgb` target stores it: the code
 /// of the sRGB formula, looked up instead of computed.
 pub fn to_srgb8(linear: f64) -> u8 {
@@ -144,30 +158,39 @@ const SRGB_BUCKETS: usize = 4096;
 
 /// Where the sRGB code steps up, and the code at the start of each bucket.
 struct SrgbTable {
-    /// `steps[k]`: the least linear value whose code is above k.
-    steps: [f64; 255],
-    bucket_start: [u8; SRGB_BUCKETS],
+    /// `steps[k]`: the least linear value whose code is above k; infinite
+    /// for 255, the last.
+    steps: [f64; 256],
+    /// One more than the buckets: the code of 1.
+    bucket_start: [u8; SRGB_BUCKETS + 1],
 }
 
 impl SrgbTable {
     /// [`to_srgb8`] of `linear`.
     #[inline(always)]
     fn code(&self, linear: f64) -> u8 {
-        let c = linear.clamp(0.0, 1.0);
+        self.unit_code(linear.clamp(0.0, 1.0))
+    }
+
+    /// [`to_srgb8`] of `c` in [0, 1] (or NaN).
+    #[inline(always)]
+    fn unit_code(&self, c: f64) -> u8 {
         // NaN goes to bucket 0 and code 0, as the formula gives it; `u32`, a
         // cheaper cast than `usize`, holds every bucket.
-        let bucket = ((c * SRGB_BUCKETS as f64) as u32).min(SRGB_BUCKETS as u32 - 1);
-        let code = self.bucket_start[bucket as usize];
-        // At most one step (`SRGB_BUCKETS`), taken without a branch.
-        let up = (code < 255) & (c >= self.steps[usize::from(code.min(254))]);
-        code + u8::from(up)
+        let code = self.bucket_start[(c * SRGB_BUCKETS as f64) as u32 as usize];
+        // At most one step (`SRGB_BUCKETS`), taken without a branch; never
+        // past 255, whose step is infinite.
+        code + u8::from(c >= self.steps[usize::from(code)])
     }
 }
 
 fn srgb8_table() -> &'static SrgbTable {
     static TABLE: std::sync::OnceLock<Box<SrgbTable>> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
-        let steps: [f64; 255] = std::array::from_fn(|k| {
+        let steps: [f64; 256] = std::array::from_fn(|k| {
+            if k == 255 {
+                return f64::INFINITY;
+            }
             // Bisection over the doubles in [0, 1], whose bits are ordered as
             // they are: `hi` ends as the least one whose code is above k.
             let (mut lo, mut hi) = (0u64, 1.0f64.to_bits());
@@ -274,6 +297,25 @@ mod tests {
     }
 
     #[test]
+    fn unit_colours_are_lit_as_any_colour() {
+        let table = srgb8_table();
+        for k in 0..=1000 {
+            let k = f64::from(k) / 1000.0;
+            for code in 0..=255u8 {
+                let c = from_srgb8(code);
+                let color = [c, 1.0 - c, c * c];
+                assert_eq!(lit_unit_by(k, color), lit_by(k, color), "{k} {c}");
+            }
+            // Where the product lands on a step.
+            for &step in &table.steps[..255] {
+                assert_eq!(lit_unit_by(1.0, [step; 3]), lit_by(1.0, [step; 3]), "{step}");
+            }
+        }
+        assert_eq!(lit_unit_by(f64::NAN, [0.5; 3]), [0, 0, 0, 255]);
+        assert_eq!(lit_unit_by(1.5, [1.0; 3]), [255; 4]);
+    }
+
+    #[test]
     fn the_srgb_table_gives_the_formulas_code() {
         let n = 1 << 20;
         for k in 0..=n {
@@ -281,7 +323,7 @@ mod tests {
             assert_eq!(to_srgb8(c), srgb8_formula(c), "{c}");
         }
         // At each step and a few doubles either side of it.
-        for &step in &srgb8_table().steps {
+        for &step in &srgb8_table().steps[..255] {
             for ulps in -3i64..=3 {
                 let c = f64::from_bits((step.to_bits() as i64 + ulps) as u64);
                 assert_eq!(to_srgb8(c), srgb8_formula(c), "{c} near the step {step}");

@@ -26,7 +26,7 @@ mod sides;
 use cellmarch_field::{ActiveCells, BernsteinCell, Grid, LanedCell, Spline, SurfaceBox};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use glam::{DVec3, Mat3A};
+use glam::{DVec3, Vec3A};
 use rayon::prelude::*;
 
 use crate::camera::{Camera, PixelRect};
@@ -238,6 +238,8 @@ static STEPS_255: [f64; 256] = {
 #[derive(Debug, Clone)]
 pub struct SparseCells {
     grid: Grid,
+    /// The reciprocal of the grid's cell size, for the derivatives at a hit.
+    inv_h: Vec3A,
     brick_dims: [u32; 3],
     table: Vec<u32>,
     bricks: Vec<Brick>,
@@ -357,6 +359,7 @@ impl SparseCells {
                 |a, b| (a.0.min(b.0), a.1.max(b.1)),
             );
         Ok(Self {
+            inv_h: grid.h.recip().as_vec3a(),
             grid,
             brick_dims,
             table,
@@ -570,31 +573,30 @@ impl SparseCells {
 
     /// The hit at distance `t`, local point `u` of active cell `at`, with the
     /// colouring's `quantity` there (NaN where none is asked or it has none):
-    /// the normal from the single-precision gradient of
-    /// [`BernsteinCell::derivatives`], the same whatever is asked.
+    /// the normal from the single-precision gradient
+    /// ([`BernsteinCell::gradient_hessian_f32`]), the same whatever is asked.
     #[inline(always)]
     fn hit_at(&self, at: usize, u: DVec3, ray: &Ray, t: f64, quantity: Option<ColorBy>) -> (PixelHit, f32) {
         let poly = &self.cells[at].poly;
+        let (local, inv_h) = (u.as_vec3a(), self.inv_h);
         let (gradient, value) = match (quantity, self.value_form(at)) {
             (Some(ColorBy::Curvature(kind)), _) => {
-                let d = poly.derivatives(u, ray.h);
-                let k = curvature_of_f32(d.gradient.as_vec3a(), Mat3A::from(d.hessian.as_mat3()), kind);
-                let k = k.unwrap_or(f32::NAN);
-                (d.gradient, k)
+                let (gradient, hessian) = poly.gradient_hessian_f32(local, inv_h);
+                (gradient, curvature_of_f32(gradient, hessian, kind).unwrap_or(f32::NAN))
             }
             (Some(ColorBy::Field), Some(values)) => {
-                let v = values.eval_f32(u.as_vec3().to_array());
+                let v = values.eval_f32(local.to_array());
                 (
-                    poly.derivatives(u, ray.h).gradient,
+                    poly.gradient_hessian_f32(local, inv_h).0,
                     if v.is_finite() { v } else { f32::NAN },
                 )
             }
-            // The second derivatives, unused, are not computed once inlined.
-            _ => (poly.derivatives(u, ray.h).gradient, f32::NAN),
+            // The Hessian, unused, is not computed once inlined.
+            _ => (poly.gradient_hessian_f32(local, inv_h).0, f32::NAN),
         };
         let hit = PixelHit {
             t,
-            normal: outward(gradient, ray.world_d),
+            normal: outward(gradient.as_dvec3(), ray.world_d),
         };
         (hit, value)
     }
