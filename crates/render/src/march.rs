@@ -161,7 +161,8 @@ struct SrgbTable {
     /// `steps[k]`: the least linear value whose code is above k; infinite
     /// for 255, the last.
     steps: [f64; 256],
-    /// One more than the buckets: the code of 1.
+    /// `bucket_start[b]`: the code of b / `SRGB_BUCKETS`, for each bucket
+    /// and for 1.
     bucket_start: [u8; SRGB_BUCKETS + 1],
 }
 
@@ -306,10 +307,10 @@ mod tests {
                 let color = [c, 1.0 - c, c * c];
                 assert_eq!(lit_unit_by(k, color), lit_by(k, color), "{k} {c}");
             }
-            // Where the product lands on a step.
-            for &step in &table.steps[..255] {
-                assert_eq!(lit_unit_by(1.0, [step; 3]), lit_by(1.0, [step; 3]), "{step}");
-            }
+        }
+        // Where the product lands on a step.
+        for &step in &table.steps[..255] {
+            assert_eq!(lit_unit_by(1.0, [step; 3]), lit_by(1.0, [step; 3]), "{step}");
         }
         assert_eq!(lit_unit_by(f64::NAN, [0.5; 3]), [0, 0, 0, 255]);
         assert_eq!(lit_unit_by(1.5, [1.0; 3]), [255; 4]);
