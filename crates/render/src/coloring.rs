@@ -7,7 +7,7 @@
 //! frame's depth (the hit on each pixel's ray), so every renderer colours
 //! alike; the range and map come back as a [`Legend`]. The CPU traversal
 //! colours its own hits the same way as it draws the frame (`color_bands`,
-//! [`HitQuantities::colored`]).
+//! [`crate::HitQuantities::colored`]).
 
 use std::sync::OnceLock;
 
@@ -255,7 +255,7 @@ fn hit_point(camera: &Camera, rays: &crate::camera::LinearRays, n: usize, depth:
 /// stays as the renderer drew it, as do the caps it drew. The quantity is the
 /// renderer's where it found it ([`RenderOutput::quantities`]), else computed
 /// here from the hits' depths. A frame whose hits are coloured already with
-/// the same shading ([`HitQuantities::colored`]) is left as it is; where they
+/// the same shading ([`crate::HitQuantities::colored`]) is left as it is; where they
 /// are coloured otherwise, they are first shaded as the surface again.
 pub fn color_hits(
     output: &mut RenderOutput,
