@@ -369,6 +369,11 @@ impl FoundHits {
             light: hit_light(normal, light, ambient),
         });
     }
+
+    /// The hits listed, each with its quantity.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (&FoundHit, f32)> {
+        self.hits.iter().zip(self.values.iter().copied())
+    }
 }
 
 /// The light factor ([`light_factor`]) of a frame's `normal`, in single
@@ -409,7 +414,7 @@ pub(crate) fn color_bands(
         settings.shading.ambient,
     );
     bands.into_par_iter().for_each(|b| {
-        for (hit, &v) in b.found.hits.iter().zip(&b.found.values) {
+        for (hit, v) in b.found.iter() {
             b.color[hit.at as usize] = colors.lit(v, hit.light);
         }
     });

@@ -104,7 +104,7 @@ impl HitQuantities {
         self.values.get_or_init(|| {
             let mut values = vec![f32::NAN; self.pixels];
             for (band, found) in values.chunks_mut(self.band_pixels.max(1)).zip(&self.found) {
-                for (hit, &v) in found.hits.iter().zip(&found.values) {
+                for (hit, v) in found.iter() {
                     band[hit.at as usize] = v;
                 }
             }
