@@ -149,6 +149,74 @@ fn a_fitted_ball_has_mean_curvature_one_over_r() {
     assert!(g[g.len() - 1] < 0.025);
 }
 
+/// The quadric r^2 - |x|^2, which the tri-quadratic spline holds exactly (the
+/// quasi-interpolant reproduces quadratics), fitted at 64^3.
+struct QuadricBall;
+
+impl cellmarch_field::Closure for QuadricBall {
+    fn eval(&self, x: DVec3) -> f64 {
+        0.64 - x.length_squared()
+    }
+    fn lipschitz(&self) -> f64 {
+        // |grad f| = 2 |x| over [-1, 1]^3.
+        2.0 * 3f64.sqrt()
+    }
+}
+
+/// A ball whose fit is exact (the quadric [`QuadricBall`], radius 0.8 at
+/// 64^3) has every hit pixel's mean curvature 1/r and Gaussian curvature
+/// 1/r^2 within 1e-4, and its largest principal curvature 1/r within 3e-3:
+/// the traversals' own values (single precision, at their hits) on the CPU
+/// and the GPU, and the host's (double precision) within 1e-4 for all three.
+/// The largest is |H| + sqrt(H^2 - K), and at a sphere's umbilic points H^2 -
+/// K is 0: its square root is that of its single-precision rounding (about
+/// 8e-4 here). What the distance-fitted ball above leaves to the fit, this
+/// one pins on the curvature itself.
+#[test]
+fn an_exactly_fitted_ball_has_curvature_one_over_r_at_every_hit() {
+    let grid = cellmarch_field::Grid::cubic(64, DVec3::splat(-1.0), DVec3::splat(1.0)).unwrap();
+    let spline = cellmarch_field::fit_closure(&QuadricBall, grid, &cellmarch_field::NoProgress).unwrap();
+    let active = spline.active_cells(cellmarch_field::ActiveSearch::Exact, &cellmarch_field::NoProgress);
+    let cam = camera(&spline, 128, 128);
+    let r = 0.8f64;
+    for (kind, want, own_tolerance) in [
+        (Curvature::Mean, 1.0 / r, 1e-4),
+        (Curvature::Gaussian, 1.0 / (r * r), 1e-4),
+        (Curvature::Max, 1.0 / r, 3e-3),
+    ] {
+        let settings = RenderSettings {
+            shading: Shading {
+                color_by: ColorBy::Curvature(kind),
+                ..Default::default()
+            },
+            ..exact()
+        };
+        let mut frames = vec![("CPU", on_cpu(&active, &cam, &settings))];
+        frames.extend(on_gpu(&spline, &active, &cam, &settings).map(|f| ("GPU", f)));
+        for (what, frame) in frames {
+            let own = frame.quantities.as_ref().expect("the traversal's curvatures").values();
+            let host = curvatures(&frame, &cam, &spline, kind);
+            let hits = frame.depth.iter().filter(|d| d.is_finite()).count();
+            assert!(hits > 2000, "{what}: {hits} hit pixels");
+            let (mut worst_own, mut worst_host) = (0.0f64, 0.0f64);
+            for (n, (&v, h)) in own.iter().zip(&host).enumerate() {
+                if !frame.depth[n].is_finite() {
+                    continue;
+                }
+                let h = h.unwrap_or_else(|| panic!("{what} {kind:?}: the host finds none at hit {n}"));
+                assert!(v.is_finite(), "{what} {kind:?}: the traversal finds none at hit {n}");
+                worst_own = worst_own.max((f64::from(v) / want - 1.0).abs());
+                worst_host = worst_host.max((h / want - 1.0).abs());
+            }
+            println!(
+                "{what} {kind:?}: worst relative error over {hits} hits: own {worst_own:.1e}, host's {worst_host:.1e}"
+            );
+            assert!(worst_own < own_tolerance, "{what} {kind:?}: own {worst_own}");
+            assert!(worst_host < 1e-4, "{what} {kind:?}: host's {worst_host}");
+        }
+    }
+}
+
 /// The torus (ring radius R = 0.6, tube r = 0.25, about the y axis), seen from
 /// above: Gaussian curvature cos(phi) / (r (R + r cos phi)) is positive on the
 /// outer side and negative on the inner side (away from the top circle where it
