@@ -29,6 +29,29 @@ fn on_gpu(spline: &Spline, active: &ActiveCells, cam: &Camera, settings: &Render
     Some(r.render(cam, 1).unwrap().0)
 }
 
+/// `exact`, coloured by the curvature `kind`.
+fn by_curvature(kind: Curvature) -> RenderSettings {
+    RenderSettings {
+        shading: Shading {
+            color_by: ColorBy::Curvature(kind),
+            ..Default::default()
+        },
+        ..exact()
+    }
+}
+
+/// The frame on the CPU traversal and, where a device runs, the GPU's, named.
+fn cpu_and_gpu(
+    spline: &Spline,
+    active: &ActiveCells,
+    cam: &Camera,
+    settings: &RenderSettings,
+) -> Vec<(&'static str, RenderOutput)> {
+    let mut frames = vec![("CPU", on_cpu(active, cam, settings))];
+    frames.extend(on_gpu(spline, active, cam, settings).map(|f| ("GPU", f)));
+    frames
+}
+
 /// The frame of the CPU traversal holding the second field `values`.
 fn on_cpu_holding(active: &ActiveCells, values: &Spline, cam: &Camera, settings: &RenderSettings) -> RenderOutput {
     let mut cells = SparseCells::new(active).unwrap();
@@ -184,15 +207,8 @@ fn an_exactly_fitted_ball_has_curvature_one_over_r_at_every_hit() {
         (Curvature::Gaussian, 1.0 / (r * r), 1e-4),
         (Curvature::Max, 1.0 / r, 3e-3),
     ] {
-        let settings = RenderSettings {
-            shading: Shading {
-                color_by: ColorBy::Curvature(kind),
-                ..Default::default()
-            },
-            ..exact()
-        };
-        let mut frames = vec![("CPU", on_cpu(&active, &cam, &settings))];
-        frames.extend(on_gpu(&spline, &active, &cam, &settings).map(|f| ("GPU", f)));
+        let settings = by_curvature(kind);
+        let frames = cpu_and_gpu(&spline, &active, &cam, &settings);
         for (what, frame) in frames {
             let own = frame.quantities.as_ref().expect("the traversal's curvatures").values();
             let host = curvatures(&frame, &cam, &spline, kind);
@@ -547,15 +563,8 @@ fn the_traversal_finds_the_hits_curvature_as_the_host_does() {
         values: None,
     };
     for kind in [Curvature::Mean, Curvature::Gaussian, Curvature::Max] {
-        let settings = RenderSettings {
-            shading: Shading {
-                color_by: ColorBy::Curvature(kind),
-                ..Default::default()
-            },
-            ..exact()
-        };
-        let mut frames = vec![("CPU", on_cpu(&active, &cam, &settings))];
-        frames.extend(on_gpu(&spline, &active, &cam, &settings).map(|f| ("GPU", f)));
+        let settings = by_curvature(kind);
+        let frames = cpu_and_gpu(&spline, &active, &cam, &settings);
         // Not from f16 coefficients: the host finds it.
         let half = RenderSettings {
             precision: cellmarch_render::Precision::F16,
